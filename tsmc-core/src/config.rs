@@ -1,0 +1,223 @@
+//! Gains, options beyond the paper, and their validation.
+
+use nalgebra::SVector;
+
+use crate::{Error, OddRatio, Real, TwoLinkParams};
+
+/// The gains of the control law (5) and the adaptation law (8).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Gains<T: Real, const N: usize, const Q: usize> {
+    /// `Λ = diag(lambda)`, the surface slope; each entry `> 0`.
+    pub lambda: SVector<T, N>,
+    /// `K = diag(k)`, the gain of the `K S^r` term; each entry `> 0`.
+    pub k: SVector<T, N>,
+    /// `P = diag(rho)`, the switching gain (the disturbance bound); each entry `≥ 0`.
+    pub rho: SVector<T, N>,
+    /// `Γ = diag(adaptation)`, the adaptation gain; each entry `≥ 0` (the paper asks
+    /// `> 0`; zero entries freeze those parameters, as the no-adaptation baseline does).
+    pub adaptation: SVector<T, Q>,
+    /// `γ`, the weight of the prediction error in (8); `≥ 0` (`0`: tracking-error
+    /// adaptation only).
+    pub gamma: T,
+    /// `λf`, the cut-off of the power and regressor filters (rad/s); `> 0`.
+    pub lambda_f: T,
+    /// Surface exponent `p` of (6); must exceed 1/2 ([`OddRatio::ONE`] gives the
+    /// linear surface).
+    pub p: OddRatio,
+    /// Exponent `r` of `K S^r` and of `e_f^r`.
+    pub r: OddRatio,
+}
+
+/// A box `lower ≤ Â ≤ upper` the estimates are projected onto.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct ParamBox<T: Real, const Q: usize> {
+    /// Lower bounds.
+    pub lower: SVector<T, Q>,
+    /// Upper bounds.
+    pub upper: SVector<T, Q>,
+}
+
+/// Options beyond the paper. [`Options::paper`] turns every one off.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Options<T: Real, const N: usize, const Q: usize> {
+    /// Replace `sgn(s_i)` by `sat(s_i/φ_i)` with these widths `φ_i > 0`.
+    pub boundary_layer: Option<SVector<T, N>>,
+    /// Project `Â` onto this box after every update (NOTES item 9).
+    pub projection: Option<ParamBox<T, Q>>,
+    /// Saturate `|τ_i| ≤ limit_i`; the adaptation is frozen on a step whose torque was
+    /// limited (so that `Â` does not wind up on an error the torque could not correct).
+    pub torque_limit: Option<SVector<T, N>>,
+    /// Floor `ε > 0` on `|e_i|` in `|e_i|^(p−1)` (NOTES item 8). The paper's law is
+    /// undefined at `e_i = 0`; any floor keeps the output finite.
+    pub error_floor: T,
+}
+
+impl<T: Real, const N: usize, const Q: usize> Options<T, N, Q> {
+    /// Everything off; the error floor at the smallest positive normal number, so that
+    /// the law is the paper's wherever the paper's law is defined.
+    pub fn paper() -> Self {
+        Options {
+            boundary_layer: None,
+            projection: None,
+            torque_limit: None,
+            error_floor: T::MIN_POSITIVE,
+        }
+    }
+}
+
+impl<T: Real, const N: usize, const Q: usize> Default for Options<T, N, Q> {
+    fn default() -> Self {
+        Self::paper()
+    }
+}
+
+/// Everything a [`Controller`](crate::Controller) is built from.
+///
+/// ```
+/// use tsmc_core::Config;
+/// let mut cfg = Config::<f64, 2, 7>::paper();
+/// assert!(cfg.validate().is_ok());
+/// cfg.gains.lambda[1] = -1.0;
+/// let err = cfg.validate().unwrap_err();
+/// assert_eq!(err.to_string(), "invalid config field `gains.lambda[1]`: must be positive and finite");
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Config<T: Real, const N: usize, const Q: usize> {
+    /// Gains.
+    pub gains: Gains<T, N, Q>,
+    /// Options beyond the paper.
+    pub options: Options<T, N, Q>,
+    /// The initial estimate `Â(0)`.
+    pub a_hat0: SVector<T, Q>,
+}
+
+/// `p = 13/15` of Section 4 (checked at compile time).
+const P_SECTION4: OddRatio = match OddRatio::new(13, 15) {
+    Ok(p) => p,
+    Err(_) => panic!("13/15 satisfies (6)"),
+};
+
+/// `r = 9/11` of Section 4 (checked at compile time).
+const R_SECTION4: OddRatio = match OddRatio::new(9, 11) {
+    Ok(r) => r,
+    Err(_) => panic!("9/11 satisfies (6)"),
+};
+
+impl<T: Real> Config<T, 2, 7> {
+    /// Section 4 exactly: `Λ = diag(10, 10)`, `K = diag(1.5, 1.5)`, `P = diag(0.1, 0.1)`,
+    /// `r = 9/11`, `p = 13/15`, `γ = 0.1`, `λf = 10`, `Γ = 0.5 I₇` (NOTES item 1: the
+    /// paper prints five entries for seven parameters),
+    /// `Â(0) = [1.5, 0.15, 0.25, 1.5, 0.25, 0, 0]`, every option off.
+    pub fn paper() -> Self {
+        let c = T::of;
+        Config {
+            gains: Gains {
+                lambda: SVector::<T, 2>::new(c(10.0), c(10.0)),
+                k: SVector::<T, 2>::new(c(1.5), c(1.5)),
+                rho: SVector::<T, 2>::new(c(0.1), c(0.1)),
+                adaptation: SVector::<T, 7>::repeat(c(0.5)),
+                gamma: c(0.1),
+                lambda_f: c(10.0),
+                p: P_SECTION4,
+                r: R_SECTION4,
+            },
+            options: Options::paper(),
+            a_hat0: SVector::<T, 7>::from([c(1.5), c(0.15), c(0.25), c(1.5), c(0.25), c(0.0), c(0.0)]),
+        }
+    }
+
+    /// The true parameter vector of the Section 4 arm, for comparisons.
+    pub fn section4_truth() -> nalgebra::SVector<T, 7> {
+        TwoLinkParams::<T>::section4().parameters()
+    }
+}
+
+fn check_each<T: Real, const D: usize>(
+    v: &SVector<T, D>,
+    field: &'static str,
+    ok: impl Fn(T) -> bool,
+    expected: &'static str,
+) -> Result<(), Error> {
+    match v.iter().position(|&x| !(x.finite() && ok(x))) {
+        Some(i) => Err(Error::InvalidConfig {
+            field,
+            index: Some(i),
+            expected,
+        }),
+        None => Ok(()),
+    }
+}
+
+fn check_one<T: Real>(x: T, field: &'static str, ok: bool, expected: &'static str) -> Result<(), Error> {
+    if x.finite() && ok {
+        Ok(())
+    } else {
+        Err(Error::InvalidConfig {
+            field,
+            index: None,
+            expected,
+        })
+    }
+}
+
+const POSITIVE: &str = "positive and finite";
+const NON_NEGATIVE: &str = "non-negative and finite";
+
+impl<T: Real, const N: usize, const Q: usize> Config<T, N, Q> {
+    /// Checks every field; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), Error> {
+        let z = T::zero();
+        let g = &self.gains;
+        check_each(&g.lambda, "gains.lambda", |x| x > z, POSITIVE)?;
+        check_each(&g.k, "gains.k", |x| x > z, POSITIVE)?;
+        check_each(&g.rho, "gains.rho", |x| x >= z, NON_NEGATIVE)?;
+        check_each(&g.adaptation, "gains.adaptation", |x| x >= z, NON_NEGATIVE)?;
+        check_one(g.gamma, "gains.gamma", g.gamma >= z, NON_NEGATIVE)?;
+        check_one(g.lambda_f, "gains.lambda_f", g.lambda_f > z, POSITIVE)?;
+        if !(g.p.exceeds_half()) {
+            return Err(Error::InvalidConfig {
+                field: "gains.p",
+                index: None,
+                expected: "greater than 1/2 (6)",
+            });
+        }
+        let o = &self.options;
+        if let Some(bl) = &o.boundary_layer {
+            check_each(bl, "options.boundary_layer", |x| x > z, POSITIVE)?;
+        }
+        if let Some(tl) = &o.torque_limit {
+            check_each(tl, "options.torque_limit", |x| x > z, POSITIVE)?;
+        }
+        check_one(o.error_floor, "options.error_floor", o.error_floor >= T::MIN_POSITIVE, "a positive normal number")?;
+        check_each(&self.a_hat0, "a_hat0", |_| true, "finite")?;
+        if let Some(b) = &o.projection {
+            check_each(&b.lower, "options.projection.lower", |_| true, "finite")?;
+            check_each(&b.upper, "options.projection.upper", |_| true, "finite")?;
+            let bad = b.lower.iter().zip(b.upper.iter()).position(|(l, u)| l > u);
+            if let Some(i) = bad {
+                return Err(Error::InvalidConfig {
+                    field: "options.projection.upper",
+                    index: Some(i),
+                    expected: "at least options.projection.lower",
+                });
+            }
+            let outside = self
+                .a_hat0
+                .iter()
+                .zip(b.lower.iter().zip(b.upper.iter()))
+                .position(|(a, (l, u))| a < l || a > u);
+            if let Some(i) = outside {
+                return Err(Error::InvalidConfig {
+                    field: "a_hat0",
+                    index: Some(i),
+                    expected: "inside options.projection",
+                });
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,119 @@
+//! Signed odd-ratio powers `x^(z1/z2)` (Remark 1) and the sign function with `sgn(0) = 0`.
+
+use crate::{Error, Real};
+
+/// An exponent `z1/z2` with `z1`, `z2` positive odd integers, as required by (6).
+///
+/// For such a ratio the real root of a negative number exists, so `x^(z1/z2)` is odd in
+/// `x` and keeps its sign: `x^p = sign(x)|x|^p`. The paper's condition `z1 < z2` is
+/// enforced by [`OddRatio::new`]; the linear surface of the baselines (`p = r = 1`) is
+/// [`OddRatio::ONE`].
+///
+/// ```
+/// use tsmc_core::OddRatio;
+/// let p = OddRatio::new(13, 15)?;
+/// assert!((p.value::<f64>() - 13.0 / 15.0).abs() < 1e-15);
+/// assert!(OddRatio::new(2, 3).is_err()); // 2 is even
+/// assert!(OddRatio::new(15, 13).is_err()); // z1 > z2
+/// # Ok::<(), tsmc_core::Error>(())
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct OddRatio {
+    z1: u32,
+    z2: u32,
+}
+
+impl OddRatio {
+    /// `1/1`: the linear (non-terminal) case, outside (6) but useful as a baseline.
+    pub const ONE: OddRatio = OddRatio { z1: 1, z2: 1 };
+
+    /// Validates `z1/z2` against (6): both odd and positive, `z1 < z2`.
+    pub const fn new(z1: u32, z2: u32) -> Result<Self, Error> {
+        if z1 == 0 || z2 == 0 {
+            return Err(Error::InvalidRatio {
+                z1,
+                z2,
+                reason: "z1 and z2 must be positive",
+            });
+        }
+        if z1 % 2 == 0 || z2 % 2 == 0 {
+            return Err(Error::InvalidRatio {
+                z1,
+                z2,
+                reason: "z1 and z2 must both be odd",
+            });
+        }
+        if z1 >= z2 {
+            return Err(Error::InvalidRatio {
+                z1,
+                z2,
+                reason: "z1 must be smaller than z2",
+            });
+        }
+        Ok(OddRatio { z1, z2 })
+    }
+
+    /// Numerator.
+    pub const fn numerator(self) -> u32 {
+        self.z1
+    }
+
+    /// Denominator.
+    pub const fn denominator(self) -> u32 {
+        self.z2
+    }
+
+    /// `true` when `z1/z2 > 1/2`, the extra condition (6) puts on the surface exponent `p`.
+    pub const fn exceeds_half(self) -> bool {
+        2 * (self.z1 as u64) > self.z2 as u64
+    }
+
+    /// The ratio as a scalar.
+    pub fn value<T: Real>(self) -> T {
+        T::of(f64::from(self.z1) / f64::from(self.z2))
+    }
+}
+
+/// The sign function with `sgn(0) = 0` (unlike `f32::signum`, which returns 1 at +0).
+///
+/// ```
+/// use tsmc_core::sgn;
+/// assert_eq!(sgn(0.0_f64), 0.0);
+/// assert_eq!(sgn(-0.0_f32), 0.0);
+/// assert_eq!(sgn(-3.0_f32), -1.0);
+/// ```
+#[inline]
+pub fn sgn<T: Real>(x: T) -> T {
+    if x > T::zero() {
+        T::one()
+    } else if x < T::zero() {
+        -T::one()
+    } else {
+        T::zero()
+    }
+}
+
+/// `sign(x)|x|^p`, the real odd power of Remark 1, with `p` the value of an [`OddRatio`].
+///
+/// One `pow` call; `0^p = 0`.
+///
+/// ```
+/// use tsmc_core::signed_pow;
+/// // (-8)^(1/3) = -2 as a real root
+/// assert!((signed_pow(-8.0_f64, 1.0 / 3.0) + 2.0).abs() < 1e-12);
+/// assert_eq!(signed_pow(0.0_f32, 0.8), 0.0);
+/// ```
+#[inline]
+pub fn signed_pow<T: Real>(x: T, p: T) -> T {
+    let a = x.abs();
+    if a == T::zero() {
+        return T::zero();
+    }
+    let m = T::m_pow(a, p);
+    if x < T::zero() {
+        -m
+    } else {
+        m
+    }
+}

@@ -1,0 +1,87 @@
+//! The desired trajectory: sums of sines with analytic derivatives.
+
+use nalgebra::{SMatrix, SVector};
+
+use crate::Real;
+
+/// The desired joint position, velocity and acceleration at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct ReferencePoint<T: Real, const N: usize> {
+    /// `Θd` (rad).
+    pub q: SVector<T, N>,
+    /// `Θ̇d` (rad/s).
+    pub qd: SVector<T, N>,
+    /// `Θ̈d` (rad/s²).
+    pub qdd: SVector<T, N>,
+}
+
+/// `θd_i(t) = c_i + Σ_j A_ij sin(ω_ij t + φ_ij)` for each joint `i`, with `K` terms a
+/// joint; first and second derivatives exact.
+///
+/// ```
+/// use tsmc_core::SumOfSines;
+/// let r = SumOfSines::<f64, 2, 2>::section4();
+/// let p = r.evaluate(0.0);
+/// // θd(0) = 0.3 sin(−π/2) + 0.3 sin(−π/2) + 0.61 = 0.01, and 0.1 for joint 2
+/// assert!((p.q[0] - 0.01).abs() < 1e-12 && (p.q[1] - 0.1).abs() < 1e-12);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct SumOfSines<T: Real, const N: usize, const K: usize> {
+    /// Constant offsets `c_i`.
+    pub offset: SVector<T, N>,
+    /// Amplitudes `A_ij` (row: joint, column: term).
+    pub amplitude: SMatrix<T, N, K>,
+    /// Angular frequencies `ω_ij` (rad/s).
+    pub omega: SMatrix<T, N, K>,
+    /// Phases `φ_ij` (rad).
+    pub phase: SMatrix<T, N, K>,
+}
+
+impl<T: Real> SumOfSines<T, 2, 2> {
+    /// The trajectory of Section 4:
+    /// `θd1 = 0.3 sin(0.7t − π/2) + 0.3 sin(0.1t − π/2) + 0.61`,
+    /// `θd2 = 0.5 sin(0.9t − π/2) + 0.5 sin(0.1t − π/2) + 1.1`.
+    pub fn section4() -> Self {
+        let h = T::of(-core::f64::consts::FRAC_PI_2);
+        SumOfSines {
+            offset: SVector::<T, 2>::new(T::of(0.61), T::of(1.1)),
+            amplitude: SMatrix::<T, 2, 2>::new(T::of(0.3), T::of(0.3), T::of(0.5), T::of(0.5)),
+            omega: SMatrix::<T, 2, 2>::new(T::of(0.7), T::of(0.1), T::of(0.9), T::of(0.1)),
+            phase: SMatrix::<T, 2, 2>::new(h, h, h, h),
+        }
+    }
+}
+
+impl<T: Real, const N: usize, const K: usize> SumOfSines<T, N, K> {
+    /// `true` when every coefficient is finite.
+    pub fn is_finite(&self) -> bool {
+        crate::scalar::all_finite(&self.offset)
+            && crate::scalar::all_finite(&self.amplitude)
+            && crate::scalar::all_finite(&self.omega)
+            && crate::scalar::all_finite(&self.phase)
+    }
+
+    /// Position, velocity and acceleration at time `t` (`N·K` `sincos` calls).
+    pub fn evaluate(&self, t: T) -> ReferencePoint<T, N> {
+        let mut q = self.offset;
+        let mut qd = SVector::<T, N>::zeros();
+        let mut qdd = SVector::<T, N>::zeros();
+        let rows = self
+            .amplitude
+            .row_iter()
+            .zip(self.omega.row_iter())
+            .zip(self.phase.row_iter());
+        let outs = q.iter_mut().zip(qd.iter_mut()).zip(qdd.iter_mut());
+        for (((q_i, qd_i), qdd_i), ((a_row, w_row), ph_row)) in outs.zip(rows) {
+            for ((&a, &w), &ph) in a_row.iter().zip(w_row.iter()).zip(ph_row.iter()) {
+                let (s, c) = T::m_sincos(w * t + ph);
+                *q_i += a * s;
+                *qd_i += a * w * c;
+                *qdd_i -= a * w * w * s;
+            }
+        }
+        ReferencePoint { q, qd, qdd }
+    }
+}
