@@ -1,0 +1,35 @@
+//! # tsmc-plant
+//!
+//! A host simulation of the planar two-link arm of the paper's Section 4, written from
+//! the physical parameters (the mass matrix, Coriolis matrix, gravity and friction of
+//! (27), with the missing `g` of `g1` restored: NOTES item 4), independently of the
+//! controller's regressor so that the two can be checked against each other.
+//!
+//! - [`TwoLinkArm`]: `M`, `C`, `G`, `F`, energy ([`Dynamics`]).
+//! - [`Plant`]: the arm in time: RK4 with substeps between control samples, a torque
+//!   held (zero-order hold) and changed exactly at the instant it arrives, the work
+//!   done by the motors, friction and disturbance integrated alongside for energy
+//!   checks, and the imperfections a real arm has, each off by default: bounded
+//!   disturbance `D(t)`, Coulomb friction, a payload change, torque limits, encoder
+//!   quantisation and seeded measurement noise.
+//!
+//! ```
+//! use tsmc_plant::{Plant, PlantConfig};
+//! let mut plant = Plant::new(PlantConfig::section4());
+//! plant.set_torque([0.0, 0.0]);
+//! plant.advance_to(0.1);
+//! // released at rest from Θ = 0 (horizontal), the arm falls: θ1 decreases
+//! assert!(plant.state().q[0] < 0.0);
+//! ```
+#![forbid(unsafe_code)]
+#![deny(missing_docs)]
+
+mod arm;
+mod integrator;
+mod plant;
+mod sensor;
+
+pub use arm::{Dynamics, TwoLinkArm};
+pub use integrator::{rk4_step, Axpy};
+pub use plant::{Disturbance, PayloadChange, Plant, PlantConfig, State, Work};
+pub use sensor::{Sensor, SensorConfig};
