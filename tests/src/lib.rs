@@ -46,7 +46,9 @@ pub fn run<T: Real>(
 ) where
     TwoLink<T>: ArmModel<T, 2, 7>,
 {
-    let model = TwoLink { g: T::of(plant_config.arm.g) };
+    let model = TwoLink {
+        g: T::of(plant_config.arm.g),
+    };
     let mut ctl = Controller::new(model, config).expect("valid config");
     let mut plant = Plant::new(plant_config);
     for k in 0..steps {
@@ -54,11 +56,25 @@ pub fn run<T: Real>(
         plant.advance_to(t);
         let (q, qd) = plant.measure();
         let r = reference.evaluate(t);
-        let r_t = tsmc_core::ReferencePoint { q: to_t(&r.q), qd: to_t(&r.qd), qdd: to_t(&r.qdd) };
-        let m = Measurement { q: to_t(&q), qd: to_t(&qd) };
+        let r_t = tsmc_core::ReferencePoint {
+            q: to_t(&r.q),
+            qd: to_t(&r.qd),
+            qdd: to_t(&r.qdd),
+        };
+        let m = Measurement {
+            q: to_t(&q),
+            qd: to_t(&qd),
+        };
         let out = ctl.step(&m, &r_t, T::of(dt)).expect("step");
         plant.set_torque(to_f64(&out.torque));
         let st = plant.state();
-        f(&Sample { t, q: st.q, qd: st.qd, out, a_hat: to_f64(&ctl.a_hat()), m: plant.arm().mass_matrix(&st.q) });
+        f(&Sample {
+            t,
+            q: st.q,
+            qd: st.qd,
+            out,
+            a_hat: to_f64(&ctl.a_hat()),
+            m: plant.arm().mass_matrix(&st.q),
+        });
     }
 }

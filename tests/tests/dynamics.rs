@@ -28,18 +28,29 @@ fn regressor_identity<T: Real>() {
     for _ in 0..1000 {
         let (q, qd, qdd) = random_state(&mut rng);
         let (_, qd_r, qdd_r) = random_state(&mut rng);
-        let expect = arm.mass_matrix(&q) * qdd + arm.coriolis(&q, &qd) * qd + arm.gravity(&q) + arm.friction(&qd);
-        let got = to_f64(&(model.torque_regressor(&to_t(&q), &to_t(&qd), &to_t(&qd), &to_t(&qdd)) * a));
-        let expect_r =
-            arm.mass_matrix(&q) * qdd_r + arm.coriolis(&q, &qd) * qd_r + arm.gravity(&q) + arm.friction(&qd);
-        let got_r = to_f64(&(model.torque_regressor(&to_t(&q), &to_t(&qd), &to_t(&qd_r), &to_t(&qdd_r)) * a));
+        let expect = arm.mass_matrix(&q) * qdd
+            + arm.coriolis(&q, &qd) * qd
+            + arm.gravity(&q)
+            + arm.friction(&qd);
+        let got =
+            to_f64(&(model.torque_regressor(&to_t(&q), &to_t(&qd), &to_t(&qd), &to_t(&qdd)) * a));
+        let expect_r = arm.mass_matrix(&q) * qdd_r
+            + arm.coriolis(&q, &qd) * qd_r
+            + arm.gravity(&q)
+            + arm.friction(&qd);
+        let got_r = to_f64(
+            &(model.torque_regressor(&to_t(&q), &to_t(&qd), &to_t(&qd_r), &to_t(&qdd_r)) * a),
+        );
         // Tolerance: the inputs are rounded to T (relative eps), the sum has 7 products
         // of magnitude up to |a_i y_ij| ≤ ~30 N m, each carrying a few roundings; 256 eps
         // relative to (1 + the largest term) covers that with margin and is still 100×
         // below any wrong entry's effect (the smallest parameter, 0.1, times |θ̇| ~ 1).
         let tol = 256.0 * T::EPSILON.to_f64() * (1.0 + 30.0);
         assert!((got - expect).amax() < tol, "Y(Θ,Θ̇,Θ̇,Θ̈)A {got} vs {expect}");
-        assert!((got_r - expect_r).amax() < tol, "Y(Θ,Θ̇,Θ̇r,Θ̈r)A {got_r} vs {expect_r}");
+        assert!(
+            (got_r - expect_r).amax() < tol,
+            "Y(Θ,Θ̇,Θ̇r,Θ̈r)A {got_r} vs {expect_r}"
+        );
     }
 }
 
@@ -124,14 +135,20 @@ fn energy_identity<T: Real>() {
     let mut plant = Plant::new(cfg);
     let energy = |p: &Plant<TwoLinkArm, 2>| {
         let s = p.state();
-        model.energy_regressor(&to_t(&s.q), &to_t(&s.qd)).dot(&a).to_f64()
+        model
+            .energy_regressor(&to_t(&s.q), &to_t(&s.qd))
+            .dot(&a)
+            .to_f64()
     };
     let e0 = energy(&plant);
     let mut max_ke: f64 = 0.0;
     for k in 0..5000 {
         let t = k as f64 * 1e-3;
         // a torque rich enough to move both joints through large angles
-        plant.set_torque(Vector2::new(20.0 * (1.3 * t).sin() + 15.0, 8.0 * (2.1 * t).cos()));
+        plant.set_torque(Vector2::new(
+            20.0 * (1.3 * t).sin() + 15.0,
+            8.0 * (2.1 * t).cos(),
+        ));
         plant.advance_to(t + 1e-3);
         let s = plant.state();
         let w = plant.work();
@@ -145,11 +162,17 @@ fn energy_identity<T: Real>() {
         // the plant's own energy (from M and the potential, not from H) agrees too
         assert!((plant.energy() - (energy(&plant))).abs() < tol);
         // Φᵀ A is the friction power (NOTES item 3)
-        let phi = model.dissipation_regressor(&to_t(&s.q), &to_t(&s.qd)).dot(&a).to_f64();
+        let phi = model
+            .dissipation_regressor(&to_t(&s.q), &to_t(&s.qd))
+            .dot(&a)
+            .to_f64();
         let fp = plant.arm().friction(&s.qd).dot(&s.qd);
         assert!((phi - fp).abs() < 64.0 * T::EPSILON.to_f64() * (1.0 + fp));
     }
-    assert!(max_ke > 1.0, "trajectory too gentle to test the kinetic terms: {max_ke} J");
+    assert!(
+        max_ke > 1.0,
+        "trajectory too gentle to test the kinetic terms: {max_ke} J"
+    );
 }
 
 #[test]

@@ -51,7 +51,11 @@ impl<T: Real, const Q: usize> Estimate<T, Q> {
 
     /// `Â + increment` (compensated), then projected onto `bounds` if given; returns
     /// the new estimate and whether the projection acted.
-    pub fn advanced(&self, increment: &SVector<T, Q>, bounds: Option<&ParamBox<T, Q>>) -> (Self, bool) {
+    pub fn advanced(
+        &self,
+        increment: &SVector<T, Q>,
+        bounds: Option<&ParamBox<T, Q>>,
+    ) -> (Self, bool) {
         let mut next = *self;
         let mut projected = false;
         let parts = next
@@ -82,5 +86,64 @@ impl<T: Real, const Q: usize> Estimate<T, Q> {
             }
         }
         (next, projected)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The composite term alone dissipates `½ÃᵀΓ⁻¹Ã` when `e_f = WᵀÃ`:
+    /// `ÃᵀΓ⁻¹ (−Γγ W e_f^r) = −γ e_f e_f^r ≤ 0`; and the tracking term is `−ΓYᵀS`.
+    #[test]
+    fn signs_of_the_law() {
+        let w = SVector::<f64, 3>::new(0.3, -1.2, 0.5);
+        let a_tilde = SVector::<f64, 3>::new(0.2, 0.1, -0.4);
+        let gamma_diag = SVector::<f64, 3>::new(0.5, 2.0, 1.0);
+        let e_f = w.dot(&a_tilde);
+        let r = 9.0 / 11.0;
+        let rate = adaptation_rate(
+            &SMatrix::<f64, 1, 3>::zeros(),
+            &SVector::zeros(),
+            &w,
+            e_f,
+            &gamma_diag,
+            0.1,
+            r,
+        );
+        let dv = a_tilde.dot(&rate.component_div(&gamma_diag));
+        let want = -0.1 * e_f * signed_pow(e_f, r);
+        assert!((dv - want).abs() < 1e-15 && dv < 0.0);
+        let y = SMatrix::<f64, 1, 3>::new(1.0, 2.0, 3.0);
+        let s = SVector::<f64, 1>::new(-0.5);
+        let rate = adaptation_rate(&y, &s, &w, 0.0, &gamma_diag, 0.1, r);
+        assert_eq!(rate, -gamma_diag.component_mul(&(y.transpose() * s)));
+    }
+
+    /// Compensated summation keeps increments that plain f32 addition rounds away.
+    #[test]
+    fn kahan_keeps_small_increments() {
+        let mut est = Estimate::new(SVector::<f32, 1>::new(1.5));
+        let mut plain = 1.5_f32;
+        let inc = SVector::<f32, 1>::new(3e-8); // a quarter of the ulp of 1.5
+        for _ in 0..100_000 {
+            est = est.advanced(&inc, None).0;
+            plain += inc[0];
+        }
+        assert_eq!(plain, 1.5, "plain f32 loses every increment");
+        // 1e5 × 3e-8 = 3e-3; compensated to within a couple of ulps (1.2e-7 each)
+        assert!((est.value[0] - 1.503).abs() < 3e-7, "{}", est.value[0]);
+    }
+
+    #[test]
+    fn projection_clamps() {
+        let b = ParamBox {
+            lower: SVector::<f64, 2>::new(0.0, -1.0),
+            upper: SVector::<f64, 2>::new(1.0, 1.0),
+        };
+        let est = Estimate::new(SVector::<f64, 2>::new(0.9, 0.0));
+        let (next, projected) = est.advanced(&SVector::<f64, 2>::new(0.5, 0.5), Some(&b));
+        assert!(projected);
+        assert_eq!(next.value, SVector::<f64, 2>::new(1.0, 0.5));
     }
 }

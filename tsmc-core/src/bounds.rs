@@ -36,7 +36,11 @@ pub fn sliding_time<T: Real>(e0: T, lambda: T, p: OddRatio) -> Option<T> {
 /// assert!(sliding_phase_bound(&e, 10.0, p).unwrap() >= sliding_time(0.1, 10.0, p).unwrap());
 /// # Ok::<(), tsmc_core::Error>(())
 /// ```
-pub fn sliding_phase_bound<T: Real, const N: usize>(e: &SVector<T, N>, lambda_min: T, p: OddRatio) -> Option<T> {
+pub fn sliding_phase_bound<T: Real, const N: usize>(
+    e: &SVector<T, N>,
+    lambda_min: T,
+    p: OddRatio,
+) -> Option<T> {
     let eta = (T::one() + p.value::<T>()) * T::of(0.5);
     let one_minus = T::one() - eta;
     if one_minus <= T::zero() || lambda_min <= T::zero() {
@@ -72,10 +76,10 @@ pub fn reaching_time_bound<T: Real>(v0: T, k_min: T, m_bar: T, r: OddRatio) -> O
 /// Coriolis vanish at rest). Used for `m̄` and for `V = ½ SᵀMS`.
 ///
 /// ```
-/// use nalgebra::SVector;
+/// use nalgebra::Vector2;
 /// use tsmc_core::{mass_matrix, TwoLinkParams};
 /// let arm = TwoLinkParams::<f64>::section4();
-/// let m = mass_matrix(&arm.model(), &SVector::new(0.0, 0.0), &arm.parameters());
+/// let m = mass_matrix(&arm.model(), &Vector2::new(0.0, 0.0), &arm.parameters());
 /// assert!((m[(0, 0)] - (2.028 + 2.0 * 0.36)).abs() < 1e-12); // d11 = a1 + 2 a3 cos θ2
 /// ```
 pub fn mass_matrix<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize>(

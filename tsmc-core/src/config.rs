@@ -50,20 +50,27 @@ pub struct Options<T: Real, const N: usize, const Q: usize> {
     /// Saturate `|τ_i| ≤ limit_i`; the adaptation is frozen on a step whose torque was
     /// limited (so that `Â` does not wind up on an error the torque could not correct).
     pub torque_limit: Option<SVector<T, N>>,
-    /// Floor `ε > 0` on `|e_i|` in `|e_i|^(p−1)` (NOTES item 8). The paper's law is
-    /// undefined at `e_i = 0`; any floor keeps the output finite.
+    /// Floor `ε > 0` (rad) on `|e_i|` in `|e_i|^(p−1)` (NOTES item 8). The paper's law
+    /// is undefined at `e_i = 0`; any floor keeps the output finite, but the floor must
+    /// not be below the resolution of `e`, or the factor jumps from `|e|^(p−1)` at the
+    /// smallest nonzero `|e|` to `ε^(p−1)` when `e` rounds to zero. (In `f32`, `e` is
+    /// `0` or at least one ulp of `Θ`, ~1e-7 rad; a floor at the smallest normal number
+    /// would make that jump 1.2e5 and the torque spike by hundreds of N m.)
     pub error_floor: T,
 }
 
 impl<T: Real, const N: usize, const Q: usize> Options<T, N, Q> {
-    /// Everything off; the error floor at the smallest positive normal number, so that
-    /// the law is the paper's wherever the paper's law is defined.
+    /// Everything off, and the guard's floor at `ε = 1e-6` rad: the law is the paper's
+    /// wherever `|e_i| ≥ 1 µrad`, below the step of any encoder under 6 million counts a
+    /// revolution (a 22-bit encoder's step is 1.5 µrad). On the surface the guard changes
+    /// `Θ̈r` by at most `p λ² ε^(2p−1)` = 3.5e-3 rad/s² at Section 4's gains, i.e. 0.01 N m
+    /// of torque, a tenth of the switching gain `ρ`.
     pub fn paper() -> Self {
         Options {
             boundary_layer: None,
             projection: None,
             torque_limit: None,
-            error_floor: T::MIN_POSITIVE,
+            error_floor: T::of(1e-6),
         }
     }
 }
@@ -126,7 +133,15 @@ impl<T: Real> Config<T, 2, 7> {
                 r: R_SECTION4,
             },
             options: Options::paper(),
-            a_hat0: SVector::<T, 7>::from([c(1.5), c(0.15), c(0.25), c(1.5), c(0.25), c(0.0), c(0.0)]),
+            a_hat0: SVector::<T, 7>::from([
+                c(1.5),
+                c(0.15),
+                c(0.25),
+                c(1.5),
+                c(0.25),
+                c(0.0),
+                c(0.0),
+            ]),
         }
     }
 
@@ -152,7 +167,12 @@ fn check_each<T: Real, const D: usize>(
     }
 }
 
-fn check_one<T: Real>(x: T, field: &'static str, ok: bool, expected: &'static str) -> Result<(), Error> {
+fn check_one<T: Real>(
+    x: T,
+    field: &'static str,
+    ok: bool,
+    expected: &'static str,
+) -> Result<(), Error> {
     if x.finite() && ok {
         Ok(())
     } else {
@@ -192,7 +212,12 @@ impl<T: Real, const N: usize, const Q: usize> Config<T, N, Q> {
         if let Some(tl) = &o.torque_limit {
             check_each(tl, "options.torque_limit", |x| x > z, POSITIVE)?;
         }
-        check_one(o.error_floor, "options.error_floor", o.error_floor >= T::MIN_POSITIVE, "a positive normal number")?;
+        check_one(
+            o.error_floor,
+            "options.error_floor",
+            o.error_floor >= T::MIN_POSITIVE,
+            "a positive normal number",
+        )?;
         check_each(&self.a_hat0, "a_hat0", |_| true, "finite")?;
         if let Some(b) = &o.projection {
             check_each(&b.lower, "options.projection.lower", |_| true, "finite")?;

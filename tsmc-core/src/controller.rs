@@ -5,7 +5,9 @@ use nalgebra::{SMatrix, SVector};
 use crate::adaptation::Estimate;
 use crate::scalar::all_finite;
 use crate::surface::SurfaceLaw;
-use crate::{adaptation_rate, sgn, signed_pow, ArmModel, Config, Error, LowPass, Real, ReferencePoint};
+use crate::{
+    adaptation_rate, sgn, signed_pow, ArmModel, Config, Error, LowPass, Real, ReferencePoint,
+};
 
 /// What the controller measures each period.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -103,7 +105,7 @@ struct Previous<T: Real, const N: usize, const Q: usize> {
 /// assert!(ctl.step(&m, &reference.evaluate(1e-3), -1.0).is_err()); // bad dt: rejected
 /// # Ok::<(), tsmc_core::Error>(())
 /// ```
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Controller<T: Real, M, const N: usize, const Q: usize> {
     model: M,
     config: Config<T, N, Q>,
@@ -193,7 +195,9 @@ impl<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize> Controller<T
 
         // Adaptation (8) over the interval just ended: explicit Euler.
         let (estimate, projected) = match self.prev {
-            Some(_) => self.estimate.advanced(&(self.rate * dt), opts.projection.as_ref()),
+            Some(_) => self
+                .estimate
+                .advanced(&(self.rate * dt), opts.projection.as_ref()),
             None => (self.estimate, false),
         };
         flags.projected = projected;
@@ -213,7 +217,10 @@ impl<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize> Controller<T
             Some(prev) => {
                 let power = prev.torque.dot(&((prev.qd + m.qd) * half));
                 let v_mean = (prev.v + v) * half;
-                (self.z * filter.a + v_mean * filter.b, filter.step(self.y, power))
+                (
+                    self.z * filter.a + v_mean * filter.b,
+                    filter.step(self.y, power),
+                )
             }
         };
         let w = reg.h + z;
@@ -224,7 +231,9 @@ impl<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize> Controller<T
         let sliding = -g.k.zip_map(&sf.s, |k, s| k * signed_pow(s, self.r));
         let switching = match &opts.boundary_layer {
             None => -g.rho.zip_map(&sf.s, |rho, s| rho * sgn(s)),
-            Some(phi) => -g.rho.zip_zip_map(&sf.s, phi, |rho, s, phi| rho * saturate(s / phi)),
+            Some(phi) => -g
+                .rho
+                .zip_zip_map(&sf.s, phi, |rho, s, phi| rho * saturate(s / phi)),
         };
         let mut torque = equivalent + sliding + switching;
         if let Some(limit) = &opts.torque_limit {
@@ -248,10 +257,14 @@ impl<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize> Controller<T
             return Err(Error::NonFiniteResult { quantity: "torque" });
         }
         if !(all_finite(&rate) && all_finite(&a_hat) && all_finite(&estimate.compensation)) {
-            return Err(Error::NonFiniteResult { quantity: "parameter estimate" });
+            return Err(Error::NonFiniteResult {
+                quantity: "parameter estimate",
+            });
         }
         if !(all_finite(&z) && y.finite() && e_f.finite()) {
-            return Err(Error::NonFiniteResult { quantity: "filter state" });
+            return Err(Error::NonFiniteResult {
+                quantity: "filter state",
+            });
         }
 
         // Commit.
@@ -260,7 +273,11 @@ impl<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize> Controller<T
         self.z = z;
         self.y = y;
         self.filter = filter;
-        self.prev = Some(Previous { qd: m.qd, torque, v });
+        self.prev = Some(Previous {
+            qd: m.qd,
+            torque,
+            v,
+        });
         Ok(Output {
             torque,
             equivalent,
@@ -289,9 +306,282 @@ fn saturate<T: Real>(x: T) -> T {
 }
 
 #[inline]
-fn check_input<T: Real, const N: usize>(v: &SVector<T, N>, field: &'static str) -> Result<(), Error> {
+fn check_input<T: Real, const N: usize>(
+    v: &SVector<T, N>,
+    field: &'static str,
+) -> Result<(), Error> {
     match v.iter().position(|x| !x.finite()) {
         Some(index) => Err(Error::NonFiniteInput { field, index }),
         None => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{OddRatio, SumOfSines, TwoLink, TwoLinkParams};
+
+    fn paper<T: Real>() -> Controller<T, TwoLink<T>, 2, 7> {
+        Controller::new(TwoLinkParams::<T>::section4().model(), Config::paper()).unwrap()
+    }
+
+    fn meas<T: Real>(q: [f64; 2], qd: [f64; 2]) -> Measurement<T, 2> {
+        Measurement {
+            q: SVector::<T, 2>::new(T::of(q[0]), T::of(q[1])),
+            qd: SVector::<T, 2>::new(T::of(qd[0]), T::of(qd[1])),
+        }
+    }
+
+    /// Bad input of every kind is rejected and leaves the state exactly as it was; a
+    /// good step after it gives the same output as if the bad one never happened.
+    fn bad_input<T: Real>() {
+        let reference = SumOfSines::<T, 2, 2>::section4();
+        let mut ctl = paper::<T>();
+        let dt = T::of(1e-3);
+        ctl.step(
+            &meas([0.0, 0.0], [0.0, 0.0]),
+            &reference.evaluate(T::zero()),
+            dt,
+        )
+        .unwrap();
+        ctl.step(
+            &meas([0.001, 0.0], [0.1, -0.1]),
+            &reference.evaluate(dt),
+            dt,
+        )
+        .unwrap();
+        let good_m = meas([0.002, 0.0], [0.2, -0.1]);
+        let good_r = reference.evaluate(T::of(2e-3));
+        let mut twin = ctl.clone();
+        let want = twin.step(&good_m, &good_r, dt).unwrap();
+        let bad_values = [
+            T::of(f64::NAN),
+            T::of(f64::INFINITY),
+            T::of(f64::NEG_INFINITY),
+        ];
+        for bad in bad_values {
+            for j in 0..2 {
+                let before = ctl.clone();
+                let mut m = good_m;
+                m.q[j] = bad;
+                assert_eq!(
+                    ctl.step(&m, &good_r, dt),
+                    Err(Error::NonFiniteInput {
+                        field: "q",
+                        index: j
+                    })
+                );
+                let mut m = good_m;
+                m.qd[j] = bad;
+                assert_eq!(
+                    ctl.step(&m, &good_r, dt),
+                    Err(Error::NonFiniteInput {
+                        field: "qd",
+                        index: j
+                    })
+                );
+                let mut r = good_r;
+                r.q[j] = bad;
+                assert_eq!(
+                    ctl.step(&good_m, &r, dt),
+                    Err(Error::NonFiniteInput {
+                        field: "q_des",
+                        index: j
+                    })
+                );
+                let mut r = good_r;
+                r.qd[j] = bad;
+                assert_eq!(
+                    ctl.step(&good_m, &r, dt),
+                    Err(Error::NonFiniteInput {
+                        field: "qd_des",
+                        index: j
+                    })
+                );
+                let mut r = good_r;
+                r.qdd[j] = bad;
+                assert_eq!(
+                    ctl.step(&good_m, &r, dt),
+                    Err(Error::NonFiniteInput {
+                        field: "qdd_des",
+                        index: j
+                    })
+                );
+                assert_eq!(ctl, before, "state changed by a rejected step");
+            }
+            assert_eq!(ctl.step(&good_m, &good_r, bad), Err(Error::InvalidTimeStep));
+        }
+        for dt_bad in [T::zero(), -T::zero(), T::of(-1e-3)] {
+            assert_eq!(
+                ctl.step(&good_m, &good_r, dt_bad),
+                Err(Error::InvalidTimeStep)
+            );
+        }
+        // overflow inside the step: finite inputs, non-finite arithmetic
+        // a value whose square overflows the scalar type
+        let big = if T::EPSILON.to_f64() > 1e-10 {
+            1e30
+        } else {
+            1e200
+        };
+        let huge = meas([big, 0.0], [big, big]);
+        let before = ctl.clone();
+        assert!(matches!(
+            ctl.step(&huge, &good_r, dt),
+            Err(Error::NonFiniteResult { .. })
+        ));
+        assert_eq!(ctl, before);
+        assert_eq!(ctl.step(&good_m, &good_r, dt).unwrap(), want);
+    }
+
+    #[test]
+    fn bad_input_f32() {
+        bad_input::<f32>();
+    }
+
+    #[test]
+    fn bad_input_f64() {
+        bad_input::<f64>();
+    }
+
+    /// `e = 0` with `ė ≠ 0`, where `|e|^(p−1)` is infinite: the guard keeps everything
+    /// finite and says so; the guarded factor is `ε^(p−1)` exactly.
+    fn guard<T: Real>() {
+        let reference = SumOfSines::<T, 2, 2>::section4();
+        let mut ctl = paper::<T>();
+        let r = reference.evaluate(T::zero());
+        let m = Measurement {
+            q: r.q,
+            qd: r.qd + SVector::<T, 2>::new(T::of(0.5), T::of(-0.3)),
+        };
+        let out = ctl.step(&m, &r, T::of(1e-3)).unwrap();
+        assert!(out.flags.guarded);
+        assert!(out.torque.iter().all(|t| t.finite()));
+        assert_eq!(out.error, SVector::<T, 2>::zeros());
+        // S = ė exactly when e = 0
+        assert_eq!(out.s, m.qd - r.qd);
+        // Θ̈r = Θ̈d − pλ ε^(p−1) ė: check through the regressor's first column (θ̈r1)
+        let p = 13.0 / 15.0;
+        let want = r.qdd[0].to_f64() - p * 10.0 * 1e-6_f64.powf(p - 1.0) * 0.5;
+        let got = out.regressor[(0, 0)].to_f64();
+        assert!((got - want).abs() < 1e-4 * want.abs(), "{got} vs {want}");
+        // away from zero the guard stays silent
+        let m2 = Measurement {
+            q: r.q + SVector::<T, 2>::repeat(T::of(1e-3)),
+            qd: m.qd,
+        };
+        assert!(!ctl.step(&m2, &r, T::of(1e-3)).unwrap().flags.guarded);
+    }
+
+    #[test]
+    fn guard_f32() {
+        guard::<f32>();
+    }
+
+    #[test]
+    fn guard_f64() {
+        guard::<f64>();
+    }
+
+    /// The parts of (5), computed by hand for one step.
+    #[test]
+    fn torque_terms() {
+        let reference = SumOfSines::<f64, 2, 2>::section4();
+        let mut ctl = paper::<f64>();
+        let r = reference.evaluate(0.0);
+        let m = meas::<f64>([0.0, 0.0], [0.2, -0.1]);
+        let out = ctl.step(&m, &r, 1e-3).unwrap();
+        let (p, rr) = (13.0_f64 / 15.0, 9.0_f64 / 11.0);
+        for i in 0..2 {
+            let e: f64 = m.q[i] - r.q[i];
+            let s = (m.qd[i] - r.qd[i]) + 10.0 * e.signum() * e.abs().powf(p);
+            assert!((out.s[i] - s).abs() < 1e-14);
+            assert!((out.sliding[i] + 1.5 * s.signum() * s.abs().powf(rr)).abs() < 1e-14);
+            assert_eq!(out.switching[i], -0.1 * s.signum());
+        }
+        assert_eq!(out.torque, out.equivalent + out.sliding + out.switching);
+        assert_eq!(
+            out.equivalent,
+            out.regressor * Config::<f64, 2, 7>::paper().a_hat0
+        );
+        assert!(out.flags.first);
+        assert_eq!(out.e_f, 0.0);
+        assert!(!ctl.step(&m, &r, 1e-3).unwrap().flags.first);
+        ctl.reset();
+        assert!(ctl.step(&m, &r, 1e-3).unwrap().flags.first);
+    }
+
+    /// With a torque limit the torque is clipped and the adaptation frozen.
+    #[test]
+    fn torque_limit_freezes_adaptation() {
+        let mut cfg = Config::<f64, 2, 7>::paper();
+        cfg.options.torque_limit = Some(SVector::<f64, 2>::repeat(1.0));
+        let mut ctl = Controller::new(TwoLinkParams::<f64>::section4().model(), cfg).unwrap();
+        let r = SumOfSines::<f64, 2, 2>::section4().evaluate(0.0);
+        let m = meas::<f64>([0.0, 0.0], [0.0, 0.0]);
+        let out = ctl.step(&m, &r, 1e-3).unwrap();
+        assert!(out.flags.saturated && out.torque.amax() <= 1.0);
+        let a0 = ctl.a_hat();
+        ctl.step(&m, &r, 1e-3).unwrap();
+        assert_eq!(
+            ctl.a_hat(),
+            a0,
+            "adaptation must be frozen after a limited step"
+        );
+    }
+
+    #[test]
+    fn config_errors_name_the_field() {
+        let base = Config::<f64, 2, 7>::paper();
+        type Case = (fn(&mut Config<f64, 2, 7>), &'static str, Option<usize>);
+        let cases: [Case; 10] = [
+            (|c| c.gains.lambda[0] = 0.0, "gains.lambda", Some(0)),
+            (|c| c.gains.k[1] = f64::NAN, "gains.k", Some(1)),
+            (|c| c.gains.rho[1] = -0.1, "gains.rho", Some(1)),
+            (
+                |c| c.gains.adaptation[6] = -1.0,
+                "gains.adaptation",
+                Some(6),
+            ),
+            (|c| c.gains.gamma = f64::INFINITY, "gains.gamma", None),
+            (|c| c.gains.lambda_f = 0.0, "gains.lambda_f", None),
+            (
+                |c| c.gains.p = OddRatio::new(1, 3).unwrap(),
+                "gains.p",
+                None,
+            ),
+            (|c| c.options.error_floor = 0.0, "options.error_floor", None),
+            (
+                |c| c.options.boundary_layer = Some(SVector::<f64, 2>::new(1.0, -1.0)),
+                "options.boundary_layer",
+                Some(1),
+            ),
+            (|c| c.a_hat0[2] = f64::NAN, "a_hat0", Some(2)),
+        ];
+        for (break_it, field, index) in cases {
+            let mut c = base;
+            break_it(&mut c);
+            match Controller::new(TwoLinkParams::<f64>::section4().model(), c) {
+                Err(Error::InvalidConfig {
+                    field: f, index: i, ..
+                }) => assert_eq!((f, i), (field, index)),
+                other => panic!("{field}: expected a config error, got {other:?}"),
+            }
+        }
+        let mut c = base;
+        c.options.projection = Some(crate::ParamBox {
+            lower: SVector::<f64, 7>::zeros(),
+            upper: SVector::<f64, 7>::repeat(3.0),
+        });
+        assert!(c.validate().is_ok());
+        c.a_hat0[0] = 4.0;
+        assert_eq!(
+            c.validate(),
+            Err(Error::InvalidConfig {
+                field: "a_hat0",
+                index: Some(0),
+                expected: "inside options.projection"
+            })
+        );
     }
 }

@@ -67,7 +67,10 @@ impl fmt::Display for Error {
             }
             Error::InvalidTimeStep => write!(f, "time step must be positive and finite"),
             Error::NonFiniteResult { quantity } => {
-                write!(f, "step produced a non-finite {quantity}; state left unchanged")
+                write!(
+                    f,
+                    "step produced a non-finite {quantity}; state left unchanged"
+                )
             }
         }
     }

@@ -59,3 +59,39 @@ impl<T: Real> LowPass<T> {
         self.a * x + self.b * u
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Exact for a held input: stepping `n` times by `dt` equals the closed-form
+    /// response `x(t) = e^(−λt) x0 + (1 − e^(−λt)) u/λ`.
+    fn exact<T: Real>() {
+        let f = LowPass::new(T::of(10.0), T::of(1e-3));
+        let (mut x, u) = (T::of(0.7), T::of(-2.0));
+        for _ in 0..500 {
+            x = f.step(x, u);
+        }
+        let t = 0.5_f64;
+        let want = (-10.0 * t).exp() * 0.7 + (1.0 - (-10.0 * t).exp()) * -2.0 / 10.0;
+        // 500 steps, each a couple of roundings of values below 1
+        assert!((x.to_f64() - want).abs() < 2000.0 * T::EPSILON.to_f64());
+        // b keeps its relative accuracy at small λdt (expm1)
+        let tiny = LowPass::new(T::of(10.0), T::of(1e-6));
+        let b_want = -(-1e-5_f64).exp_m1() / 10.0;
+        assert!((tiny.b.to_f64() - b_want).abs() < 4.0 * T::EPSILON.to_f64() * b_want);
+        // same dt: the same coefficients, no recomputation
+        assert_eq!(f.for_step(T::of(1e-3)), f);
+        assert_ne!(f.for_step(T::of(2e-3)).a, f.a);
+    }
+
+    #[test]
+    fn exact_f32() {
+        exact::<f32>();
+    }
+
+    #[test]
+    fn exact_f64() {
+        exact::<f64>();
+    }
+}

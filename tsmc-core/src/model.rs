@@ -47,8 +47,8 @@ pub struct Regressors<T: Real, const N: usize, const Q: usize> {
 ///         SVector::<T, 2>::new(T::zero(), qd.x * qd.x)
 ///     }
 /// }
-/// let y = Rotor.torque_regressor(&SVector::<f64, 1>::new(0.0), &SVector::new(2.0),
-///                                &SVector::new(0.0), &SVector::new(3.0));
+/// let v = |x: f64| SVector::<f64, 1>::new(x);
+/// let y = Rotor.torque_regressor(&v(0.0), &v(2.0), &v(0.0), &v(3.0));
 /// assert_eq!(y * SVector::<f64, 2>::new(0.5, 0.1), SVector::<f64, 1>::new(0.5 * 3.0 + 0.1 * 2.0));
 /// ```
 pub trait ArmModel<T: Real, const N: usize, const Q: usize> {

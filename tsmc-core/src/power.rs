@@ -117,3 +117,72 @@ pub fn signed_pow<T: Real>(x: T, p: T) -> T {
         m
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn powers<T: Real>() {
+        let p = OddRatio::new(13, 15).unwrap().value::<T>();
+        for x in [0.3, 1.0, 2.5, 1e-6] {
+            let xt = T::of(x);
+            // odd: (−x)^p = −(x^p), exactly (same pow call, sign flipped)
+            assert_eq!(signed_pow(-xt, p), -signed_pow(xt, p));
+            // against f64's powf, to the scalar's precision (pow is faithfully rounded)
+            let xr = xt.to_f64();
+            let want = xr.powf(p.to_f64());
+            // the accuracy bound of Real::m_pow
+            let ulps = (2.0 + (p.to_f64() * xr.ln()).abs()) * 1.5;
+            assert!((signed_pow(xt, p).to_f64() - want).abs() <= ulps * T::EPSILON.to_f64() * want);
+        }
+        assert_eq!(signed_pow(T::zero(), p), T::zero());
+        assert_eq!(signed_pow(-T::zero(), p), T::zero());
+        // x^1 = x
+        assert_eq!(signed_pow(T::of(-0.7), T::one()), T::of(-0.7));
+        assert_eq!(sgn(T::zero()), T::zero());
+        assert_eq!(sgn(-T::zero()), T::zero());
+        assert_eq!(sgn(T::of(1e-30)), T::one());
+        assert_eq!(sgn(T::of(-1e-30)), -T::one());
+    }
+
+    #[test]
+    fn powers_f32() {
+        powers::<f32>();
+    }
+
+    #[test]
+    fn powers_f64() {
+        powers::<f64>();
+    }
+
+    #[test]
+    fn signum_is_not_sgn() {
+        // the reason sgn exists
+        assert_eq!(0.0_f32.signum(), 1.0);
+        assert_eq!(sgn(0.0_f32), 0.0);
+    }
+
+    #[test]
+    fn ratio_validation() {
+        assert!(OddRatio::new(9, 11).is_ok());
+        assert!(OddRatio::new(1, 3).is_ok());
+        let reasons = [
+            (0, 3, "z1 and z2 must be positive"),
+            (3, 0, "z1 and z2 must be positive"),
+            (2, 3, "z1 and z2 must both be odd"),
+            (3, 4, "z1 and z2 must both be odd"),
+            (5, 5, "z1 must be smaller than z2"),
+            (15, 13, "z1 must be smaller than z2"),
+        ];
+        for (z1, z2, reason) in reasons {
+            assert_eq!(
+                OddRatio::new(z1, z2),
+                Err(Error::InvalidRatio { z1, z2, reason })
+            );
+        }
+        assert!(OddRatio::new(13, 15).unwrap().exceeds_half());
+        assert!(!OddRatio::new(1, 3).unwrap().exceeds_half());
+        assert!(!OddRatio::new(7, 15).unwrap().exceeds_half());
+        assert!(OddRatio::ONE.exceeds_half());
+    }
+}

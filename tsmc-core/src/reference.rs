@@ -85,3 +85,25 @@ impl<T: Real, const N: usize, const K: usize> SumOfSines<T, N, K> {
         ReferencePoint { q, qd, qdd }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The analytic derivatives against central differences of the position.
+    #[test]
+    fn derivatives_match_differences() {
+        let r = SumOfSines::<f64, 2, 2>::section4();
+        let h = 1e-4;
+        for k in 0..50 {
+            let t = 0.37 * f64::from(k);
+            let (m, p, c) = (r.evaluate(t - h), r.evaluate(t + h), r.evaluate(t));
+            // central differences: truncation h²|θ'''|/6 ≈ 1e-9, rounding eps/h ≈ 1e-12
+            assert!(((p.q - m.q) / (2.0 * h) - c.qd).amax() < 1e-8);
+            assert!(((p.qd - m.qd) / (2.0 * h) - c.qdd).amax() < 1e-8);
+        }
+        // θd2(0) = 0.5 sin(−π/2) + 0.5 sin(−π/2) + 1.1 = 0.1, θ̇d(0) = 0 (cos(−π/2) = 0)
+        let z = r.evaluate(0.0);
+        assert!((z.q[1] - 0.1).abs() < 1e-15 && z.qd.amax() < 1e-15);
+    }
+}

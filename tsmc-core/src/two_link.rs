@@ -62,7 +62,11 @@ impl<T: Real> TwoLinkParams<T> {
     pub fn parameters(&self) -> SVector<T, 7> {
         let m2lc2sq = self.m2 * self.lc2 * self.lc2;
         SVector::<T, 7>::from([
-            self.i1 + self.m1 * self.lc1 * self.lc1 + self.m2 * self.l1 * self.l1 + self.i2 + m2lc2sq,
+            self.i1
+                + self.m1 * self.lc1 * self.lc1
+                + self.m2 * self.l1 * self.l1
+                + self.i2
+                + m2lc2sq,
             m2lc2sq + self.i2,
             self.m2 * self.l1 * self.lc2,
             self.m1 * self.lc1 + self.m2 * self.l1,
@@ -144,7 +148,8 @@ impl<T: Real> TwoLink<T> {
     ) -> SMatrix<T, 2, 7> {
         let two = T::of(2.0);
         let zero = T::zero();
-        let y13 = (two * qdd_r.x + qdd_r.y) * t.c2 - (qd.y * qd_r.x + (qd.x + qd.y) * qd_r.y) * t.s2;
+        let y13 =
+            (two * qdd_r.x + qdd_r.y) * t.c2 - (qd.y * qd_r.x + (qd.x + qd.y) * qd_r.y) * t.s2;
         let y23 = t.c2 * qdd_r.x + t.s2 * qd.x * qd_r.x;
         let g1 = self.g * t.c1;
         let g12 = self.g * t.c12;

@@ -117,6 +117,11 @@ impl Dynamics<2> for TwoLinkArm {
         let lc2 = (self.m2 * self.lc2 + mass * self.l2) / m2;
         // parallel-axis theorem about the new centre of mass
         let i2 = self.i2 + self.m2 * (lc2 - self.lc2).powi(2) + mass * (self.l2 - lc2).powi(2);
-        TwoLinkArm { m2, lc2, i2, ..*self }
+        TwoLinkArm {
+            m2,
+            lc2,
+            i2,
+            ..*self
+        }
     }
 }

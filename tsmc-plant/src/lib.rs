@@ -16,7 +16,7 @@
 //! ```
 //! use tsmc_plant::{Plant, PlantConfig};
 //! let mut plant = Plant::new(PlantConfig::section4());
-//! plant.set_torque([0.0, 0.0]);
+//! plant.set_torque(nalgebra::Vector2::new(0.0, 0.0));
 //! plant.advance_to(0.1);
 //! // released at rest from Θ = 0 (horizontal), the arm falls: θ1 decreases
 //! assert!(plant.state().q[0] < 0.0);

@@ -208,12 +208,20 @@ impl<A: Dynamics<N> + Clone, const N: usize> Plant<A, N> {
     }
 
     /// The accelerations `Θ̈ = M⁻¹(τ − CΘ̇ − G − F − D)` at a state.
-    pub fn acceleration(&self, t: f64, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> SVector<f64, N> {
-        self.derivative(t, &Full {
-            q: *q,
-            qd: *qd,
-            work: SVector::<f64, 3>::zeros(),
-        })
+    pub fn acceleration(
+        &self,
+        t: f64,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+    ) -> SVector<f64, N> {
+        self.derivative(
+            t,
+            &Full {
+                q: *q,
+                qd: *qd,
+                work: SVector::<f64, 3>::zeros(),
+            },
+        )
         .qd
     }
 
@@ -225,8 +233,12 @@ impl<A: Dynamics<N> + Clone, const N: usize> Plant<A, N> {
     fn derivative(&self, t: f64, x: &Full<N>) -> Full<N> {
         let m = self.arm.mass_matrix(&x.q);
         let f = self.friction_total(&x.qd);
-        let d = self.config.disturbance.map_or(SVector::<f64, N>::zeros(), |d| d.at(t));
-        let rhs = self.torque - self.arm.coriolis(&x.q, &x.qd) * x.qd - self.arm.gravity(&x.q) - f - d;
+        let d = self
+            .config
+            .disturbance
+            .map_or(SVector::<f64, N>::zeros(), |d| d.at(t));
+        let rhs =
+            self.torque - self.arm.coriolis(&x.q, &x.qd) * x.qd - self.arm.gravity(&x.q) - f - d;
         // M is symmetric positive definite (property (i)), so Cholesky cannot fail for a
         // physical arm; a model that breaks (i) makes the state NaN, which the runner
         // reports, rather than a silently wrong motion.
