@@ -52,6 +52,8 @@ pub struct Output<T: Real, const N: usize, const Q: usize> {
     pub error: SVector<T, N>,
     /// Sliding variable `S = Ė + Λ E^p`.
     pub s: SVector<T, N>,
+    /// Reference acceleration `Θ̈r` (after the guard).
+    pub qdd_r: SVector<T, N>,
     /// Filtered prediction error `e_f = Wᵀ Â − y`.
     pub e_f: T,
     /// Filtered power `y`.
@@ -285,6 +287,7 @@ impl<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize> Controller<T
             switching,
             error: sf.e,
             s: sf.s,
+            qdd_r: sf.qdd_r,
             e_f,
             y,
             w,

@@ -225,6 +225,20 @@ impl<A: Dynamics<N> + Clone, const N: usize> Plant<A, N> {
         .qd
     }
 
+    /// The torque the arm needs now to follow the reference signals `(Θ̇r, Θ̈r)` of a
+    /// Slotine–Li controller: `M Θ̈r + C Θ̇r + G + F + D`, with everything a controller's
+    /// model lacks (Coulomb friction, the payload, the disturbance). With `Y A` the
+    /// modelled part, `Y Â − required = Y Ã − D` is the mismatch the switching gain must
+    /// dominate for the sliding condition to hold.
+    pub fn required_torque(&self, qd_r: &SVector<f64, N>, qdd_r: &SVector<f64, N>) -> SVector<f64, N> {
+        let (q, qd) = (&self.x.q, &self.x.qd);
+        self.arm.mass_matrix(q) * qdd_r
+            + self.arm.coriolis(q, qd) * qd_r
+            + self.arm.gravity(q)
+            + self.friction_total(qd)
+            + self.disturbance()
+    }
+
     fn friction_total(&self, qd: &SVector<f64, N>) -> SVector<f64, N> {
         let v = self.config.coulomb_velocity;
         self.arm.friction(qd) + self.config.coulomb.zip_map(qd, |fc, w| fc * (w / v).tanh())

@@ -1,0 +1,117 @@
+//! The paper's law against the baselines it argues against, in one harness.
+
+use indicatif::ProgressBar;
+use serde::Serialize;
+
+use crate::link::LinkError;
+use crate::runner::{run_ideal, RunResult, Summary};
+use crate::scenario::{Law, Scenario};
+
+/// The switching gains tried for the no-adaptation baseline, in order.
+pub const RHO_LADDER: [f64; 10] = [0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0];
+
+/// One try of the no-adaptation baseline's switching gain.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RhoTry {
+    /// `ρ` on both joints.
+    pub rho: f64,
+    /// The worse joint's RMS error over `t ≥ 5 s`.
+    pub rms_error: f64,
+}
+
+/// `compare.json`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Comparison {
+    /// How the no-adaptation baseline's gain was chosen.
+    pub no_adaptation_rule: String,
+    /// The tries, in order.
+    pub no_adaptation_tries: Vec<RhoTry>,
+    /// The summaries, the paper's first.
+    pub runs: Vec<Summary>,
+}
+
+fn worst_rms(s: &Summary) -> f64 {
+    s.joints.iter().map(|j| j.rms_error_after_5s).fold(0.0, f64::max)
+}
+
+/// Runs every law on `scenario`; returns the comparison and the runs (for plots).
+///
+/// The no-adaptation baseline (`Γ = 0`, `Â = Â(0)`) takes the smallest `ρ` of
+/// [`RHO_LADDER`] whose worse-joint RMS error over `t ≥ 5 s` is no larger than the
+/// paper law's; if none is, the one with the smallest error.
+pub fn compare(scenario: &Scenario, progress: &ProgressBar) -> Result<(Comparison, Vec<RunResult>), LinkError> {
+    let with_law = |law: Law| {
+        let mut s = scenario.clone();
+        s.controller.law = law;
+        s
+    };
+    let paper = run_ideal(&with_law(Law::Paper), progress)?;
+    let target = worst_rms(&paper.summary);
+    let linear = run_ideal(&with_law(Law::Linear), progress)?;
+    let tracking = run_ideal(&with_law(Law::TrackingOnly), progress)?;
+    let mut tries = Vec::new();
+    let mut best: Option<RunResult> = None;
+    for rho in RHO_LADDER {
+        let mut s = with_law(Law::NoAdaptation);
+        s.controller.rho = [rho, rho];
+        let r = run_ideal(&s, progress)?;
+        let rms = worst_rms(&r.summary);
+        tries.push(RhoTry { rho, rms_error: rms });
+        let better = best.as_ref().is_none_or(|b| rms < worst_rms(&b.summary));
+        let good_enough = rms <= target;
+        if better || good_enough {
+            best = Some(r);
+        }
+        if good_enough {
+            break;
+        }
+    }
+    let mut runs = vec![paper, linear, tracking];
+    runs.extend(best);
+    let comparison = Comparison {
+        no_adaptation_rule: format!(
+            "smallest rho in {RHO_LADDER:?} whose worse-joint RMS error over t >= 5 s is at most the paper law's ({target:.3e} rad); otherwise the one with the smallest error"
+        ),
+        no_adaptation_tries: tries,
+        runs: runs.iter().map(|r| r.summary.clone()).collect(),
+    };
+    Ok((comparison, runs))
+}
+
+/// The comparison as a terminal table.
+pub fn table(c: &Comparison) -> String {
+    use std::fmt::Write as _;
+    let mut o = String::new();
+    let _ = write!(o, "{:<34}", "");
+    for s in &c.runs {
+        let _ = write!(o, " {:>15}", s.law.name());
+    }
+    let _ = writeln!(o);
+    let _ = write!(o, "{:<34}", "switching gain ρ");
+    for s in &c.runs {
+        let _ = write!(o, " {:>15}", format!("{}", s.controller.rho[0]));
+    }
+    let _ = writeln!(o);
+    type Metric = fn(&Summary, usize) -> String;
+    let metrics: [(&str, Metric); 7] = [
+        ("max |e|, t ≥ 1 s", |s, j| format!("{:.2e}", s.joints[j].max_abs_error_after_1s)),
+        ("RMS e, t ≥ 5 s", |s, j| format!("{:.2e}", s.joints[j].rms_error_after_5s)),
+        ("|e| < 1e-4 for good after (s)", |s, j| {
+            s.joints[j].settle_time_1e4.map_or("never".into(), |t| format!("{t:.2}"))
+        }),
+        ("max |τ| (N m)", |s, j| format!("{:.2}", s.joints[j].max_abs_torque)),
+        ("total variation τ (N m)", |s, j| format!("{:.1}", s.joints[j].torque_total_variation)),
+        ("sliding condition held", |s, j| format!("{:.1} %", 100.0 * s.joints[j].sliding_condition_fraction)),
+        ("‖Â − A‖ at end", |s, _| format!("{:.3}", s.parameter_error_final)),
+    ];
+    for (name, f) in metrics {
+        for j in 0..2 {
+            let _ = write!(o, "{:<34}", format!("{name} [j{}]", j + 1));
+            for s in &c.runs {
+                let _ = write!(o, " {:>15}", f(s, j));
+            }
+            let _ = writeln!(o);
+        }
+    }
+    o
+}

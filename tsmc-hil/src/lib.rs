@@ -1,0 +1,18 @@
+//! # tsmc-hil
+//!
+//! Runs the `tsmc-core` controller against the `tsmc-plant` arm: the paper's Section 4
+//! experiment end to end ([`runner`]), the baselines the paper argues against
+//! ([`compare`]), with reports ([`report`]) and the paper's figures ([`figures`]).
+//! Scenarios are TOML files ([`scenario`]); the path between sensor and controller is a
+//! [`link::Link`].
+#![forbid(unsafe_code)]
+#![deny(missing_docs)]
+
+pub mod compare;
+pub mod figures;
+pub mod link;
+pub mod metrics;
+pub mod plots;
+pub mod report;
+pub mod runner;
+pub mod scenario;

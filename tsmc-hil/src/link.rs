@@ -1,0 +1,170 @@
+//! The path from the plant's sensors to the controller and back, as a trait.
+//!
+//! The runner does not know what stands between the measurement and the torque: the
+//! [`IdealLink`] steps the controller in place (no delay, no loss); the serial links
+//! put framing, a baud rate and faults in between. Each returns the commands that
+//! reach the plant, with the instant they arrive.
+
+use nalgebra::{SMatrix, SVector, Vector2};
+use tsmc_core::{ArmModel, Config, Controller, Measurement, Real, ReferencePoint, SumOfSines, TwoLink};
+
+/// What the plant side sends each period.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// Sequence number (the period index).
+    pub seq: u32,
+    /// Sample time (s).
+    pub t: f64,
+    /// Measured positions.
+    pub q: Vector2<f64>,
+    /// Measured velocities.
+    pub qd: Vector2<f64>,
+}
+
+/// What the controller reports besides the torque (the ideal link has it every period;
+/// a serial link only what its telemetry carries).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Diagnostics {
+    /// Sliding variable.
+    pub s: Vector2<f64>,
+    /// Filtered prediction error.
+    pub e_f: f64,
+    /// The estimate `Â` after the step.
+    pub a_hat: SVector<f64, 7>,
+    /// `Y Â`.
+    pub equivalent: Vector2<f64>,
+    /// `Θ̈r`.
+    pub qdd_r: Vector2<f64>,
+    /// Filtered regressor `W`.
+    pub w: SVector<f64, 7>,
+    /// Torque regressor `Y`.
+    pub regressor: SMatrix<f64, 2, 7>,
+    /// The guard acted.
+    pub guarded: bool,
+}
+
+/// A command as it reaches the plant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reply {
+    /// The sample it answers.
+    pub seq: u32,
+    /// When it reaches the plant (s).
+    pub arrival: f64,
+    /// The torque.
+    pub torque: Vector2<f64>,
+    /// Diagnostics, where the link carries them.
+    pub diagnostics: Option<Diagnostics>,
+}
+
+/// An error that ends a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinkError(pub String);
+
+impl std::fmt::Display for LinkError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for LinkError {}
+
+/// The path measurement → controller → torque.
+pub trait Link {
+    /// Sends `sample`; pushes onto `replies` every command that reaches the plant in
+    /// `[sample.t, next_t)`, in order of arrival.
+    fn exchange(&mut self, sample: &Sample, next_t: f64, replies: &mut Vec<Reply>) -> Result<(), LinkError>;
+
+    /// A short name for reports.
+    fn name(&self) -> &'static str;
+}
+
+/// The controller stepped in place: the command arrives at the sample instant.
+#[derive(Debug, Clone)]
+pub struct IdealLink<T: Real> {
+    controller: Controller<T, TwoLink<T>, 2, 7>,
+    reference: SumOfSines<f64, 2, 2>,
+    last_t: Option<f64>,
+    period: f64,
+}
+
+impl<T: Real> IdealLink<T>
+where
+    TwoLink<T>: ArmModel<T, 2, 7>,
+{
+    /// A link around a new controller.
+    pub fn new(config: Config<T, 2, 7>, g: f64, reference: SumOfSines<f64, 2, 2>, period: f64) -> Result<Self, LinkError> {
+        let controller = Controller::new(TwoLink { g: T::of(g) }, config).map_err(|e| LinkError(e.to_string()))?;
+        Ok(IdealLink {
+            controller,
+            reference,
+            last_t: None,
+            period,
+        })
+    }
+
+    /// The controller.
+    pub fn controller(&self) -> &Controller<T, TwoLink<T>, 2, 7> {
+        &self.controller
+    }
+}
+
+/// Steps `controller` on a sample, with the reference evaluated in `f64` and rounded to
+/// `T` (the host keeps time exactly; an MCU would keep it in integer ticks), and converts
+/// the output to a reply arriving at `arrival`.
+pub fn step_controller<T: Real>(
+    controller: &mut Controller<T, TwoLink<T>, 2, 7>,
+    reference: &SumOfSines<f64, 2, 2>,
+    sample: &Sample,
+    dt: f64,
+    arrival: f64,
+) -> Result<Reply, tsmc_core::Error>
+where
+    TwoLink<T>: ArmModel<T, 2, 7>,
+{
+    let r = reference.evaluate(sample.t);
+    let to_t = |v: &Vector2<f64>| v.map(T::of);
+    let to_f = |v: &Vector2<T>| v.map(|x| x.to_f64());
+    let rt = ReferencePoint {
+        q: to_t(&r.q),
+        qd: to_t(&r.qd),
+        qdd: to_t(&r.qdd),
+    };
+    let m = Measurement {
+        q: to_t(&sample.q),
+        qd: to_t(&sample.qd),
+    };
+    let out = controller.step(&m, &rt, T::of(dt))?;
+    Ok(Reply {
+        seq: sample.seq,
+        arrival,
+        torque: to_f(&out.torque),
+        diagnostics: Some(Diagnostics {
+            s: to_f(&out.s),
+            e_f: out.e_f.to_f64(),
+            a_hat: controller.a_hat().map(|x| x.to_f64()),
+            equivalent: to_f(&out.equivalent),
+            qdd_r: to_f(&out.qdd_r),
+            w: out.w.map(|x| x.to_f64()),
+            regressor: out.regressor.map(|x| x.to_f64()),
+            guarded: out.flags.guarded,
+        }),
+    })
+}
+
+impl<T: Real> Link for IdealLink<T>
+where
+    TwoLink<T>: ArmModel<T, 2, 7>,
+{
+    fn exchange(&mut self, sample: &Sample, _next_t: f64, replies: &mut Vec<Reply>) -> Result<(), LinkError> {
+        let dt = self.last_t.map_or(self.period, |t0| sample.t - t0);
+        let reply = step_controller(&mut self.controller, &self.reference, sample, dt, sample.t)
+            .map_err(|e| LinkError(format!("controller rejected sample {}: {e}", sample.seq)))?;
+        self.last_t = Some(sample.t);
+        replies.push(reply);
+        Ok(())
+    }
+
+    fn name(&self) -> &'static str {
+        "ideal"
+    }
+}

@@ -1,0 +1,172 @@
+//! `tsmc-hil`: the paper's experiment from the command line.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use tsmc_hil::compare::{compare, table as compare_table};
+use tsmc_hil::figures::{compare_figures, paper_figures};
+use tsmc_hil::report::{table, write_json, write_trace};
+use tsmc_hil::runner::{run_ideal, RunResult};
+use tsmc_hil::scenario::{Law, Precision, Scenario};
+
+/// Runs the adaptive terminal sliding-mode controller of the paper on the simulated
+/// two-link arm (the paper's Section 4 by default) and writes the trace, a summary and
+/// the paper's Figures 2–4.
+#[derive(Parser, Debug)]
+#[command(version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+    #[command(flatten)]
+    common: Common,
+}
+
+#[derive(clap::Args, Debug, Clone)]
+struct Common {
+    /// Scenario file (TOML); default: the shipped Section 4 scenario
+    /// (scenarios/section4.toml).
+    #[arg(long, global = true)]
+    scenario: Option<PathBuf>,
+    /// Output folder.
+    #[arg(long, global = true, default_value = "out")]
+    out: PathBuf,
+    /// Override any scenario field, e.g. `--set plant.coulomb=[0.2,0.2]` or
+    /// `--set sensor.seed=7` (repeatable; applied before the flags below).
+    #[arg(long = "set", global = true, value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Simulated time (s) [scenario: duration].
+    #[arg(long, global = true)]
+    duration: Option<f64>,
+    /// Control period (s) [scenario: period].
+    #[arg(long, global = true)]
+    period: Option<f64>,
+    /// Controller scalar type [scenario: precision].
+    #[arg(long, global = true, value_enum)]
+    precision: Option<Precision>,
+    /// Control law [scenario: controller.law].
+    #[arg(long, global = true, value_enum)]
+    law: Option<Law>,
+    /// Keep one trace row in N periods [scenario: decimate].
+    #[arg(long, global = true)]
+    decimate: Option<u32>,
+    /// Switching gain on both joints [scenario: controller.rho].
+    #[arg(long, global = true)]
+    rho: Option<f64>,
+    /// Weight of the prediction error γ [scenario: controller.gamma].
+    #[arg(long, global = true)]
+    gamma: Option<f64>,
+    /// Sinusoidal disturbance amplitude on both joints (N m), at 2 and 3 rad/s
+    /// [scenario: plant.disturbance].
+    #[arg(long, global = true)]
+    disturbance: Option<f64>,
+    /// Sensor noise seed [scenario: sensor.seed].
+    #[arg(long, global = true)]
+    seed: Option<u64>,
+    /// Do not draw the figures.
+    #[arg(long, global = true)]
+    no_plots: bool,
+    /// No progress bar.
+    #[arg(long, global = true)]
+    quiet: bool,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Run one scenario (the default).
+    Run,
+    /// Run the paper's law and the baselines (linear surface, tracking-error
+    /// adaptation only, no adaptation with a raised switching gain) and compare.
+    Compare,
+}
+
+impl Common {
+    fn overrides(&self) -> Vec<String> {
+        let mut o = self.set.clone();
+        let mut push = |k: &str, v: Option<String>| {
+            if let Some(v) = v {
+                o.push(format!("{k}={v}"));
+            }
+        };
+        push("duration", self.duration.map(|x| x.to_string()));
+        push("period", self.period.map(|x| x.to_string()));
+        push("precision", self.precision.map(|p| format!("\"{}\"", format!("{p:?}").to_lowercase())));
+        push("controller.law", self.law.map(|l| format!("\"{}\"", l.name())));
+        push("decimate", self.decimate.map(|x| x.to_string()));
+        push("controller.rho", self.rho.map(|x| format!("[{x:?}, {x:?}]")));
+        push("controller.gamma", self.gamma.map(|x| format!("{x:?}")));
+        push(
+            "plant.disturbance",
+            self.disturbance.map(|a| format!("{{ amplitude = [{a:?}, {a:?}], omega = [2.0, 3.0] }}")),
+        );
+        push("sensor.seed", self.seed.map(|x| x.to_string()));
+        o
+    }
+
+    fn progress(&self) -> ProgressBar {
+        if self.quiet {
+            return ProgressBar::hidden();
+        }
+        let bar = ProgressBar::new(0);
+        if let Ok(style) = ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:40} {percent:>3}% {msg}") {
+            bar.set_style(style);
+        }
+        bar
+    }
+}
+
+fn write_run(dir: &Path, run: &RunResult, plots: bool) -> Result<(), Box<dyn std::error::Error>> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    write_trace(&dir.join("trace.csv"), &run.rows)?;
+    write_json(&dir.join("summary.json"), &run.summary)?;
+    if plots {
+        paper_figures(dir, &run.rows, &run.summary.true_parameters)?;
+    }
+    Ok(())
+}
+
+fn main_inner(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
+    let c = &cli.common;
+    let scenario = Scenario::load(c.scenario.as_deref(), &c.overrides())?;
+    let bar = c.progress();
+    match cli.command.unwrap_or(Command::Run) {
+        Command::Run => {
+            bar.set_message(format!("{} ({})", scenario.name, scenario.controller.law));
+            let run = run_ideal(&scenario, &bar)?;
+            bar.finish_and_clear();
+            write_run(&c.out, &run, !c.no_plots)?;
+            print!("{}", table(&run.summary));
+            println!("wrote {}/trace.csv, summary.json{}", c.out.display(), if c.no_plots { "" } else { ", fig2–fig4 PNGs" });
+        }
+        Command::Compare => {
+            bar.set_message("comparing laws");
+            let (cmp, runs) = compare(&scenario, &bar)?;
+            bar.finish_and_clear();
+            std::fs::create_dir_all(&c.out).map_err(|e| format!("{}: {e}", c.out.display()))?;
+            for r in &runs {
+                write_run(&c.out.join(r.summary.law.name()), r, !c.no_plots)?;
+            }
+            write_json(&c.out.join("compare.json"), &cmp)?;
+            if !c.no_plots {
+                let named: Vec<(String, &[tsmc_hil::runner::Row])> =
+                    runs.iter().map(|r| (r.summary.law.name().to_owned(), r.rows.as_slice())).collect();
+                compare_figures(&c.out, &named)?;
+            }
+            print!("{}", compare_table(&cmp));
+            println!("{}", cmp.no_adaptation_rule);
+            println!("wrote {}/compare.json and one folder a law", c.out.display());
+        }
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    match main_inner(Cli::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

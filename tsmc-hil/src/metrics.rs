@@ -1,0 +1,187 @@
+//! The numbers a reader needs to judge a run, accumulated while it runs.
+
+use nalgebra::{SMatrix, SVector, SymmetricEigen, Vector2};
+use serde::Serialize;
+
+use crate::link::Diagnostics;
+
+/// Tracking and effort figures of one joint.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct JointMetrics {
+    /// `max |e|` over `t ≥ 1 s` (rad).
+    pub max_abs_error_after_1s: f64,
+    /// RMS of `e` over `t ≥ 5 s` (rad).
+    pub rms_error_after_5s: f64,
+    /// The time after which `|e| < 1e-3` for good (s); `null` if it never settles.
+    pub settle_time_1e3: Option<f64>,
+    /// The time after which `|e| < 1e-4` for good (s); `null` if it never settles.
+    pub settle_time_1e4: Option<f64>,
+    /// `max |τ|` (N m).
+    pub max_abs_torque: f64,
+    /// `Σ |τ_k − τ_(k−1)|` (N m), a chattering index.
+    pub torque_total_variation: f64,
+    /// Fraction of samples at which the sliding condition `|(YÃ − D)_i| ≤ ρ_i` held.
+    pub sliding_condition_fraction: f64,
+    /// Fraction of samples at which the singularity guard acted.
+    pub guard_fraction: f64,
+}
+
+/// Excitation of the run: eigenvalues of `∫ W Wᵀ dt` and `∫ Yᵀ Y dt`, ascending.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Excitation {
+    /// Eigenvalues of `∫ W Wᵀ dt` (J² s).
+    pub ww_eigenvalues: Vec<f64>,
+    /// Eigenvalues of `∫ Yᵀ Y dt`.
+    pub yy_eigenvalues: Vec<f64>,
+}
+
+/// Streaming accumulator of [`JointMetrics`] and [`Excitation`].
+#[derive(Debug, Clone)]
+pub struct Metrics {
+    period: f64,
+    rho: Vector2<f64>,
+    samples: usize,
+    max_e1: Vector2<f64>,
+    sq_e5: Vector2<f64>,
+    n5: usize,
+    last_above_1e3: [Option<f64>; 2],
+    last_above_1e4: [Option<f64>; 2],
+    last_e: Vector2<f64>,
+    max_tau: Vector2<f64>,
+    tv_tau: Vector2<f64>,
+    prev_tau: Option<Vector2<f64>>,
+    sliding_ok: [usize; 2],
+    guarded: usize,
+    ww: SMatrix<f64, 7, 7>,
+    yy: SMatrix<f64, 7, 7>,
+    max_abs_ef: f64,
+    non_finite: usize,
+}
+
+impl Metrics {
+    /// An empty accumulator for a run at `period` with switching gains `rho`.
+    pub fn new(period: f64, rho: Vector2<f64>) -> Self {
+        Metrics {
+            period,
+            rho,
+            samples: 0,
+            max_e1: Vector2::zeros(),
+            sq_e5: Vector2::zeros(),
+            n5: 0,
+            last_above_1e3: [None; 2],
+            last_above_1e4: [None; 2],
+            last_e: Vector2::zeros(),
+            max_tau: Vector2::zeros(),
+            tv_tau: Vector2::zeros(),
+            prev_tau: None,
+            sliding_ok: [0; 2],
+            guarded: 0,
+            ww: SMatrix::zeros(),
+            yy: SMatrix::zeros(),
+            max_abs_ef: 0.0,
+            non_finite: 0,
+        }
+    }
+
+    /// One period: time, tracking error, the torque commanded, the controller's
+    /// diagnostics, and the torque the plant truly needed at `(Θ̇r, Θ̈r)`:
+    /// `M Θ̈r + C Θ̇r + G + F + D` with everything the controller does not model.
+    pub fn observe(&mut self, t: f64, e: &Vector2<f64>, tau: &Vector2<f64>, diag: Option<&Diagnostics>, required: Option<&Vector2<f64>>) {
+        self.samples += 1;
+        if !(e.iter().chain(tau.iter()).all(|x| x.is_finite())) {
+            self.non_finite += 1;
+        }
+        for i in 0..2 {
+            let a = e[i].abs();
+            if t >= 1.0 {
+                self.max_e1[i] = self.max_e1[i].max(a);
+            }
+            if a >= 1e-3 {
+                self.last_above_1e3[i] = Some(t);
+            }
+            if a >= 1e-4 {
+                self.last_above_1e4[i] = Some(t);
+            }
+            self.max_tau[i] = self.max_tau[i].max(tau[i].abs());
+        }
+        if t >= 5.0 {
+            self.sq_e5 += e.component_mul(e);
+            self.n5 += 1;
+        }
+        if let Some(p) = self.prev_tau {
+            self.tv_tau += (tau - p).abs();
+        }
+        self.prev_tau = Some(*tau);
+        self.last_e = *e;
+        if let Some(d) = diag {
+            if d.guarded {
+                self.guarded += 1;
+            }
+            self.ww += d.w * d.w.transpose() * self.period;
+            self.yy += d.regressor.transpose() * d.regressor * self.period;
+            self.max_abs_ef = self.max_abs_ef.max(d.e_f.abs());
+            if let Some(req) = required {
+                // YÃ − D = YÂ − (YA + D) = equivalent − required
+                let mismatch = d.equivalent - req;
+                for i in 0..2 {
+                    if mismatch[i].abs() <= self.rho[i] {
+                        self.sliding_ok[i] += 1;
+                    }
+                }
+            }
+        }
+    }
+
+    /// Samples seen.
+    pub fn samples(&self) -> usize {
+        self.samples
+    }
+
+    /// Samples with a non-finite error or torque.
+    pub fn non_finite(&self) -> usize {
+        self.non_finite
+    }
+
+    /// `max |e_f|` over the run.
+    pub fn max_abs_ef(&self) -> f64 {
+        self.max_abs_ef
+    }
+
+    /// The per-joint figures.
+    pub fn joints(&self) -> [JointMetrics; 2] {
+        let n = self.samples.max(1) as f64;
+        let settle = |last: Option<f64>, i: usize, thr: f64| match last {
+            None => Some(0.0),
+            Some(_) if self.last_e[i].abs() >= thr => None,
+            Some(t) => Some(t + self.period),
+        };
+        [0, 1].map(|i| JointMetrics {
+            max_abs_error_after_1s: self.max_e1[i],
+            rms_error_after_5s: (self.sq_e5[i] / self.n5.max(1) as f64).sqrt(),
+            settle_time_1e3: settle(self.last_above_1e3[i], i, 1e-3),
+            settle_time_1e4: settle(self.last_above_1e4[i], i, 1e-4),
+            max_abs_torque: self.max_tau[i],
+            torque_total_variation: self.tv_tau[i],
+            sliding_condition_fraction: self.sliding_ok[i] as f64 / n,
+            guard_fraction: self.guarded as f64 / n,
+        })
+    }
+
+    /// The excitation eigenvalues.
+    pub fn excitation(&self) -> Excitation {
+        let eig = |m: &SMatrix<f64, 7, 7>| {
+            let mut v: Vec<f64> = SymmetricEigen::new(*m).eigenvalues.iter().copied().collect();
+            v.sort_by(f64::total_cmp);
+            v
+        };
+        Excitation {
+            ww_eigenvalues: eig(&self.ww),
+            yy_eigenvalues: eig(&self.yy),
+        }
+    }
+}
+
+/// `‖Â − A‖₂`.
+pub fn parameter_error(a_hat: &SVector<f64, 7>, a: &SVector<f64, 7>) -> f64 {
+    (a_hat - a).norm()
+}

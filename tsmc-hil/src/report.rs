@@ -1,0 +1,100 @@
+//! Writing a run: `trace.csv`, `summary.json`, and the terminal table.
+
+use std::fmt::Write as _;
+use std::fs;
+use std::path::Path;
+
+use crate::runner::{Row, Summary};
+
+/// An output that could not be written.
+#[derive(Debug)]
+pub struct ReportError(pub String);
+
+impl std::fmt::Display for ReportError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for ReportError {}
+
+fn io_err(path: &Path, e: impl std::fmt::Display) -> ReportError {
+    ReportError(format!("{}: {e}", path.display()))
+}
+
+/// Writes `rows` as CSV with a header row.
+pub fn write_trace(path: &Path, rows: &[Row]) -> Result<(), ReportError> {
+    let mut w = csv::Writer::from_path(path).map_err(|e| io_err(path, e))?;
+    w.write_record(Row::HEADER).map_err(|e| io_err(path, e))?;
+    for row in rows {
+        // `{}` of an f64 is the shortest text that reads back to the same value
+        w.write_record(row.values().map(|x| x.to_string())).map_err(|e| io_err(path, e))?;
+    }
+    w.flush().map_err(|e| io_err(path, e))
+}
+
+/// Writes any serialisable value as pretty JSON.
+pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<(), ReportError> {
+    let text = serde_json::to_string_pretty(value).map_err(|e| io_err(path, e))?;
+    fs::write(path, text + "\n").map_err(|e| io_err(path, e))
+}
+
+fn opt(t: Option<f64>) -> String {
+    t.map_or_else(|| "never".to_owned(), |t| format!("{t:.3} s"))
+}
+
+/// The summary as a terminal table.
+pub fn table(s: &Summary) -> String {
+    let mut o = String::new();
+    let _ = writeln!(
+        o,
+        "scenario {} · law {} · {} controller · link {} · {:.0} s at Ts = {} ms",
+        s.scenario,
+        s.law,
+        format!("{:?}", s.precision).to_lowercase(),
+        s.link,
+        s.duration,
+        s.period * 1e3
+    );
+    let _ = writeln!(o, "{:<40} {:>14} {:>14}", "", "joint 1", "joint 2");
+    let j = &s.joints;
+    let rows: [(&str, String, String); 8] = [
+        ("max |e|, t ≥ 1 s (rad)", format!("{:.3e}", j[0].max_abs_error_after_1s), format!("{:.3e}", j[1].max_abs_error_after_1s)),
+        ("RMS e, t ≥ 5 s (rad)", format!("{:.3e}", j[0].rms_error_after_5s), format!("{:.3e}", j[1].rms_error_after_5s)),
+        ("|e| < 1e-3 for good after", opt(j[0].settle_time_1e3), opt(j[1].settle_time_1e3)),
+        ("|e| < 1e-4 for good after", opt(j[0].settle_time_1e4), opt(j[1].settle_time_1e4)),
+        ("max |τ| (N m)", format!("{:.3}", j[0].max_abs_torque), format!("{:.3}", j[1].max_abs_torque)),
+        ("total variation of τ (N m)", format!("{:.1}", j[0].torque_total_variation), format!("{:.1}", j[1].torque_total_variation)),
+        (
+            "sliding condition |(YÃ−D)_i| ≤ ρ_i held",
+            format!("{:.1} %", 100.0 * j[0].sliding_condition_fraction),
+            format!("{:.1} %", 100.0 * j[1].sliding_condition_fraction),
+        ),
+        ("singularity guard acted", format!("{:.2} %", 100.0 * j[0].guard_fraction), "".to_owned()),
+    ];
+    for (name, a, b) in rows {
+        let _ = writeln!(o, "{name:<40} {a:>14} {b:>14}");
+    }
+    let _ = writeln!(o, "{:<6} {:>9} {:>9} {:>9} {:>9}", "param", "true A", "printed", "Â(0)", "Â(end)");
+    for i in 0..7 {
+        let _ = writeln!(
+            o,
+            "a{:<5} {:>9.4} {:>9.4} {:>9.4} {:>9.4}",
+            i + 1,
+            s.true_parameters[i],
+            s.printed_parameters[i],
+            s.a_hat_initial[i],
+            s.a_hat_final[i]
+        );
+    }
+    let _ = writeln!(o, "‖Â − A‖: {:.4} at t = 0, {:.4} at the end", s.parameter_error_initial, s.parameter_error_final);
+    let ev = |v: &[f64]| v.iter().map(|x| format!("{x:.2e}")).collect::<Vec<_>>().join(" ");
+    let _ = writeln!(o, "excitation, eig ∫WWᵀdt: {}", ev(&s.excitation.ww_eigenvalues));
+    let _ = writeln!(o, "excitation, eig ∫YᵀYdt: {}", ev(&s.excitation.yy_eigenvalues));
+    let _ = writeln!(
+        o,
+        "max |e_f| {:.3e} · non-finite samples {} · wall {:.3} s ({:.0}× real time)",
+        s.max_abs_prediction_error, s.non_finite_samples, s.wall_time_s, s.realtime_factor
+    );
+    o
+}
