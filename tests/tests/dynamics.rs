@@ -184,3 +184,18 @@ fn energy_identity_f32() {
 fn energy_identity_f64() {
     energy_identity::<f64>();
 }
+
+/// The fused `terms` of the two-link arm equal its parts.
+#[test]
+fn fused_dynamics_equal_parts() {
+    let arm = TwoLinkArm::section4();
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    for _ in 0..200 {
+        let (q, qd, _) = random_state(&mut rng);
+        let t = arm.terms(&q, &qd);
+        // the same arithmetic up to the angle-sum identity: a few ulps of values ≤ 30
+        assert!((t.m - arm.mass_matrix(&q)).amax() < 1e-13);
+        assert!((t.c - arm.coriolis(&q, &qd)).amax() < 1e-13);
+        assert!((t.g - arm.gravity(&q)).amax() < 1e-12);
+    }
+}

@@ -1,1 +1,31 @@
-fn main(){}
+//! Closed-loop throughput: the paper's Section 4 run through the ideal link.
+//!
+//! One iteration is 10 simulated seconds (10,000 control periods); criterion's median
+//! time gives the simulated-seconds-per-wall-second figure of the README
+//! (`10 s / median`). The full 60 s run's wall time is also in every `summary.json`.
+
+#![allow(missing_docs)] // criterion_group! generates undocumented items
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use indicatif::ProgressBar;
+use std::hint::black_box;
+use tsmc_hil::runner::run_ideal;
+use tsmc_hil::scenario::{Precision, Scenario};
+
+fn closed_loop(c: &mut Criterion) {
+    let mut g = c.benchmark_group("closed_loop_10s");
+    g.sample_size(20);
+    for precision in [Precision::F32, Precision::F64] {
+        let mut s = Scenario::section4();
+        s.duration = 10.0;
+        s.decimate = 1000;
+        s.precision = precision;
+        g.bench_function(format!("{precision:?}").to_lowercase(), |b| {
+            b.iter(|| black_box(run_ideal(&s, &ProgressBar::hidden()).map(|r| r.summary.steps)))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, closed_loop);
+criterion_main!(benches);

@@ -31,7 +31,10 @@ pub struct Comparison {
 }
 
 fn worst_rms(s: &Summary) -> f64 {
-    s.joints.iter().map(|j| j.rms_error_after_5s).fold(0.0, f64::max)
+    s.joints
+        .iter()
+        .map(|j| j.rms_error_after_5s)
+        .fold(0.0, f64::max)
 }
 
 /// Runs every law on `scenario`; returns the comparison and the runs (for plots).
@@ -39,7 +42,10 @@ fn worst_rms(s: &Summary) -> f64 {
 /// The no-adaptation baseline (`Γ = 0`, `Â = Â(0)`) takes the smallest `ρ` of
 /// [`RHO_LADDER`] whose worse-joint RMS error over `t ≥ 5 s` is no larger than the
 /// paper law's; if none is, the one with the smallest error.
-pub fn compare(scenario: &Scenario, progress: &ProgressBar) -> Result<(Comparison, Vec<RunResult>), LinkError> {
+pub fn compare(
+    scenario: &Scenario,
+    progress: &ProgressBar,
+) -> Result<(Comparison, Vec<RunResult>), LinkError> {
     let with_law = |law: Law| {
         let mut s = scenario.clone();
         s.controller.law = law;
@@ -56,7 +62,10 @@ pub fn compare(scenario: &Scenario, progress: &ProgressBar) -> Result<(Compariso
         s.controller.rho = [rho, rho];
         let r = run_ideal(&s, progress)?;
         let rms = worst_rms(&r.summary);
-        tries.push(RhoTry { rho, rms_error: rms });
+        tries.push(RhoTry {
+            rho,
+            rms_error: rms,
+        });
         let better = best.as_ref().is_none_or(|b| rms < worst_rms(&b.summary));
         let good_enough = rms <= target;
         if better || good_enough {
@@ -93,16 +102,33 @@ pub fn table(c: &Comparison) -> String {
     }
     let _ = writeln!(o);
     type Metric = fn(&Summary, usize) -> String;
-    let metrics: [(&str, Metric); 7] = [
-        ("max |e|, t ≥ 1 s", |s, j| format!("{:.2e}", s.joints[j].max_abs_error_after_1s)),
-        ("RMS e, t ≥ 5 s", |s, j| format!("{:.2e}", s.joints[j].rms_error_after_5s)),
-        ("|e| < 1e-4 for good after (s)", |s, j| {
-            s.joints[j].settle_time_1e4.map_or("never".into(), |t| format!("{t:.2}"))
+    let metrics: [(&str, Metric); 8] = [
+        ("max |e|, t ≥ 1 s", |s, j| {
+            format!("{:.2e}", s.joints[j].max_abs_error_after_1s)
         }),
-        ("max |τ| (N m)", |s, j| format!("{:.2}", s.joints[j].max_abs_torque)),
-        ("total variation τ (N m)", |s, j| format!("{:.1}", s.joints[j].torque_total_variation)),
-        ("sliding condition held", |s, j| format!("{:.1} %", 100.0 * s.joints[j].sliding_condition_fraction)),
-        ("‖Â − A‖ at end", |s, _| format!("{:.3}", s.parameter_error_final)),
+        ("RMS e, t ≥ 5 s", |s, j| {
+            format!("{:.2e}", s.joints[j].rms_error_after_5s)
+        }),
+        ("share of t ≥ 5 s with |e| < 1e-5", |s, j| {
+            format!("{:.1} %", 100.0 * s.joints[j].near_zero_fraction_after_5s)
+        }),
+        ("|e| < 1e-4 for good after (s)", |s, j| {
+            s.joints[j]
+                .settle_time_1e4
+                .map_or("never".into(), |t| format!("{t:.2}"))
+        }),
+        ("max |τ| (N m)", |s, j| {
+            format!("{:.2}", s.joints[j].max_abs_torque)
+        }),
+        ("total variation τ (N m)", |s, j| {
+            format!("{:.1}", s.joints[j].torque_total_variation)
+        }),
+        ("sliding condition held", |s, j| {
+            format!("{:.1} %", 100.0 * s.joints[j].sliding_condition_fraction)
+        }),
+        ("‖Â − A‖ at end", |s, _| {
+            format!("{:.3}", s.parameter_error_final)
+        }),
     ];
     for (name, f) in metrics {
         for j in 0..2 {

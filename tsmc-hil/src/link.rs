@@ -6,7 +6,9 @@
 //! reach the plant, with the instant they arrive.
 
 use nalgebra::{SMatrix, SVector, Vector2};
-use tsmc_core::{ArmModel, Config, Controller, Measurement, Real, ReferencePoint, SumOfSines, TwoLink};
+use tsmc_core::{
+    ArmModel, Config, Controller, Measurement, Real, ReferencePoint, SumOfSines, TwoLink,
+};
 
 /// What the plant side sends each period.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -72,7 +74,12 @@ impl std::error::Error for LinkError {}
 pub trait Link {
     /// Sends `sample`; pushes onto `replies` every command that reaches the plant in
     /// `[sample.t, next_t)`, in order of arrival.
-    fn exchange(&mut self, sample: &Sample, next_t: f64, replies: &mut Vec<Reply>) -> Result<(), LinkError>;
+    fn exchange(
+        &mut self,
+        sample: &Sample,
+        next_t: f64,
+        replies: &mut Vec<Reply>,
+    ) -> Result<(), LinkError>;
 
     /// A short name for reports.
     fn name(&self) -> &'static str;
@@ -92,8 +99,14 @@ where
     TwoLink<T>: ArmModel<T, 2, 7>,
 {
     /// A link around a new controller.
-    pub fn new(config: Config<T, 2, 7>, g: f64, reference: SumOfSines<f64, 2, 2>, period: f64) -> Result<Self, LinkError> {
-        let controller = Controller::new(TwoLink { g: T::of(g) }, config).map_err(|e| LinkError(e.to_string()))?;
+    pub fn new(
+        config: Config<T, 2, 7>,
+        g: f64,
+        reference: SumOfSines<f64, 2, 2>,
+        period: f64,
+    ) -> Result<Self, LinkError> {
+        let controller = Controller::new(TwoLink { g: T::of(g) }, config)
+            .map_err(|e| LinkError(e.to_string()))?;
         Ok(IdealLink {
             controller,
             reference,
@@ -155,7 +168,12 @@ impl<T: Real> Link for IdealLink<T>
 where
     TwoLink<T>: ArmModel<T, 2, 7>,
 {
-    fn exchange(&mut self, sample: &Sample, _next_t: f64, replies: &mut Vec<Reply>) -> Result<(), LinkError> {
+    fn exchange(
+        &mut self,
+        sample: &Sample,
+        _next_t: f64,
+        replies: &mut Vec<Reply>,
+    ) -> Result<(), LinkError> {
         let dt = self.last_t.map_or(self.period, |t0| sample.t - t0);
         let reply = step_controller(&mut self.controller, &self.reference, sample, dt, sample.t)
             .map_err(|e| LinkError(format!("controller rejected sample {}: {e}", sample.seq)))?;

@@ -91,14 +91,25 @@ impl Common {
         };
         push("duration", self.duration.map(|x| x.to_string()));
         push("period", self.period.map(|x| x.to_string()));
-        push("precision", self.precision.map(|p| format!("\"{}\"", format!("{p:?}").to_lowercase())));
-        push("controller.law", self.law.map(|l| format!("\"{}\"", l.name())));
+        push(
+            "precision",
+            self.precision
+                .map(|p| format!("\"{}\"", format!("{p:?}").to_lowercase())),
+        );
+        push(
+            "controller.law",
+            self.law.map(|l| format!("\"{}\"", l.name())),
+        );
         push("decimate", self.decimate.map(|x| x.to_string()));
-        push("controller.rho", self.rho.map(|x| format!("[{x:?}, {x:?}]")));
+        push(
+            "controller.rho",
+            self.rho.map(|x| format!("[{x:?}, {x:?}]")),
+        );
         push("controller.gamma", self.gamma.map(|x| format!("{x:?}")));
         push(
             "plant.disturbance",
-            self.disturbance.map(|a| format!("{{ amplitude = [{a:?}, {a:?}], omega = [2.0, 3.0] }}")),
+            self.disturbance
+                .map(|a| format!("{{ amplitude = [{a:?}, {a:?}], omega = [2.0, 3.0] }}")),
         );
         push("sensor.seed", self.seed.map(|x| x.to_string()));
         o
@@ -109,7 +120,9 @@ impl Common {
             return ProgressBar::hidden();
         }
         let bar = ProgressBar::new(0);
-        if let Ok(style) = ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:40} {percent:>3}% {msg}") {
+        if let Ok(style) = ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {bar:40} {percent:>3}% {msg}",
+        ) {
             bar.set_style(style);
         }
         bar
@@ -137,7 +150,11 @@ fn main_inner(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             bar.finish_and_clear();
             write_run(&c.out, &run, !c.no_plots)?;
             print!("{}", table(&run.summary));
-            println!("wrote {}/trace.csv, summary.json{}", c.out.display(), if c.no_plots { "" } else { ", fig2–fig4 PNGs" });
+            println!(
+                "wrote {}/trace.csv, summary.json{}",
+                c.out.display(),
+                if c.no_plots { "" } else { ", fig2–fig4 PNGs" }
+            );
         }
         Command::Compare => {
             bar.set_message("comparing laws");
@@ -149,13 +166,18 @@ fn main_inner(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             }
             write_json(&c.out.join("compare.json"), &cmp)?;
             if !c.no_plots {
-                let named: Vec<(String, &[tsmc_hil::runner::Row])> =
-                    runs.iter().map(|r| (r.summary.law.name().to_owned(), r.rows.as_slice())).collect();
+                let named: Vec<(String, &[tsmc_hil::runner::Row])> = runs
+                    .iter()
+                    .map(|r| (r.summary.law.name().to_owned(), r.rows.as_slice()))
+                    .collect();
                 compare_figures(&c.out, &named)?;
             }
             print!("{}", compare_table(&cmp));
             println!("{}", cmp.no_adaptation_rule);
-            println!("wrote {}/compare.json and one folder a law", c.out.display());
+            println!(
+                "wrote {}/compare.json and one folder a law",
+                c.out.display()
+            );
         }
     }
     Ok(())

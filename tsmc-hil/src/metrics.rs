@@ -12,6 +12,10 @@ pub struct JointMetrics {
     pub max_abs_error_after_1s: f64,
     /// RMS of `e` over `t ≥ 5 s` (rad).
     pub rms_error_after_5s: f64,
+    /// Fraction of samples with `t ≥ 5 s` at which `|e| < 1e-5` rad: how much of the time
+    /// the error sits at (numerical) zero, which finite-time convergence predicts and
+    /// an asymptotic law does not.
+    pub near_zero_fraction_after_5s: f64,
     /// The time after which `|e| < 1e-3` for good (s); `null` if it never settles.
     pub settle_time_1e3: Option<f64>,
     /// The time after which `|e| < 1e-4` for good (s); `null` if it never settles.
@@ -44,6 +48,7 @@ pub struct Metrics {
     max_e1: Vector2<f64>,
     sq_e5: Vector2<f64>,
     n5: usize,
+    near_zero5: [usize; 2],
     last_above_1e3: [Option<f64>; 2],
     last_above_1e4: [Option<f64>; 2],
     last_e: Vector2<f64>,
@@ -68,6 +73,7 @@ impl Metrics {
             max_e1: Vector2::zeros(),
             sq_e5: Vector2::zeros(),
             n5: 0,
+            near_zero5: [0; 2],
             last_above_1e3: [None; 2],
             last_above_1e4: [None; 2],
             last_e: Vector2::zeros(),
@@ -86,7 +92,14 @@ impl Metrics {
     /// One period: time, tracking error, the torque commanded, the controller's
     /// diagnostics, and the torque the plant truly needed at `(Θ̇r, Θ̈r)`:
     /// `M Θ̈r + C Θ̇r + G + F + D` with everything the controller does not model.
-    pub fn observe(&mut self, t: f64, e: &Vector2<f64>, tau: &Vector2<f64>, diag: Option<&Diagnostics>, required: Option<&Vector2<f64>>) {
+    pub fn observe(
+        &mut self,
+        t: f64,
+        e: &Vector2<f64>,
+        tau: &Vector2<f64>,
+        diag: Option<&Diagnostics>,
+        required: Option<&Vector2<f64>>,
+    ) {
         self.samples += 1;
         if !(e.iter().chain(tau.iter()).all(|x| x.is_finite())) {
             self.non_finite += 1;
@@ -107,6 +120,11 @@ impl Metrics {
         if t >= 5.0 {
             self.sq_e5 += e.component_mul(e);
             self.n5 += 1;
+            for i in 0..2 {
+                if e[i].abs() < 1e-5 {
+                    self.near_zero5[i] += 1;
+                }
+            }
         }
         if let Some(p) = self.prev_tau {
             self.tv_tau += (tau - p).abs();
@@ -158,6 +176,7 @@ impl Metrics {
         [0, 1].map(|i| JointMetrics {
             max_abs_error_after_1s: self.max_e1[i],
             rms_error_after_5s: (self.sq_e5[i] / self.n5.max(1) as f64).sqrt(),
+            near_zero_fraction_after_5s: self.near_zero5[i] as f64 / self.n5.max(1) as f64,
             settle_time_1e3: settle(self.last_above_1e3[i], i, 1e-3),
             settle_time_1e4: settle(self.last_above_1e4[i], i, 1e-4),
             max_abs_torque: self.max_tau[i],
@@ -170,7 +189,11 @@ impl Metrics {
     /// The excitation eigenvalues.
     pub fn excitation(&self) -> Excitation {
         let eig = |m: &SMatrix<f64, 7, 7>| {
-            let mut v: Vec<f64> = SymmetricEigen::new(*m).eigenvalues.iter().copied().collect();
+            let mut v: Vec<f64> = SymmetricEigen::new(*m)
+                .eigenvalues
+                .iter()
+                .copied()
+                .collect();
             v.sort_by(f64::total_cmp);
             v
         };

@@ -69,7 +69,13 @@ pub fn draw(path: &Path, panels: &[Panel<'_>]) -> Result<(), ReportError> {
     root.fill(&WHITE).map_err(|e| err(path, e))?;
     let areas = root.split_evenly((panels.len().max(1), 1));
     for (panel, area) in panels.iter().zip(areas.iter()) {
-        let tr = |v: f64| if panel.log { v.abs().max(1e-12).log10() } else { v };
+        let tr = |v: f64| {
+            if panel.log {
+                v.abs().max(1e-12).log10()
+            } else {
+                v
+            }
+        };
         let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
         for s in &panel.series {
             for &(x, y) in s.points {
@@ -93,7 +99,11 @@ pub fn draw(path: &Path, panels: &[Panel<'_>]) -> Result<(), ReportError> {
             .y_label_area_size(80)
             .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
             .map_err(|e| err(path, e))?;
-        let y_label = if panel.log { format!("log10 |{}|", panel.y_label) } else { panel.y_label.clone() };
+        let y_label = if panel.log {
+            format!("log10 |{}|", panel.y_label)
+        } else {
+            panel.y_label.clone()
+        };
         chart
             .configure_mesh()
             .x_desc("t (s)")
@@ -103,7 +113,11 @@ pub fn draw(path: &Path, panels: &[Panel<'_>]) -> Result<(), ReportError> {
             .map_err(|e| err(path, e))?;
         for s in &panel.series {
             let color = s.color;
-            let pts = s.points.iter().map(|&(x, y)| (x, tr(y))).filter(|p| p.1.is_finite());
+            let pts = s
+                .points
+                .iter()
+                .map(|&(x, y)| (x, tr(y)))
+                .filter(|p| p.1.is_finite());
             let style = color.stroke_width(if s.dashed { 1 } else { 2 });
             if s.dashed {
                 chart
@@ -116,7 +130,9 @@ pub fn draw(path: &Path, panels: &[Panel<'_>]) -> Result<(), ReportError> {
                     .draw_series(LineSeries::new(pts, style))
                     .map_err(|e| err(path, e))?
                     .label(s.label.clone())
-                    .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color.stroke_width(3)));
+                    .legend(move |(x, y)| {
+                        PathElement::new([(x, y), (x + 20, y)], color.stroke_width(3))
+                    });
             }
         }
         chart

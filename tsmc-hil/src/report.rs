@@ -28,7 +28,8 @@ pub fn write_trace(path: &Path, rows: &[Row]) -> Result<(), ReportError> {
     w.write_record(Row::HEADER).map_err(|e| io_err(path, e))?;
     for row in rows {
         // `{}` of an f64 is the shortest text that reads back to the same value
-        w.write_record(row.values().map(|x| x.to_string())).map_err(|e| io_err(path, e))?;
+        w.write_record(row.values().map(|x| x.to_string()))
+            .map_err(|e| io_err(path, e))?;
     }
     w.flush().map_err(|e| io_err(path, e))
 }
@@ -58,24 +59,61 @@ pub fn table(s: &Summary) -> String {
     );
     let _ = writeln!(o, "{:<40} {:>14} {:>14}", "", "joint 1", "joint 2");
     let j = &s.joints;
-    let rows: [(&str, String, String); 8] = [
-        ("max |e|, t ≥ 1 s (rad)", format!("{:.3e}", j[0].max_abs_error_after_1s), format!("{:.3e}", j[1].max_abs_error_after_1s)),
-        ("RMS e, t ≥ 5 s (rad)", format!("{:.3e}", j[0].rms_error_after_5s), format!("{:.3e}", j[1].rms_error_after_5s)),
-        ("|e| < 1e-3 for good after", opt(j[0].settle_time_1e3), opt(j[1].settle_time_1e3)),
-        ("|e| < 1e-4 for good after", opt(j[0].settle_time_1e4), opt(j[1].settle_time_1e4)),
-        ("max |τ| (N m)", format!("{:.3}", j[0].max_abs_torque), format!("{:.3}", j[1].max_abs_torque)),
-        ("total variation of τ (N m)", format!("{:.1}", j[0].torque_total_variation), format!("{:.1}", j[1].torque_total_variation)),
+    let rows: [(&str, String, String); 9] = [
+        (
+            "max |e|, t ≥ 1 s (rad)",
+            format!("{:.3e}", j[0].max_abs_error_after_1s),
+            format!("{:.3e}", j[1].max_abs_error_after_1s),
+        ),
+        (
+            "RMS e, t ≥ 5 s (rad)",
+            format!("{:.3e}", j[0].rms_error_after_5s),
+            format!("{:.3e}", j[1].rms_error_after_5s),
+        ),
+        (
+            "share of t ≥ 5 s with |e| < 1e-5",
+            format!("{:.1} %", 100.0 * j[0].near_zero_fraction_after_5s),
+            format!("{:.1} %", 100.0 * j[1].near_zero_fraction_after_5s),
+        ),
+        (
+            "|e| < 1e-3 for good after",
+            opt(j[0].settle_time_1e3),
+            opt(j[1].settle_time_1e3),
+        ),
+        (
+            "|e| < 1e-4 for good after",
+            opt(j[0].settle_time_1e4),
+            opt(j[1].settle_time_1e4),
+        ),
+        (
+            "max |τ| (N m)",
+            format!("{:.3}", j[0].max_abs_torque),
+            format!("{:.3}", j[1].max_abs_torque),
+        ),
+        (
+            "total variation of τ (N m)",
+            format!("{:.1}", j[0].torque_total_variation),
+            format!("{:.1}", j[1].torque_total_variation),
+        ),
         (
             "sliding condition |(YÃ−D)_i| ≤ ρ_i held",
             format!("{:.1} %", 100.0 * j[0].sliding_condition_fraction),
             format!("{:.1} %", 100.0 * j[1].sliding_condition_fraction),
         ),
-        ("singularity guard acted", format!("{:.2} %", 100.0 * j[0].guard_fraction), "".to_owned()),
+        (
+            "singularity guard acted",
+            format!("{:.2} %", 100.0 * j[0].guard_fraction),
+            "".to_owned(),
+        ),
     ];
     for (name, a, b) in rows {
         let _ = writeln!(o, "{name:<40} {a:>14} {b:>14}");
     }
-    let _ = writeln!(o, "{:<6} {:>9} {:>9} {:>9} {:>9}", "param", "true A", "printed", "Â(0)", "Â(end)");
+    let _ = writeln!(
+        o,
+        "{:<6} {:>9} {:>9} {:>9} {:>9}",
+        "param", "true A", "printed", "Â(0)", "Â(end)"
+    );
     for i in 0..7 {
         let _ = writeln!(
             o,
@@ -87,10 +125,27 @@ pub fn table(s: &Summary) -> String {
             s.a_hat_final[i]
         );
     }
-    let _ = writeln!(o, "‖Â − A‖: {:.4} at t = 0, {:.4} at the end", s.parameter_error_initial, s.parameter_error_final);
-    let ev = |v: &[f64]| v.iter().map(|x| format!("{x:.2e}")).collect::<Vec<_>>().join(" ");
-    let _ = writeln!(o, "excitation, eig ∫WWᵀdt: {}", ev(&s.excitation.ww_eigenvalues));
-    let _ = writeln!(o, "excitation, eig ∫YᵀYdt: {}", ev(&s.excitation.yy_eigenvalues));
+    let _ = writeln!(
+        o,
+        "‖Â − A‖: {:.4} at t = 0, {:.4} at the end",
+        s.parameter_error_initial, s.parameter_error_final
+    );
+    let ev = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{x:.2e}"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    let _ = writeln!(
+        o,
+        "excitation, eig ∫WWᵀdt: {}",
+        ev(&s.excitation.ww_eigenvalues)
+    );
+    let _ = writeln!(
+        o,
+        "excitation, eig ∫YᵀYdt: {}",
+        ev(&s.excitation.yy_eigenvalues)
+    );
     let _ = writeln!(
         o,
         "max |e_f| {:.3e} · non-finite samples {} · wall {:.3} s ({:.0}× real time)",

@@ -43,8 +43,8 @@ pub struct Row {
 impl Row {
     /// Column names of `trace.csv`.
     pub const HEADER: [&'static str; 23] = [
-        "t", "q1", "q2", "qd1", "qd2", "q_des1", "q_des2", "qd_des1", "qd_des2", "e1", "e2", "tau1", "tau2", "s1",
-        "s2", "ef", "a1", "a2", "a3", "a4", "a5", "a6", "a7",
+        "t", "q1", "q2", "qd1", "qd2", "q_des1", "q_des2", "qd_des1", "qd_des2", "e1", "e2",
+        "tau1", "tau2", "s1", "s2", "ef", "a1", "a2", "a3", "a4", "a5", "a6", "a7",
     ];
 
     /// The row's values in [`Row::HEADER`] order.
@@ -124,7 +124,11 @@ pub struct RunResult {
 }
 
 /// Runs `scenario` through `link`, ticking `progress` as it goes.
-pub fn run(scenario: &Scenario, link: &mut dyn Link, progress: &ProgressBar) -> Result<RunResult, LinkError> {
+pub fn run(
+    scenario: &Scenario,
+    link: &mut dyn Link,
+    progress: &ProgressBar,
+) -> Result<RunResult, LinkError> {
     let start = Instant::now();
     let steps = scenario.steps();
     let period = scenario.period;
@@ -227,7 +231,15 @@ pub fn run(scenario: &Scenario, link: &mut dyn Link, progress: &ProgressBar) -> 
 pub fn run_ideal(scenario: &Scenario, progress: &ProgressBar) -> Result<RunResult, LinkError> {
     let (g, r, p) = (scenario.arm.g, scenario.reference(), scenario.period);
     match scenario.precision {
-        Precision::F32 => run(scenario, &mut IdealLink::<f32>::new(scenario.config(), g, r, p)?, progress),
-        Precision::F64 => run(scenario, &mut IdealLink::<f64>::new(scenario.config(), g, r, p)?, progress),
+        Precision::F32 => run(
+            scenario,
+            &mut IdealLink::<f32>::new(scenario.config(), g, r, p)?,
+            progress,
+        ),
+        Precision::F64 => run(
+            scenario,
+            &mut IdealLink::<f64>::new(scenario.config(), g, r, p)?,
+            progress,
+        ),
     }
 }

@@ -38,7 +38,12 @@ pub enum Law {
 
 impl Law {
     /// All laws, the paper's first.
-    pub const ALL: [Law; 4] = [Law::Paper, Law::Linear, Law::TrackingOnly, Law::NoAdaptation];
+    pub const ALL: [Law; 4] = [
+        Law::Paper,
+        Law::Linear,
+        Law::TrackingOnly,
+        Law::NoAdaptation,
+    ];
 
     /// The name used on the command line and in reports.
     pub fn name(self) -> &'static str {
@@ -281,8 +286,12 @@ impl Scenario {
         if !(self.plant.max_substep.is_finite() && self.plant.max_substep > 0.0) {
             return bad("plant.max_substep", "must be positive");
         }
-        if self.controller.projection_lower.is_some() != self.controller.projection_upper.is_some() {
-            return bad("controller.projection_lower", "give both projection bounds or neither");
+        if self.controller.projection_lower.is_some() != self.controller.projection_upper.is_some()
+        {
+            return bad(
+                "controller.projection_lower",
+                "give both projection bounds or neither",
+            );
         }
         self.check_ratios()?;
         // the controller's own validation names the core field
@@ -323,7 +332,10 @@ impl Scenario {
         let v7 = |a: [f64; 7]| SVector::<T, 7>::from(a.map(T::of));
         let ratio = |z: [u32; 2]| OddRatio::new(z[0], z[1]);
         // An invalid ratio is reported by validate() through this fallback's field check.
-        let (mut p, mut r) = (ratio(c.p).unwrap_or(OddRatio::ONE), ratio(c.r).unwrap_or(OddRatio::ONE));
+        let (mut p, mut r) = (
+            ratio(c.p).unwrap_or(OddRatio::ONE),
+            ratio(c.r).unwrap_or(OddRatio::ONE),
+        );
         let mut adaptation = v7(c.adaptation);
         let mut gamma = T::of(c.gamma);
         match c.law {
@@ -352,7 +364,10 @@ impl Scenario {
             options: Options {
                 boundary_layer: c.boundary_layer.map(v2),
                 projection: match (c.projection_lower, c.projection_upper) {
-                    (Some(l), Some(u)) => Some(ParamBox { lower: v7(l), upper: v7(u) }),
+                    (Some(l), Some(u)) => Some(ParamBox {
+                        lower: v7(l),
+                        upper: v7(u),
+                    }),
                     _ => None,
                 },
                 torque_limit: c.torque_limit.map(v2),
@@ -364,8 +379,12 @@ impl Scenario {
 
     /// Checks the exponents of the scenario (the fallback above hides a bad one).
     pub fn check_ratios(&self) -> Result<(), ScenarioError> {
-        for (name, z) in [("controller.p", self.controller.p), ("controller.r", self.controller.r)] {
-            OddRatio::new(z[0], z[1]).map_err(|e| ScenarioError(format!("scenario field `{name}`: {e}")))?;
+        for (name, z) in [
+            ("controller.p", self.controller.p),
+            ("controller.r", self.controller.r),
+        ] {
+            OddRatio::new(z[0], z[1])
+                .map_err(|e| ScenarioError(format!("scenario field `{name}`: {e}")))?;
         }
         Ok(())
     }
@@ -418,8 +437,19 @@ mod tests {
 
     #[test]
     fn overrides_and_errors() {
-        let s = Scenario::parse(SECTION4, &["duration=2".into(), "controller.law=linear".into(), "controller.rho=[0.2, 0.3]".into()]).unwrap();
-        assert_eq!((s.duration, s.controller.law, s.controller.rho), (2.0, Law::Linear, [0.2, 0.3]));
+        let s = Scenario::parse(
+            SECTION4,
+            &[
+                "duration=2".into(),
+                "controller.law=linear".into(),
+                "controller.rho=[0.2, 0.3]".into(),
+            ],
+        )
+        .unwrap();
+        assert_eq!(
+            (s.duration, s.controller.law, s.controller.rho),
+            (2.0, Law::Linear, [0.2, 0.3])
+        );
         let e = Scenario::parse(SECTION4, &["controller.lambda=[1.0, -1.0]".into()]).unwrap_err();
         assert!(e.0.contains("gains.lambda[1]"), "{e}");
         let e = Scenario::parse(SECTION4, &["period=0".into()]).unwrap_err();

@@ -23,10 +23,30 @@ pub trait Dynamics<const N: usize> {
     fn energy(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> f64 {
         self.kinetic(q, qd) + self.potential(q)
     }
+    /// `M(Θ)`, `C(Θ,Θ̇)` and `G(Θ)` together; the default calls the methods above, an
+    /// arm overrides it to share trigonometry (the integrator calls it four times a step).
+    fn terms(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> Terms<N> {
+        Terms {
+            m: self.mass_matrix(q),
+            c: self.coriolis(q, qd),
+            g: self.gravity(q),
+        }
+    }
     /// The same arm carrying a point mass `mass` at the tip of the last link.
     fn with_tip_payload(&self, mass: f64) -> Self
     where
         Self: Sized;
+}
+
+/// The rigid-body terms of the equation of motion at one state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Terms<const N: usize> {
+    /// Mass matrix `M(Θ)`.
+    pub m: SMatrix<f64, N, N>,
+    /// Coriolis/centrifugal matrix `C(Θ, Θ̇)`.
+    pub c: SMatrix<f64, N, N>,
+    /// Gravity torques `G(Θ)`.
+    pub g: SVector<f64, N>,
 }
 
 /// The planar two-link arm of Section 4, angles from the horizontal (SI units).
@@ -110,6 +130,30 @@ impl Dynamics<2> for TwoLinkArm {
         let h1 = self.lc1 * q.x.sin();
         let h2 = self.l1 * q.x.sin() + self.lc2 * (q.x + q.y).sin();
         self.g * (self.m1 * h1 + self.m2 * h2)
+    }
+
+    fn terms(&self, q: &Vector2<f64>, qd: &Vector2<f64>) -> Terms<2> {
+        let (s1, c1) = q.x.sin_cos();
+        let (s2, c2) = q.y.sin_cos();
+        let c12 = c1 * c2 - s1 * s2;
+        let d22 = self.m2 * self.lc2 * self.lc2 + self.i2;
+        let h = self.m2 * self.l1 * self.lc2;
+        let d12 = h * c2 + d22;
+        let d11 = self.m1 * self.lc1 * self.lc1
+            + self.i1
+            + self.m2 * (self.l1 * self.l1 + self.lc2 * self.lc2)
+            + 2.0 * h * c2
+            + self.i2;
+        let c = -h * s2;
+        Terms {
+            m: Matrix2::new(d11, d12, d12, d22),
+            c: Matrix2::new(c * qd.y, c * qd.x + c * qd.y, -c * qd.x, 0.0),
+            g: Vector2::new(
+                self.m1 * self.lc1 * self.g * c1
+                    + self.m2 * self.g * (self.lc2 * c12 + self.l1 * c1),
+                self.m2 * self.lc2 * self.g * c12,
+            ),
+        }
     }
 
     fn with_tip_payload(&self, mass: f64) -> Self {

@@ -29,7 +29,7 @@ mod integrator;
 mod plant;
 mod sensor;
 
-pub use arm::{Dynamics, TwoLinkArm};
+pub use arm::{Dynamics, Terms, TwoLinkArm};
 pub use integrator::{rk4_step, Axpy};
 pub use plant::{Disturbance, PayloadChange, Plant, PlantConfig, State, Work};
 pub use sensor::{Sensor, SensorConfig};

@@ -4,7 +4,7 @@ use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 
 use crate::integrator::Axpy;
-use crate::{rk4_step, Dynamics, Sensor, SensorConfig, TwoLinkArm};
+use crate::{rk4_step, Dynamics, Sensor, SensorConfig, Terms, TwoLinkArm};
 
 /// A bounded disturbance torque `D_i(t) = amplitude_i sin(omega_i t + phase_i)`, entering
 /// (1) as `T = MΘ̈ + CΘ̇ + G + F + D`; `‖D‖∞ ≤ max amplitude`.
@@ -230,18 +230,22 @@ impl<A: Dynamics<N> + Clone, const N: usize> Plant<A, N> {
     /// model lacks (Coulomb friction, the payload, the disturbance). With `Y A` the
     /// modelled part, `Y Â − required = Y Ã − D` is the mismatch the switching gain must
     /// dominate for the sliding condition to hold.
-    pub fn required_torque(&self, qd_r: &SVector<f64, N>, qdd_r: &SVector<f64, N>) -> SVector<f64, N> {
-        let (q, qd) = (&self.x.q, &self.x.qd);
-        self.arm.mass_matrix(q) * qdd_r
-            + self.arm.coriolis(q, qd) * qd_r
-            + self.arm.gravity(q)
-            + self.friction_total(qd)
-            + self.disturbance()
+    pub fn required_torque(
+        &self,
+        qd_r: &SVector<f64, N>,
+        qdd_r: &SVector<f64, N>,
+    ) -> SVector<f64, N> {
+        let Terms { m, c, g } = self.arm.terms(&self.x.q, &self.x.qd);
+        m * qdd_r + c * qd_r + g + self.friction_total(&self.x.qd) + self.disturbance()
     }
 
     fn friction_total(&self, qd: &SVector<f64, N>) -> SVector<f64, N> {
+        let viscous = self.arm.friction(qd);
+        if self.config.coulomb.iter().all(|&c| c == 0.0) {
+            return viscous; // skip the tanh calls when there is no Coulomb friction
+        }
         let v = self.config.coulomb_velocity;
-        self.arm.friction(qd) + self.config.coulomb.zip_map(qd, |fc, w| fc * (w / v).tanh())
+        viscous + self.config.coulomb.zip_map(qd, |fc, w| fc * (w / v).tanh())
     }
 
     fn derivative(&self, t: f64, x: &Full<N>) -> Full<N> {

@@ -1,0 +1,68 @@
+//! The command line, as a user runs it.
+
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_tsmc-hil"))
+}
+
+#[test]
+fn run_writes_files_and_prints_the_table() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = bin()
+        .args(["--duration", "2", "--decimate", "10", "--quiet", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("RMS e, t ≥ 5 s"), "{text}");
+    for f in [
+        "trace.csv",
+        "summary.json",
+        "fig2_tracking_errors.png",
+        "fig3_torques.png",
+        "fig4_parameters.png",
+    ] {
+        assert!(dir.path().join(f).exists(), "{f} missing");
+    }
+}
+
+#[test]
+fn bad_override_names_the_field() {
+    let out = bin()
+        .args([
+            "--set",
+            "controller.k=[1.0, -2.0]",
+            "--no-plots",
+            "--quiet",
+            "--out",
+            "/nonexistent/x",
+        ])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("gains.k[1]"), "{err}");
+}
+
+#[test]
+fn help_documents_overrides() {
+    let out = bin().arg("--help").output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    for flag in [
+        "--scenario",
+        "--out",
+        "--set",
+        "--duration",
+        "--precision",
+        "--law",
+        "compare",
+    ] {
+        assert!(text.contains(flag), "--help lacks {flag}");
+    }
+}
