@@ -35,12 +35,14 @@
 //! ```
 //!
 //! ## Panics
-//! None reachable from the public API. How that is checked: the crate denies
-//! `clippy::unwrap_used`, `expect_used`, `panic`, `indexing_slicing` and
-//! `arithmetic_side_effects` is not needed (no integer arithmetic on inputs); vectors
-//! are walked with iterators, never indexed; the only `panic!` sits in `const`
-//! items and is evaluated by the compiler. Every input is checked for finiteness and
-//! every result is checked before it is committed.
+//! None reachable from the public API. How that is checked: outside tests the crate
+//! denies `clippy::unwrap_used`, `expect_used`, `panic` and `indexing_slicing`, so CI's
+//! clippy run fails on any of them; vectors are walked with iterators, never indexed;
+//! the only `panic!`s sit in `const` items and are evaluated by the compiler; there is
+//! no integer arithmetic on inputs. Every input is checked for finiteness and every
+//! result is checked before it is committed. (nalgebra's own code paths for the fixed
+//! sizes used here are not proven panic-free by this; a link-time check on the firmware
+//! binary is the stronger test.)
 //!
 //! ## Cost of a step
 //! For the two-link arm: two `sincos` (the angle-sum identities give `θ1 + θ2`), one
@@ -71,6 +73,11 @@ mod reference;
 mod scalar;
 mod surface;
 mod two_link;
+
+/// The README's examples, run as doctests so that they stay true.
+#[cfg(doctest)]
+#[doc = include_str!("../../README.md")]
+pub struct ReadmeDoctests;
 
 pub use adaptation::adaptation_rate;
 pub use bounds::{mass_matrix, reaching_time_bound, sliding_phase_bound, sliding_time};
