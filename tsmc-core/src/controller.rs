@@ -156,6 +156,15 @@ impl<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize> Controller<T
         self.prev = None;
     }
 
+    /// Keeps `Â` but restarts the filters at the next step, as after a gap in the
+    /// measurements (a link loss): the first step after it is flagged `first`.
+    pub fn restart(&mut self) {
+        self.rate = SVector::<T, Q>::zeros();
+        self.z = SVector::<T, Q>::zeros();
+        self.y = T::zero();
+        self.prev = None;
+    }
+
     /// The current estimate `Â`.
     pub fn a_hat(&self) -> SVector<T, Q> {
         self.estimate.value

@@ -1,0 +1,210 @@
+//! Framing: postcard payload, CRC-32, COBS, `0x00` delimiter.
+//!
+//! ```text
+//! frame   = COBS( tag seq body crc32 ) 0x00
+//! tag     = u8: version << 4 | kind           (one byte)
+//! seq     = u32, postcard varint (LEB128)     (1–5 bytes)
+//! body    = postcard encoding of the kind's struct (fixed-size arrays, no length prefix)
+//! crc32   = CRC-32/ISO-HDLC of tag..body, little-endian (4 bytes)
+//! ```
+//!
+//! CRC-32/ISO-HDLC is the zlib/Ethernet CRC: polynomial 0x04C11DB7 reflected, initial
+//! value and final XOR 0xFFFFFFFF; `crc32("123456789") = 0xCBF43926`. Encoding goes
+//! through postcard's `CrcModifier` and `Cobs` flavors; decoding collects bytes up to the
+//! delimiter, undoes COBS with the `cobs` crate, checks the CRC with the `crc` crate and
+//! parses with postcard. postcard's `CobsAccumulator` is not used because it deserialises
+//! straight from the decoded bytes, leaving no place to check the CRC first.
+
+use crc::{Crc, CRC_32_ISO_HDLC};
+use postcard::ser_flavors::{crc::CrcModifier, Cobs, Slice};
+use serde::Serialize;
+
+use crate::message::{
+    Command, Fault, Hello, HelloReject, Kind, Measurement, Message, Telemetry, VERSION,
+};
+
+/// The CRC of every frame.
+pub const CRC32: Crc<u32> = Crc::<u32>::new(&CRC_32_ISO_HDLC);
+
+/// Largest encoded frame, delimiter included (a `Hello` for N = 2, Q = 7 is 120 bytes).
+pub const MAX_FRAME: usize = 256;
+
+/// The header of a frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Header {
+    /// Protocol version (high nibble of the tag).
+    pub version: u8,
+    /// Kind (low nibble).
+    pub kind: Kind,
+    /// Sequence number.
+    pub seq: u32,
+}
+
+/// A frame that could not be encoded (the buffer is too small).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct EncodeError;
+
+/// Why a received frame was rejected. Every one is counted by the node.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum DecodeError {
+    /// More than [`MAX_FRAME`] bytes without a delimiter; discarded up to the next one.
+    Overlong,
+    /// The bytes are not valid COBS.
+    Cobs,
+    /// Shorter than a tag, a sequence number and a CRC.
+    TooShort,
+    /// The CRC does not match.
+    Crc,
+    /// The tag's version is not [`VERSION`].
+    Version(u8),
+    /// The tag's kind is unknown.
+    UnknownKind(u8),
+    /// The body does not parse as the kind's message, or has bytes left over — which is
+    /// how a message built for another `N` or `Q` shows (arrays carry no length).
+    Body,
+}
+
+/// Encodes `msg` with sequence number `seq` into `buf`; returns the frame's length
+/// (delimiter included).
+pub fn encode<const N: usize, const Q: usize>(
+    seq: u32,
+    msg: &Message<N, Q>,
+    buf: &mut [u8],
+) -> Result<usize, EncodeError> {
+    let tag = (VERSION << 4) | msg.kind() as u8;
+    match msg {
+        Message::Hello(h) => write(&(tag, seq, h), buf),
+        Message::HelloAck | Message::Heartbeat => write(&(tag, seq), buf),
+        Message::HelloReject(r) => write(&(tag, seq, r), buf),
+        Message::Measurement(m) => write(&(tag, seq, m), buf),
+        Message::Command(c) => write(&(tag, seq, c), buf),
+        Message::Telemetry(t) => write(&(tag, seq, t), buf),
+        Message::Fault(f) => write(&(tag, seq, f), buf),
+    }
+}
+
+fn write<T: Serialize>(value: &T, buf: &mut [u8]) -> Result<usize, EncodeError> {
+    let flavor = CrcModifier::new(
+        Cobs::try_new(Slice::new(buf)).map_err(|_| EncodeError)?,
+        CRC32.digest(),
+    );
+    postcard::serialize_with_flavor::<T, _, &mut [u8]>(value, flavor)
+        .map(|out| out.len())
+        .map_err(|_| EncodeError)
+}
+
+fn body<'a, T: serde::Deserialize<'a>>(bytes: &'a [u8]) -> Result<T, DecodeError> {
+    match postcard::take_from_bytes::<T>(bytes) {
+        Ok((v, [])) => Ok(v),
+        _ => Err(DecodeError::Body),
+    }
+}
+
+/// Parses a COBS-decoded frame (tag, seq, body, CRC).
+pub fn parse<const N: usize, const Q: usize>(
+    raw: &[u8],
+) -> Result<(Header, Message<N, Q>), DecodeError> {
+    if raw.len() < 1 + 1 + 4 {
+        return Err(DecodeError::TooShort);
+    }
+    let (data, crc_bytes) = raw.split_at(raw.len() - 4);
+    let mut crc = [0u8; 4];
+    crc.copy_from_slice(crc_bytes);
+    if CRC32.checksum(data) != u32::from_le_bytes(crc) {
+        return Err(DecodeError::Crc);
+    }
+    let (tag, rest) = data.split_first().ok_or(DecodeError::TooShort)?;
+    let version = tag >> 4;
+    if version != VERSION {
+        return Err(DecodeError::Version(version));
+    }
+    let kind = Kind::from_nibble(tag & 0x0F).ok_or(DecodeError::UnknownKind(tag & 0x0F))?;
+    let (seq, rest) = postcard::take_from_bytes::<u32>(rest).map_err(|_| DecodeError::Body)?;
+    let msg = match kind {
+        Kind::Hello => Message::Hello(body::<Hello<N, Q>>(rest)?),
+        Kind::HelloAck => {
+            body::<()>(rest)?;
+            Message::HelloAck
+        }
+        Kind::HelloReject => Message::HelloReject(body::<HelloReject>(rest)?),
+        Kind::Measurement => Message::Measurement(body::<Measurement<N>>(rest)?),
+        Kind::Command => Message::Command(body::<Command<N>>(rest)?),
+        Kind::Telemetry => Message::Telemetry(body::<Telemetry<N, Q>>(rest)?),
+        Kind::Fault => Message::Fault(body::<Fault>(rest)?),
+        Kind::Heartbeat => {
+            body::<()>(rest)?;
+            Message::Heartbeat
+        }
+    };
+    Ok((Header { version, kind, seq }, msg))
+}
+
+/// Collects bytes into frames at each `0x00` and decodes them.
+///
+/// ```
+/// use tsmc_proto::{encode, Decoder, Message, Measurement};
+/// let mut buf = [0u8; 64];
+/// let m = Message::<2, 7>::Measurement(Measurement { time_us: 1000, q: [0.1, 0.2], qd: [0.0, -1.0] });
+/// let n = encode(7, &m, &mut buf).unwrap();
+/// let mut dec = Decoder::<2, 7>::new();
+/// let got: Vec<_> = buf[..n].iter().filter_map(|&b| dec.feed(b)).collect();
+/// assert_eq!(got.len(), 1);
+/// let (header, msg) = got[0].unwrap();
+/// assert_eq!((header.seq, msg), (7, m));
+/// ```
+#[derive(Debug, Clone)]
+pub struct Decoder<const N: usize, const Q: usize> {
+    buf: [u8; MAX_FRAME],
+    len: usize,
+    discarding: bool,
+}
+
+impl<const N: usize, const Q: usize> Default for Decoder<N, Q> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<const N: usize, const Q: usize> Decoder<N, Q> {
+    /// An empty decoder.
+    pub const fn new() -> Self {
+        Decoder {
+            buf: [0; MAX_FRAME],
+            len: 0,
+            discarding: false,
+        }
+    }
+
+    /// Feeds one byte; returns a decoded frame or the error that rejected it when a
+    /// delimiter completes one (or when a frame overruns [`MAX_FRAME`]).
+    pub fn feed(&mut self, byte: u8) -> Option<Result<(Header, Message<N, Q>), DecodeError>> {
+        if byte == 0 {
+            let n = self.len;
+            self.len = 0;
+            if core::mem::take(&mut self.discarding) || n == 0 {
+                return None; // end of a discarded frame, or an idle delimiter
+            }
+            let frame = self.buf.get_mut(..n)?;
+            return Some(match cobs::decode_in_place(frame) {
+                Ok(m) => frame.get(..m).map_or(Err(DecodeError::Cobs), parse::<N, Q>),
+                Err(_) => Err(DecodeError::Cobs),
+            });
+        }
+        if self.discarding {
+            return None;
+        }
+        match self.buf.get_mut(self.len) {
+            Some(slot) => {
+                *slot = byte;
+                self.len += 1;
+                None
+            }
+            None => {
+                self.len = 0;
+                self.discarding = true;
+                Some(Err(DecodeError::Overlong))
+            }
+        }
+    }
+}

@@ -1,0 +1,38 @@
+//! # tsmc-proto
+//!
+//! The wire protocol between a host (the arm, or its simulation) and the controller
+//! node, and the node itself: the firmware's main-loop logic written once, for the MCU
+//! and for the host's emulation alike. `#![no_std]`, no allocation.
+//!
+//! - [`message`]: the messages ([`Hello`], [`Measurement`], [`Command`], [`Telemetry`],
+//!   [`Fault`], [`Heartbeat`]);
+//! - [`frame`]: postcard + CRC-32 + COBS framing, [`encode`] and the byte-wise
+//!   [`Decoder`];
+//! - [`node`]: the controller node: decode, sequence checks, watchdog, `tsmc-core`
+//!   step, encode.
+//!
+//! The byte layout of every message is specified in `docs/PROTOCOL.md`.
+#![no_std]
+#![forbid(unsafe_code)]
+#![deny(missing_docs)]
+#![cfg_attr(
+    not(test),
+    deny(
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::panic,
+        clippy::indexing_slicing
+    )
+)]
+
+mod array;
+pub mod frame;
+pub mod message;
+pub mod node;
+
+pub use frame::{encode, parse, DecodeError, Decoder, EncodeError, Header, MAX_FRAME};
+pub use message::{
+    status, Command, Fault, FaultCode, Hello, HelloReject, Kind, Measurement, Message,
+    RejectReason, Telemetry, VERSION,
+};
+pub use node::{Node, NodeStats, Outbox};

@@ -1,0 +1,229 @@
+//! The messages, shared by firmware and host.
+
+use serde::{Deserialize, Serialize};
+
+/// Protocol version carried in every frame's tag and in [`Hello`].
+pub const VERSION: u8 = 1;
+
+/// What a frame carries; the low four bits of its tag byte.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u8)]
+pub enum Kind {
+    /// Host → node: configuration and handshake.
+    Hello = 0,
+    /// Node → host: handshake accepted.
+    HelloAck = 1,
+    /// Node → host: handshake refused, with the reason.
+    HelloReject = 2,
+    /// Host → node: one sample.
+    Measurement = 3,
+    /// Node → host: the torque answering a measurement.
+    Command = 4,
+    /// Node → host: diagnostics at a lower rate.
+    Telemetry = 5,
+    /// Node → host: a fault was latched.
+    Fault = 6,
+    /// Either way: keep-alive.
+    Heartbeat = 7,
+}
+
+impl Kind {
+    /// The kind of a tag's low nibble, if known.
+    pub const fn from_nibble(n: u8) -> Option<Kind> {
+        Some(match n {
+            0 => Kind::Hello,
+            1 => Kind::HelloAck,
+            2 => Kind::HelloReject,
+            3 => Kind::Measurement,
+            4 => Kind::Command,
+            5 => Kind::Telemetry,
+            6 => Kind::Fault,
+            7 => Kind::Heartbeat,
+            _ => return None,
+        })
+    }
+}
+
+/// Scalar type of the node's controller.
+pub const SCALAR_F32: u8 = 0;
+/// See [`SCALAR_F32`].
+pub const SCALAR_F64: u8 = 1;
+
+/// The handshake: everything the node needs to build its controller.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Hello<const N: usize, const Q: usize> {
+    /// Protocol version, [`VERSION`].
+    pub version: u8,
+    /// Joints `N`.
+    pub joints: u8,
+    /// Parameters `Q`.
+    pub params: u8,
+    /// [`SCALAR_F32`] or [`SCALAR_F64`].
+    pub scalar: u8,
+    /// Control period (µs).
+    pub period_us: u32,
+    /// Watchdog: trip after this many periods without a valid measurement.
+    pub watchdog_periods: u16,
+    /// Send a [`Telemetry`] every this many measurements (0: never).
+    pub telemetry_every: u16,
+    /// `Λ`.
+    #[serde(with = "crate::array")]
+    pub lambda: [f32; N],
+    /// `K`.
+    #[serde(with = "crate::array")]
+    pub k: [f32; N],
+    /// `P`.
+    #[serde(with = "crate::array")]
+    pub rho: [f32; N],
+    /// `Γ` diagonal.
+    #[serde(with = "crate::array")]
+    pub adaptation: [f32; Q],
+    /// `γ`.
+    pub gamma: f32,
+    /// `λf`.
+    pub lambda_f: f32,
+    /// `p = z1/z2`.
+    pub p: (u8, u8),
+    /// `r = z1/z2`.
+    pub r: (u8, u8),
+    /// `Â(0)`.
+    #[serde(with = "crate::array")]
+    pub a_hat0: [f32; Q],
+    /// Singularity guard floor (rad).
+    pub error_floor: f32,
+}
+
+/// Why a [`Hello`] was refused.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[repr(u8)]
+pub enum RejectReason {
+    /// Protocol version differs.
+    Version = 0,
+    /// `joints` is not the node's `N`.
+    Joints = 1,
+    /// `params` is not the node's `Q`.
+    Params = 2,
+    /// `scalar` is not the node's scalar type.
+    Scalar = 3,
+    /// A gain or exponent the controller refuses (the node's `Error`).
+    Config = 4,
+    /// Period zero.
+    Period = 5,
+}
+
+/// Handshake refused.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct HelloReject {
+    /// Why.
+    pub reason: RejectReason,
+}
+
+/// One sample: the frame's sequence number is the sample's.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Measurement<const N: usize> {
+    /// Sample time since the handshake (µs).
+    pub time_us: u32,
+    /// `Θ` (rad).
+    #[serde(with = "crate::array")]
+    pub q: [f32; N],
+    /// `Θ̇` (rad/s).
+    #[serde(with = "crate::array")]
+    pub qd: [f32; N],
+}
+
+/// Status bits of a [`Command`].
+pub mod status {
+    /// The watchdog tripped: the torque is the safe torque (zero); latched until a new
+    /// handshake.
+    pub const WATCHDOG: u8 = 1 << 0;
+    /// The controller rejected the measurement (non-finite input); safe torque.
+    pub const REJECTED: u8 = 1 << 1;
+    /// No handshake yet: safe torque.
+    pub const UNCONFIGURED: u8 = 1 << 2;
+    /// The singularity guard acted.
+    pub const GUARDED: u8 = 1 << 3;
+    /// The torque was limited.
+    pub const SATURATED: u8 = 1 << 4;
+}
+
+/// The torque answering the measurement whose sequence number the frame echoes.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Command<const N: usize> {
+    /// Torque (N m).
+    #[serde(with = "crate::array")]
+    pub torque: [f32; N],
+    /// [`status`] bits.
+    pub status: u8,
+}
+
+/// Diagnostics, sent every `telemetry_every` measurements.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Telemetry<const N: usize, const Q: usize> {
+    /// `S`.
+    #[serde(with = "crate::array")]
+    pub s: [f32; N],
+    /// `e_f`.
+    pub e_f: f32,
+    /// `Â`.
+    #[serde(with = "crate::array")]
+    pub a_hat: [f32; Q],
+    /// Instructions (or timer ticks) the last step took, as the node measures them;
+    /// 0 where it cannot.
+    pub step_ticks: u32,
+}
+
+/// Fault codes of a [`Fault`] frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[repr(u8)]
+pub enum FaultCode {
+    /// No valid measurement for the watchdog's periods.
+    Watchdog = 0,
+}
+
+/// A fault was latched.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Fault {
+    /// Which.
+    pub code: FaultCode,
+}
+
+/// Keep-alive, no body.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Heartbeat;
+
+/// Any message, decoded.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Message<const N: usize, const Q: usize> {
+    /// See [`Hello`].
+    Hello(Hello<N, Q>),
+    /// Handshake accepted.
+    HelloAck,
+    /// See [`HelloReject`].
+    HelloReject(HelloReject),
+    /// See [`Measurement`].
+    Measurement(Measurement<N>),
+    /// See [`Command`].
+    Command(Command<N>),
+    /// See [`Telemetry`].
+    Telemetry(Telemetry<N, Q>),
+    /// See [`Fault`].
+    Fault(Fault),
+    /// Keep-alive.
+    Heartbeat,
+}
+
+impl<const N: usize, const Q: usize> Message<N, Q> {
+    /// The message's kind.
+    pub fn kind(&self) -> Kind {
+        match self {
+            Message::Hello(_) => Kind::Hello,
+            Message::HelloAck => Kind::HelloAck,
+            Message::HelloReject(_) => Kind::HelloReject,
+            Message::Measurement(_) => Kind::Measurement,
+            Message::Command(_) => Kind::Command,
+            Message::Telemetry(_) => Kind::Telemetry,
+            Message::Fault(_) => Kind::Fault,
+            Message::Heartbeat => Kind::Heartbeat,
+        }
+    }
+}

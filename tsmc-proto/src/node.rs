@@ -1,0 +1,453 @@
+//! The controller node: the firmware's main-loop logic, written once.
+//!
+//! Feed it the bytes that arrived ([`Node::receive`]) and call [`Node::tick`] once a
+//! control period from a timer; it appends the bytes to send to an [`Outbox`]. The
+//! firmware adds only the byte pipe and the clock; the host's emulation runs the same
+//! code.
+//!
+//! Rules:
+//! - Nothing is controlled before a [`Hello`] is accepted; measurements get a zero
+//!   torque with [`status::UNCONFIGURED`].
+//! - A measurement whose sequence number is not above the last one is dropped and
+//!   counted (duplicate or out of order); a jump is counted as a gap and accepted.
+//! - The watchdog counts ticks since the last valid measurement; when more than
+//!   `watchdog_periods` ticks pass (that many measurements missed), it latches a fault,
+//!   sends a [`Fault`] frame and from then on answers every measurement and every idle
+//!   tick with the safe torque (zero) and [`status::WATCHDOG`], until a new `Hello`.
+//!   Bad frames never refresh it.
+//! - A new `Hello` with the same configuration keeps `Â` and restarts the filters;
+//!   one with another configuration builds a new controller from its `Â(0)`.
+
+use nalgebra::SVector;
+use tsmc_core::{
+    ArmModel, Config, Controller, Gains, Measurement as CoreMeasurement, OddRatio, Options, Real,
+};
+use tsmc_core::{ReferencePoint, SumOfSines};
+
+use crate::frame::{encode, DecodeError, Decoder, MAX_FRAME};
+use crate::message::{
+    status, Command, Fault, FaultCode, Hello, HelloReject, Measurement, Message, RejectReason,
+    Telemetry, SCALAR_F32, SCALAR_F64, VERSION,
+};
+
+/// Bytes waiting to be sent.
+pub type Outbox = heapless::Vec<u8, 1024>;
+
+/// What the node has seen, every counter since power-up.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct NodeStats {
+    /// Frames decoded.
+    pub frames_ok: u32,
+    /// Frames rejected: over [`MAX_FRAME`].
+    pub overlong: u32,
+    /// Frames rejected: bad COBS.
+    pub cobs: u32,
+    /// Frames rejected: too short.
+    pub too_short: u32,
+    /// Frames rejected: CRC mismatch.
+    pub crc: u32,
+    /// Frames rejected: protocol version.
+    pub version: u32,
+    /// Frames rejected: unknown kind.
+    pub unknown_kind: u32,
+    /// Frames rejected: body (including the wrong `N`/`Q`).
+    pub body: u32,
+    /// Frames of a kind the node does not accept (its own kinds echoed back).
+    pub unexpected: u32,
+    /// Measurements dropped as duplicates.
+    pub duplicates: u32,
+    /// Measurements dropped as out of order.
+    pub out_of_order: u32,
+    /// Measurements missing between accepted ones.
+    pub gaps: u32,
+    /// Measurements the controller rejected (non-finite input).
+    pub rejected: u32,
+    /// Controller steps taken.
+    pub steps: u32,
+    /// Watchdog trips.
+    pub watchdog_trips: u32,
+    /// Handshakes refused.
+    pub hello_rejected: u32,
+    /// Frames that did not fit the outbox.
+    pub tx_overflow: u32,
+}
+
+impl NodeStats {
+    /// All rejected frames.
+    pub fn decode_errors(&self) -> u32 {
+        self.overlong
+            + self.cobs
+            + self.too_short
+            + self.crc
+            + self.version
+            + self.unknown_kind
+            + self.body
+    }
+
+    fn count(&mut self, e: DecodeError) {
+        let c = match e {
+            DecodeError::Overlong => &mut self.overlong,
+            DecodeError::Cobs => &mut self.cobs,
+            DecodeError::TooShort => &mut self.too_short,
+            DecodeError::Crc => &mut self.crc,
+            DecodeError::Version(_) => &mut self.version,
+            DecodeError::UnknownKind(_) => &mut self.unknown_kind,
+            _ => &mut self.body,
+        };
+        *c = c.saturating_add(1);
+    }
+}
+
+/// The reference trajectory as the node evaluates it, from the sample time.
+pub trait Reference<T: Real, const N: usize> {
+    /// `Θd`, `Θ̇d`, `Θ̈d` at `time_us` after the handshake.
+    fn at(&self, time_us: u32) -> ReferencePoint<T, N>;
+}
+
+/// Evaluated in `f64` (exact time, arguments reduced in double precision) and rounded
+/// to `T`, so that host and node see the same reference bits.
+impl<T: Real, const N: usize, const K: usize> Reference<T, N> for SumOfSines<f64, N, K> {
+    fn at(&self, time_us: u32) -> ReferencePoint<T, N> {
+        let r = self.evaluate(f64::from(time_us) * 1e-6);
+        ReferencePoint {
+            q: r.q.map(T::of),
+            qd: r.qd.map(T::of),
+            qdd: r.qdd.map(T::of),
+        }
+    }
+}
+
+/// The scalar tag of `T` in a [`Hello`].
+fn scalar_tag<T: Real>() -> u8 {
+    if T::EPSILON.to_f64() > 1e-10 {
+        SCALAR_F32
+    } else {
+        SCALAR_F64
+    }
+}
+
+/// The controller configuration a [`Hello`] describes.
+pub fn config_of<T: Real, const N: usize, const Q: usize>(
+    h: &Hello<N, Q>,
+) -> Option<Config<T, N, Q>> {
+    fn v<T: Real>(a: &[f32]) -> impl Iterator<Item = T> + '_ {
+        a.iter().map(|&x| T::of(f64::from(x)))
+    }
+    let ratio = |z: (u8, u8)| {
+        OddRatio::new(u32::from(z.0), u32::from(z.1)).ok().or({
+            if z == (1, 1) {
+                Some(OddRatio::ONE)
+            } else {
+                None
+            }
+        })
+    };
+    Some(Config {
+        gains: Gains {
+            lambda: SVector::from_iterator(v::<T>(&h.lambda)),
+            k: SVector::from_iterator(v::<T>(&h.k)),
+            rho: SVector::from_iterator(v::<T>(&h.rho)),
+            adaptation: SVector::from_iterator(v::<T>(&h.adaptation)),
+            gamma: T::of(f64::from(h.gamma)),
+            lambda_f: T::of(f64::from(h.lambda_f)),
+            p: ratio(h.p)?,
+            r: ratio(h.r)?,
+        },
+        options: Options {
+            error_floor: T::of(f64::from(h.error_floor)),
+            ..Options::paper()
+        },
+        a_hat0: SVector::from_iterator(v::<T>(&h.a_hat0)),
+    })
+}
+
+/// The controller node for an `N`-joint arm with `Q` parameters, scalar `T`.
+#[derive(Debug, Clone)]
+pub struct Node<T: Real, M, R, const N: usize, const Q: usize> {
+    model: M,
+    reference: R,
+    decoder: Decoder<N, Q>,
+    controller: Option<Controller<T, M, N, Q>>,
+    hello: Option<Hello<N, Q>>,
+    last_seq: Option<u32>,
+    last_time_us: Option<u32>,
+    idle_ticks: u32,
+    fault: bool,
+    since_telemetry: u16,
+    step_ticks: u32,
+    stats: NodeStats,
+}
+
+impl<T, M, R, const N: usize, const Q: usize> Node<T, M, R, N, Q>
+where
+    T: Real,
+    M: ArmModel<T, N, Q> + Clone,
+    R: Reference<T, N>,
+{
+    /// A node for `model`, following `reference`, not yet configured.
+    pub fn new(model: M, reference: R) -> Self {
+        Node {
+            model,
+            reference,
+            decoder: Decoder::new(),
+            controller: None,
+            hello: None,
+            last_seq: None,
+            last_time_us: None,
+            idle_ticks: 0,
+            fault: false,
+            since_telemetry: 0,
+            step_ticks: 0,
+            stats: NodeStats::default(),
+        }
+    }
+
+    /// The counters.
+    pub fn stats(&self) -> &NodeStats {
+        &self.stats
+    }
+
+    /// `true` while the watchdog fault is latched.
+    pub fn faulted(&self) -> bool {
+        self.fault
+    }
+
+    /// The controller, once configured.
+    pub fn controller(&self) -> Option<&Controller<T, M, N, Q>> {
+        self.controller.as_ref()
+    }
+
+    /// Ticks (of the clock passed to [`Node::receive_timed`]) the last step took.
+    pub fn step_ticks(&self) -> u32 {
+        self.step_ticks
+    }
+
+    fn send(&mut self, seq: u32, msg: &Message<N, Q>, out: &mut Outbox) {
+        let mut buf = [0u8; MAX_FRAME];
+        match encode(seq, msg, &mut buf) {
+            Ok(n) => match buf.get(..n) {
+                Some(bytes) if out.extend_from_slice(bytes).is_ok() => {}
+                _ => self.stats.tx_overflow = self.stats.tx_overflow.saturating_add(1),
+            },
+            Err(_) => self.stats.tx_overflow = self.stats.tx_overflow.saturating_add(1),
+        }
+    }
+
+    fn safe(&mut self, seq: u32, flags: u8, out: &mut Outbox) {
+        let msg = Message::Command(Command {
+            torque: [0.0; N],
+            status: flags,
+        });
+        self.send(seq, &msg, out);
+    }
+
+    /// Processes received bytes; appends replies to `out`.
+    pub fn receive(&mut self, bytes: &[u8], out: &mut Outbox) {
+        self.receive_timed(bytes, out, || 0);
+    }
+
+    /// As [`Node::receive`], timing each controller step with `clock` (a free-running
+    /// counter; wrapping differences are taken).
+    pub fn receive_timed(
+        &mut self,
+        bytes: &[u8],
+        out: &mut Outbox,
+        mut clock: impl FnMut() -> u32,
+    ) {
+        for &b in bytes {
+            match self.decoder.feed(b) {
+                None => {}
+                Some(Err(e)) => self.stats.count(e),
+                Some(Ok((header, msg))) => {
+                    self.stats.frames_ok = self.stats.frames_ok.saturating_add(1);
+                    match msg {
+                        Message::Hello(h) => self.on_hello(header.seq, &h, out),
+                        Message::Measurement(m) => {
+                            self.on_measurement(header.seq, &m, out, &mut clock)
+                        }
+                        Message::Heartbeat => self.send(header.seq, &Message::Heartbeat, out),
+                        _ => self.stats.unexpected = self.stats.unexpected.saturating_add(1),
+                    }
+                }
+            }
+        }
+    }
+
+    /// Once a control period, from the node's timer: advances the watchdog.
+    pub fn tick(&mut self, out: &mut Outbox) {
+        let Some(h) = self.hello else { return };
+        self.idle_ticks = self.idle_ticks.saturating_add(1);
+        if self.idle_ticks > u32::from(h.watchdog_periods) {
+            if !self.fault {
+                self.fault = true;
+                self.stats.watchdog_trips = self.stats.watchdog_trips.saturating_add(1);
+                let seq = self.last_seq.unwrap_or(0);
+                self.send(
+                    seq,
+                    &Message::Fault(Fault {
+                        code: FaultCode::Watchdog,
+                    }),
+                    out,
+                );
+            }
+            // keep the actuators at the safe torque while nothing arrives
+            let seq = self.last_seq.unwrap_or(0);
+            self.safe(seq, status::WATCHDOG, out);
+        }
+    }
+
+    fn on_hello(&mut self, seq: u32, h: &Hello<N, Q>, out: &mut Outbox) {
+        let reason = if h.version != VERSION {
+            Some(RejectReason::Version)
+        } else if usize::from(h.joints) != N {
+            Some(RejectReason::Joints)
+        } else if usize::from(h.params) != Q {
+            Some(RejectReason::Params)
+        } else if h.scalar != scalar_tag::<T>() {
+            Some(RejectReason::Scalar)
+        } else if h.period_us == 0 {
+            Some(RejectReason::Period)
+        } else {
+            None
+        };
+        let built = match (reason, config_of::<T, N, Q>(h)) {
+            (Some(r), _) => Err(r),
+            (None, None) => Err(RejectReason::Config),
+            (None, Some(cfg)) => match (&mut self.controller, self.hello) {
+                (Some(ctl), Some(old)) if old == *h => {
+                    ctl.restart();
+                    Ok(())
+                }
+                _ => match Controller::new(self.model.clone(), cfg) {
+                    Ok(ctl) => {
+                        self.controller = Some(ctl);
+                        Ok(())
+                    }
+                    Err(_) => Err(RejectReason::Config),
+                },
+            },
+        };
+        match built {
+            Ok(()) => {
+                self.hello = Some(*h);
+                self.fault = false;
+                self.last_seq = None;
+                self.last_time_us = None;
+                self.idle_ticks = 0;
+                self.since_telemetry = 0;
+                self.send(seq, &Message::HelloAck, out);
+            }
+            Err(reason) => {
+                self.stats.hello_rejected = self.stats.hello_rejected.saturating_add(1);
+                self.send(seq, &Message::HelloReject(HelloReject { reason }), out);
+            }
+        }
+    }
+
+    fn on_measurement(
+        &mut self,
+        seq: u32,
+        m: &Measurement<N>,
+        out: &mut Outbox,
+        clock: &mut impl FnMut() -> u32,
+    ) {
+        let Some(h) = self.hello else {
+            self.safe(seq, status::UNCONFIGURED, out);
+            return;
+        };
+        if let Some(last) = self.last_seq {
+            if seq == last {
+                self.stats.duplicates = self.stats.duplicates.saturating_add(1);
+                return;
+            }
+            if seq < last {
+                self.stats.out_of_order = self.stats.out_of_order.saturating_add(1);
+                return;
+            }
+            self.stats.gaps = self.stats.gaps.saturating_add(seq - last - 1);
+        }
+        self.last_seq = Some(seq);
+        self.idle_ticks = 0; // a valid measurement: the only thing that feeds the watchdog
+        if self.fault {
+            self.safe(seq, status::WATCHDOG, out);
+            return;
+        }
+        let dt_us = match self.last_time_us {
+            Some(t0) if m.time_us > t0 => m.time_us - t0,
+            _ => h.period_us,
+        };
+        let meas = CoreMeasurement {
+            q: SVector::from_iterator(m.q.iter().map(|&x| T::of(f64::from(x)))),
+            qd: SVector::from_iterator(m.qd.iter().map(|&x| T::of(f64::from(x)))),
+        };
+        let reference = self.reference.at(m.time_us);
+        let Some(ctl) = self.controller.as_mut() else {
+            self.safe(seq, status::UNCONFIGURED, out);
+            return;
+        };
+        let t0 = clock();
+        let result = ctl.step(&meas, &reference, T::of(f64::from(dt_us) * 1e-6));
+        self.step_ticks = clock().wrapping_sub(t0);
+        let out_msg = match result {
+            Ok(o) => {
+                self.last_time_us = Some(m.time_us);
+                self.stats.steps = self.stats.steps.saturating_add(1);
+                let mut torque = [0.0_f32; N];
+                for (t, &x) in torque.iter_mut().zip(o.torque.iter()) {
+                    *t = x.to_f64() as f32;
+                }
+                let mut flags = 0;
+                if o.flags.guarded {
+                    flags |= status::GUARDED;
+                }
+                if o.flags.saturated {
+                    flags |= status::SATURATED;
+                }
+                let tele = if h.telemetry_every > 0 {
+                    self.since_telemetry += 1;
+                    if self.since_telemetry >= h.telemetry_every {
+                        self.since_telemetry = 0;
+                        let mut t = Telemetry {
+                            s: [0.0; N],
+                            e_f: o.e_f.to_f64() as f32,
+                            a_hat: [0.0; Q],
+                            step_ticks: self.step_ticks,
+                        };
+                        for (d, &x) in t.s.iter_mut().zip(o.s.iter()) {
+                            *d = x.to_f64() as f32;
+                        }
+                        for (d, &x) in t.a_hat.iter_mut().zip(ctl.a_hat().iter()) {
+                            *d = x.to_f64() as f32;
+                        }
+                        Some(t)
+                    } else {
+                        None
+                    }
+                } else {
+                    None
+                };
+                (
+                    Command {
+                        torque,
+                        status: flags,
+                    },
+                    tele,
+                )
+            }
+            Err(_) => {
+                self.stats.rejected = self.stats.rejected.saturating_add(1);
+                (
+                    Command {
+                        torque: [0.0; N],
+                        status: status::REJECTED,
+                    },
+                    None,
+                )
+            }
+        };
+        self.send(seq, &Message::Command(out_msg.0), out);
+        if let Some(t) = out_msg.1 {
+            self.send(seq, &Message::Telemetry(t), out);
+        }
+    }
+}

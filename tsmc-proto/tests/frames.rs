@@ -1,0 +1,228 @@
+//! Round trips, golden bytes, and hostile input for the framing.
+
+use proptest::prelude::*;
+use tsmc_proto::*;
+
+type M = Message<2, 7>;
+
+fn hello() -> Hello<2, 7> {
+    Hello {
+        version: VERSION,
+        joints: 2,
+        params: 7,
+        scalar: 0,
+        period_us: 1000,
+        watchdog_periods: 5,
+        telemetry_every: 10,
+        lambda: [10.0, 10.0],
+        k: [1.5, 1.5],
+        rho: [0.1, 0.1],
+        adaptation: [0.5; 7],
+        gamma: 0.1,
+        lambda_f: 10.0,
+        p: (13, 15),
+        r: (9, 11),
+        a_hat0: [1.5, 0.15, 0.25, 1.5, 0.25, 0.0, 0.0],
+        error_floor: 1e-6,
+    }
+}
+
+fn all_messages() -> Vec<M> {
+    vec![
+        M::Hello(hello()),
+        M::HelloAck,
+        M::HelloReject(HelloReject {
+            reason: RejectReason::Joints,
+        }),
+        M::Measurement(Measurement {
+            time_us: 123_456,
+            q: [0.5, -1.25],
+            qd: [3.0, -0.0],
+        }),
+        M::Command(Command {
+            torque: [29.5, -6.25],
+            status: status::GUARDED,
+        }),
+        M::Telemetry(Telemetry {
+            s: [1e-5, -2e-4],
+            e_f: 0.03,
+            a_hat: [1.6, 0.2, -0.15, 2.0, 0.36, -0.01, -0.04],
+            step_ticks: 1800,
+        }),
+        M::Fault(Fault {
+            code: FaultCode::Watchdog,
+        }),
+        M::Heartbeat,
+    ]
+}
+
+fn frame(seq: u32, m: &M) -> Vec<u8> {
+    let mut buf = [0u8; MAX_FRAME];
+    let n = encode(seq, m, &mut buf).unwrap();
+    buf[..n].to_vec()
+}
+
+fn decode_all(bytes: &[u8]) -> Vec<Result<(Header, M), DecodeError>> {
+    let mut d = Decoder::<2, 7>::new();
+    bytes.iter().filter_map(|&b| d.feed(b)).collect()
+}
+
+#[test]
+fn every_message_round_trips() {
+    for (i, m) in all_messages().iter().enumerate() {
+        let seq = 1000 * i as u32 + 7;
+        let f = frame(seq, m);
+        assert_eq!(*f.last().unwrap(), 0, "delimiter");
+        assert!(!f[..f.len() - 1].contains(&0), "COBS leaves no zero inside");
+        let got = decode_all(&f);
+        assert_eq!(got.len(), 1);
+        let (h, back) = got[0].unwrap();
+        assert_eq!((h.seq, h.version, h.kind), (seq, VERSION, m.kind()));
+        assert_eq!(back, *m);
+    }
+}
+
+/// The exact bytes of two frames, so the wire cannot drift silently. Derivation of the
+/// measurement (seq 1, t = 1000 µs, Θ = [0.5, −0.25], Θ̇ = [1, 0]):
+/// payload `13 01 e8 07 | 00 00 00 3f 00 00 80 be | 00 00 80 3f 00 00 00 00` (tag
+/// 0x13 = version 1, kind 3; seq varint 01; 1000 = varint e8 07; four f32 LE), CRC-32 of
+/// it `37 10 50 92` (LE), then COBS and the delimiter.
+#[test]
+fn golden_frames() {
+    let m = M::Measurement(Measurement {
+        time_us: 1000,
+        q: [0.5, -0.25],
+        qd: [1.0, 0.0],
+    });
+    assert_eq!(
+        frame(1, &m),
+        [
+            0x05, 0x13, 0x01, 0xe8, 0x07, 0x01, 0x01, 0x02, 0x3f, 0x01, 0x03, 0x80, 0xbe, 0x01,
+            0x03, 0x80, 0x3f, 0x01, 0x01, 0x01, 0x05, 0x37, 0x10, 0x50, 0x92, 0x00
+        ]
+    );
+    let c = M::Command(Command {
+        torque: [1.5, -2.0],
+        status: 0,
+    });
+    assert_eq!(
+        frame(1, &c),
+        [
+            0x03, 0x14, 0x01, 0x01, 0x03, 0xc0, 0x3f, 0x01, 0x01, 0x02, 0xc0, 0x05, 0x26, 0x90,
+            0xa1, 0x68, 0x00
+        ]
+    );
+    // the CRC is CRC-32/ISO-HDLC: its check value
+    assert_eq!(tsmc_proto::frame::CRC32.checksum(b"123456789"), 0xCBF4_3926);
+}
+
+#[test]
+fn wire_sizes_for_two_joints() {
+    let m = |t| {
+        M::Measurement(Measurement {
+            time_us: t,
+            q: [0.5, -0.25],
+            qd: [1.0, 0.0],
+        })
+    };
+    // seq and time are varints: 26 bytes at the start, 30 once seq ≥ 16384 and t ≥ 2.1 s
+    assert_eq!(frame(1, &m(1000)).len(), 26);
+    assert_eq!(frame(60_000, &m(60_000_000)).len(), 30);
+    let c = M::Command(Command {
+        torque: [1.5, -2.0],
+        status: 0,
+    });
+    assert_eq!(frame(60_000, &c).len(), 19);
+    assert!(frame(0, &M::Hello(hello())).len() <= MAX_FRAME);
+}
+
+#[test]
+fn malformed_inputs_are_errors() {
+    let good = frame(3, &M::Heartbeat);
+    // bad CRC: flip a payload bit (COBS code bytes left alone)
+    let mut bad = good.clone();
+    bad[2] ^= 0x01;
+    assert!(matches!(
+        decode_all(&bad)[..],
+        [Err(DecodeError::Crc)] | [Err(DecodeError::Cobs)]
+    ));
+    // bad COBS: a code byte pointing past the end
+    assert_eq!(decode_all(&[0x09, 0x01, 0x00]), [Err(DecodeError::Cobs)]);
+    // too short
+    assert_eq!(
+        decode_all(&[0x02, 0x11, 0x00]),
+        [Err(DecodeError::TooShort)]
+    );
+    // overlong: MAX_FRAME bytes without a delimiter, then a good frame is still read
+    let mut long = vec![0x55; MAX_FRAME + 10];
+    long.push(0);
+    long.extend_from_slice(&good);
+    let got = decode_all(&long);
+    assert_eq!(got[0], Err(DecodeError::Overlong));
+    assert!(got[1].is_ok());
+    // unknown kind and wrong version: valid CRC over a bad tag
+    for (tag, want) in [
+        (0x1F, DecodeError::UnknownKind(0x0F)),
+        (0x23, DecodeError::Version(2)),
+    ] {
+        let mut payload = vec![tag, 0x01];
+        payload.extend_from_slice(&tsmc_proto::frame::CRC32.checksum(&payload).to_le_bytes());
+        let mut enc = vec![0u8; 32];
+        let n = cobs::encode(&payload, &mut enc);
+        enc.truncate(n);
+        enc.push(0);
+        assert_eq!(decode_all(&enc), [Err(want)]);
+    }
+    // a measurement built for N = 3 does not parse as N = 2 (arrays have no length)
+    let mut buf = [0u8; MAX_FRAME];
+    let n = encode(
+        1,
+        &Message::<3, 7>::Measurement(Measurement {
+            time_us: 0,
+            q: [0.0; 3],
+            qd: [0.0; 3],
+        }),
+        &mut buf,
+    )
+    .unwrap();
+    assert_eq!(decode_all(&buf[..n]), [Err(DecodeError::Body)]);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(2000))]
+
+    /// Random bytes never panic; whatever decodes passed the CRC.
+    #[test]
+    fn random_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..600)) {
+        let _ = decode_all(&bytes);
+    }
+
+    /// Corrupting a valid frame (1–4 bytes changed, none made zero) is always caught:
+    /// CRC-32 detects every burst of up to 32 bits; longer corruptions would slip past
+    /// with probability 2⁻³² per frame, which these cases do not reach.
+    #[test]
+    fn corrupted_frames_are_rejected(
+        which in 0usize..8,
+        seq in any::<u32>(),
+        edits in proptest::collection::vec((any::<prop::sample::Index>(), 1u8..=255), 1..4),
+    ) {
+        let m = &all_messages()[which];
+        let good = frame(seq, m);
+        let mut bad = good.clone();
+        let body = bad.len() - 1;
+        let start = edits[0].0.index(body);
+        for (k, (_, x)) in edits.iter().enumerate() {
+            let i = (start + k) % body; // adjacent bytes: a burst of at most 32 bits
+            bad[i] ^= x;
+            if bad[i] == 0 { bad[i] = 1; }
+        }
+        prop_assume!(bad != good);
+        let got = decode_all(&bad);
+        prop_assert!(got.iter().all(|r| r.is_err()), "accepted a corrupted frame: {:?}", got);
+        // and the decoder resynchronises on the next delimiter
+        let mut stream = bad.clone();
+        stream.extend_from_slice(&good);
+        let got = decode_all(&stream);
+        prop_assert_eq!(got.last().copied().unwrap().map(|(h, m)| (h.seq, m)), Ok((seq, *m)));
+    }
+}
