@@ -124,7 +124,9 @@ pub fn table(c: &Comparison) -> String {
             format!("{:.1}", s.joints[j].torque_total_variation)
         }),
         ("sliding condition held", |s, j| {
-            format!("{:.1} %", 100.0 * s.joints[j].sliding_condition_fraction)
+            s.joints[j]
+                .sliding_condition_fraction
+                .map_or("n/a".into(), |x| format!("{:.1} %", 100.0 * x))
         }),
         ("‖Â − A‖ at end", |s, _| {
             format!("{:.3}", s.parameter_error_final)

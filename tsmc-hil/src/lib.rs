@@ -9,6 +9,7 @@
 #![deny(missing_docs)]
 
 pub mod compare;
+pub mod emulated;
 pub mod figures;
 pub mod link;
 pub mod metrics;

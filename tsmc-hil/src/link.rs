@@ -9,6 +9,7 @@ use nalgebra::{SMatrix, SVector, Vector2};
 use tsmc_core::{
     ArmModel, Config, Controller, Measurement, Real, ReferencePoint, SumOfSines, TwoLink,
 };
+use tsmc_proto::node::Reference;
 
 /// What the plant side sends each period.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -54,8 +55,21 @@ pub struct Reply {
     pub arrival: f64,
     /// The torque.
     pub torque: Vector2<f64>,
-    /// Diagnostics, where the link carries them.
+    /// Diagnostics, where the link carries them (the ideal link, every period).
     pub diagnostics: Option<Diagnostics>,
+    /// Telemetry, where a serial link carried it this period: `S`, `e_f`, `Â`.
+    pub telemetry: Option<Telemetry>,
+}
+
+/// The part of the diagnostics a serial link's telemetry frame carries.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Telemetry {
+    /// Sliding variable.
+    pub s: Vector2<f64>,
+    /// Filtered prediction error.
+    pub e_f: f64,
+    /// `Â`.
+    pub a_hat: SVector<f64, 7>,
 }
 
 /// An error that ends a run.
@@ -83,6 +97,11 @@ pub trait Link {
 
     /// A short name for reports.
     fn name(&self) -> &'static str;
+
+    /// Link statistics for the report, where the link has any.
+    fn stats(&self) -> Option<crate::emulated::LinkStats> {
+        None
+    }
 }
 
 /// The controller stepped in place: the command arrives at the sample instant.
@@ -90,8 +109,8 @@ pub trait Link {
 pub struct IdealLink<T: Real> {
     controller: Controller<T, TwoLink<T>, 2, 7>,
     reference: SumOfSines<f64, 2, 2>,
-    last_t: Option<f64>,
-    period: f64,
+    last_us: Option<u32>,
+    period_us: u32,
 }
 
 impl<T: Real> IdealLink<T>
@@ -110,8 +129,8 @@ where
         Ok(IdealLink {
             controller,
             reference,
-            last_t: None,
-            period,
+            last_us: None,
+            period_us: time_us(period),
         })
     }
 
@@ -121,32 +140,32 @@ where
     }
 }
 
-/// Steps `controller` on a sample, with the reference evaluated in `f64` and rounded to
-/// `T` (the host keeps time exactly; an MCU would keep it in integer ticks), and converts
-/// the output to a reply arriving at `arrival`.
+/// A sample time in whole microseconds, as the wire carries it.
+pub fn time_us(t: f64) -> u32 {
+    (t * 1e6).round() as u32
+}
+
+/// Steps `controller` on a sample exactly as the node does (tsmc-proto): time in whole
+/// microseconds, `dt` from their difference, the reference evaluated by the node's
+/// [`Reference`] rule; converts the output to a reply arriving at `arrival`.
 pub fn step_controller<T: Real>(
     controller: &mut Controller<T, TwoLink<T>, 2, 7>,
     reference: &SumOfSines<f64, 2, 2>,
     sample: &Sample,
-    dt: f64,
+    dt_us: u32,
     arrival: f64,
 ) -> Result<Reply, tsmc_core::Error>
 where
     TwoLink<T>: ArmModel<T, 2, 7>,
 {
-    let r = reference.evaluate(sample.t);
+    let rt: ReferencePoint<T, 2> = reference.at(time_us(sample.t));
     let to_t = |v: &Vector2<f64>| v.map(T::of);
     let to_f = |v: &Vector2<T>| v.map(|x| x.to_f64());
-    let rt = ReferencePoint {
-        q: to_t(&r.q),
-        qd: to_t(&r.qd),
-        qdd: to_t(&r.qdd),
-    };
     let m = Measurement {
         q: to_t(&sample.q),
         qd: to_t(&sample.qd),
     };
-    let out = controller.step(&m, &rt, T::of(dt))?;
+    let out = controller.step(&m, &rt, T::of(f64::from(dt_us) * 1e-6))?;
     Ok(Reply {
         seq: sample.seq,
         arrival,
@@ -161,6 +180,7 @@ where
             regressor: out.regressor.map(|x| x.to_f64()),
             guarded: out.flags.guarded,
         }),
+        telemetry: None,
     })
 }
 
@@ -174,10 +194,17 @@ where
         _next_t: f64,
         replies: &mut Vec<Reply>,
     ) -> Result<(), LinkError> {
-        let dt = self.last_t.map_or(self.period, |t0| sample.t - t0);
-        let reply = step_controller(&mut self.controller, &self.reference, sample, dt, sample.t)
-            .map_err(|e| LinkError(format!("controller rejected sample {}: {e}", sample.seq)))?;
-        self.last_t = Some(sample.t);
+        let now = time_us(sample.t);
+        let dt_us = self.last_us.map_or(self.period_us, |t0| now - t0);
+        let reply = step_controller(
+            &mut self.controller,
+            &self.reference,
+            sample,
+            dt_us,
+            sample.t,
+        )
+        .map_err(|e| LinkError(format!("controller rejected sample {}: {e}", sample.seq)))?;
+        self.last_us = Some(now);
         replies.push(reply);
         Ok(())
     }

@@ -8,7 +8,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use tsmc_hil::compare::{compare, table as compare_table};
 use tsmc_hil::figures::{compare_figures, paper_figures};
 use tsmc_hil::report::{table, write_json, write_trace};
-use tsmc_hil::runner::{run_ideal, RunResult};
+use tsmc_hil::runner::{run_with, LinkKind, RunResult};
 use tsmc_hil::scenario::{Law, Precision, Scenario};
 
 /// Runs the adaptive terminal sliding-mode controller of the paper on the simulated
@@ -64,6 +64,13 @@ struct Common {
     /// Sensor noise seed [scenario: sensor.seed].
     #[arg(long, global = true)]
     seed: Option<u64>,
+    /// The path between sensor and controller: `uart` (the controller node behind the
+    /// emulated serial link of the scenario's `[link]` table) or `ideal`.
+    #[arg(long, global = true, value_enum, default_value = "uart")]
+    link: LinkKind,
+    /// Baud rate of the emulated UART [scenario: link.baud].
+    #[arg(long, global = true)]
+    baud: Option<u32>,
     /// Do not draw the figures.
     #[arg(long, global = true)]
     no_plots: bool,
@@ -112,6 +119,7 @@ impl Common {
                 .map(|a| format!("{{ amplitude = [{a:?}, {a:?}], omega = [2.0, 3.0] }}")),
         );
         push("sensor.seed", self.seed.map(|x| x.to_string()));
+        push("link.baud", self.baud.map(|x| x.to_string()));
         o
     }
 
@@ -146,7 +154,21 @@ fn main_inner(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
     match cli.command.unwrap_or(Command::Run) {
         Command::Run => {
             bar.set_message(format!("{} ({})", scenario.name, scenario.controller.law));
-            let run = run_ideal(&scenario, &bar)?;
+            if c.link == LinkKind::Uart {
+                // the warning before the run, from a link that is built only to check
+                let probe = tsmc_hil::emulated::EmulatedLink::<f32>::new(
+                    &scenario.config(),
+                    scenario.arm.g,
+                    scenario.reference(),
+                    scenario.period,
+                    scenario.duration,
+                    scenario.link.clone(),
+                )?;
+                if let Some(w) = probe.feasibility() {
+                    eprintln!("{w}");
+                }
+            }
+            let (run, _) = run_with(&scenario, c.link, &bar)?;
             bar.finish_and_clear();
             write_run(&c.out, &run, !c.no_plots)?;
             print!("{}", table(&run.summary));

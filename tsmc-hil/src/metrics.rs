@@ -24,10 +24,12 @@ pub struct JointMetrics {
     pub max_abs_torque: f64,
     /// `Σ |τ_k − τ_(k−1)|` (N m), a chattering index.
     pub torque_total_variation: f64,
-    /// Fraction of samples at which the sliding condition `|(YÃ − D)_i| ≤ ρ_i` held.
-    pub sliding_condition_fraction: f64,
-    /// Fraction of samples at which the singularity guard acted.
-    pub guard_fraction: f64,
+    /// Fraction of samples at which the sliding condition `|(YÃ − D)_i| ≤ ρ_i` held;
+    /// `null` where the link carried no diagnostics (serial links).
+    pub sliding_condition_fraction: Option<f64>,
+    /// Fraction of samples at which the singularity guard acted (`null` without
+    /// diagnostics).
+    pub guard_fraction: Option<f64>,
 }
 
 /// Excitation of the run: eigenvalues of `∫ W Wᵀ dt` and `∫ Yᵀ Y dt`, ascending.
@@ -56,6 +58,7 @@ pub struct Metrics {
     tv_tau: Vector2<f64>,
     prev_tau: Option<Vector2<f64>>,
     sliding_ok: [usize; 2],
+    diag_samples: usize,
     guarded: usize,
     ww: SMatrix<f64, 7, 7>,
     yy: SMatrix<f64, 7, 7>,
@@ -81,6 +84,7 @@ impl Metrics {
             tv_tau: Vector2::zeros(),
             prev_tau: None,
             sliding_ok: [0; 2],
+            diag_samples: 0,
             guarded: 0,
             ww: SMatrix::zeros(),
             yy: SMatrix::zeros(),
@@ -139,6 +143,7 @@ impl Metrics {
             self.yy += d.regressor.transpose() * d.regressor * self.period;
             self.max_abs_ef = self.max_abs_ef.max(d.e_f.abs());
             if let Some(req) = required {
+                self.diag_samples += 1;
                 // YÃ − D = YÂ − (YA + D) = equivalent − required
                 let mismatch = d.equivalent - req;
                 for i in 0..2 {
@@ -181,13 +186,20 @@ impl Metrics {
             settle_time_1e4: settle(self.last_above_1e4[i], i, 1e-4),
             max_abs_torque: self.max_tau[i],
             torque_total_variation: self.tv_tau[i],
-            sliding_condition_fraction: self.sliding_ok[i] as f64 / n,
-            guard_fraction: self.guarded as f64 / n,
+            sliding_condition_fraction: (self.diag_samples > 0)
+                .then(|| self.sliding_ok[i] as f64 / self.diag_samples as f64),
+            guard_fraction: (self.diag_samples > 0).then(|| self.guarded as f64 / n),
         })
     }
 
-    /// The excitation eigenvalues.
+    /// The excitation eigenvalues (empty where the link carried no regressors).
     pub fn excitation(&self) -> Excitation {
+        if self.ww == SMatrix::<f64, 7, 7>::zeros() && self.yy == SMatrix::<f64, 7, 7>::zeros() {
+            return Excitation {
+                ww_eigenvalues: Vec::new(),
+                yy_eigenvalues: Vec::new(),
+            };
+        }
         let eig = |m: &SMatrix<f64, 7, 7>| {
             let mut v: Vec<f64> = SymmetricEigen::new(*m)
                 .eigenvalues

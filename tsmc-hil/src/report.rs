@@ -40,6 +40,10 @@ pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<(), Rep
     fs::write(path, text + "\n").map_err(|e| io_err(path, e))
 }
 
+fn pct(x: Option<f64>) -> String {
+    x.map_or_else(|| "n/a".to_owned(), |x| format!("{:.1} %", 100.0 * x))
+}
+
 fn opt(t: Option<f64>) -> String {
     t.map_or_else(|| "never".to_owned(), |t| format!("{t:.3} s"))
 }
@@ -97,12 +101,12 @@ pub fn table(s: &Summary) -> String {
         ),
         (
             "sliding condition |(YÃ−D)_i| ≤ ρ_i held",
-            format!("{:.1} %", 100.0 * j[0].sliding_condition_fraction),
-            format!("{:.1} %", 100.0 * j[1].sliding_condition_fraction),
+            pct(j[0].sliding_condition_fraction),
+            pct(j[1].sliding_condition_fraction),
         ),
         (
-            "singularity guard acted",
-            format!("{:.2} %", 100.0 * j[0].guard_fraction),
+            "singularity guard acted (any joint)",
+            pct(j[0].guard_fraction),
             "".to_owned(),
         ),
     ];
@@ -146,6 +150,44 @@ pub fn table(s: &Summary) -> String {
         "excitation, eig ∫YᵀYdt: {}",
         ev(&s.excitation.yy_eigenvalues)
     );
+    if let Some(l) = &s.link_stats {
+        let _ = writeln!(
+            o,
+            "link: frames up/down {}/{} · bytes {}/{} · utilisation {:.1} %/{:.1} %",
+            l.frames_up,
+            l.frames_down,
+            l.bytes_up,
+            l.bytes_down,
+            100.0 * l.utilisation_up,
+            100.0 * l.utilisation_down
+        );
+        let _ = writeln!(
+            o,
+            "link: latency p50/p99/max {:.0}/{:.0}/{:.0} µs · deadline misses {} · periods without command {}",
+            l.latency_p50 * 1e6,
+            l.latency_p99 * 1e6,
+            l.latency_max * 1e6,
+            l.deadline_misses,
+            l.periods_without_command
+        );
+        let _ = writeln!(
+            o,
+            "link: CRC errors {} · node decode errors {} · host decode errors {} · dropped {} · corrupted {} · duplicated {} · delayed {} · lost in outage {}",
+            l.node_crc_errors,
+            l.node_decode_errors,
+            l.host_decode_errors,
+            l.dropped,
+            l.corrupted,
+            l.duplicated,
+            l.delayed,
+            l.lost_in_outage
+        );
+        let _ = writeln!(
+            o,
+            "link: node dropped {} duplicates, {} out of order · watchdog trips {} · handshakes {} · drive timeouts {}",
+            l.node_duplicates, l.node_out_of_order, l.watchdog_trips, l.handshakes, l.drive_timeouts
+        );
+    }
     let _ = writeln!(
         o,
         "max |e_f| {:.3e} · non-finite samples {} · wall {:.3} s ({:.0}× real time)",

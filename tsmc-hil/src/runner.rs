@@ -108,6 +108,9 @@ pub struct Summary {
     pub non_finite_samples: usize,
     /// The controller section of the scenario, as run.
     pub controller: ControllerSpec,
+    /// Link statistics (serial links only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub link_stats: Option<crate::emulated::LinkStats>,
     /// Wall time of the loop (s).
     pub wall_time_s: f64,
     /// Simulated seconds per wall second.
@@ -171,6 +174,11 @@ pub fn run(
                 s = d.s;
                 ef = d.e_f;
             }
+            if let Some(t) = &reply.telemetry {
+                a_hat = t.a_hat;
+                s = t.s;
+                ef = t.e_f;
+            }
         }
         // the torque this sample's reply sets (the held one if none arrived)
         let tau = replies.last().map_or(plant.torque(), |r| r.torque);
@@ -221,10 +229,55 @@ pub fn run(
         max_abs_prediction_error: metrics.max_abs_ef(),
         non_finite_samples: metrics.non_finite(),
         controller: scenario.controller.clone(),
+        link_stats: link.stats(),
         wall_time_s: wall,
         realtime_factor: steps as f64 * period / wall.max(1e-9),
     };
     Ok(RunResult { rows, summary })
+}
+
+/// Which path the runner uses between sensor and controller.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LinkKind {
+    /// The controller stepped in place: no delay, no loss.
+    Ideal,
+    /// The controller node behind the emulated UART of the scenario's `[link]`.
+    Uart,
+}
+
+/// Runs `scenario` through `kind` of link in its configured precision; returns the run
+/// and the link's feasibility warning, if any.
+pub fn run_with(
+    scenario: &Scenario,
+    kind: LinkKind,
+    progress: &ProgressBar,
+) -> Result<(RunResult, Option<String>), LinkError> {
+    use crate::emulated::EmulatedLink;
+    match kind {
+        LinkKind::Ideal => Ok((run_ideal(scenario, progress)?, None)),
+        LinkKind::Uart => {
+            let (g, r, p, d) = (
+                scenario.arm.g,
+                scenario.reference(),
+                scenario.period,
+                scenario.duration,
+            );
+            let lc = scenario.link.clone();
+            match scenario.precision {
+                Precision::F32 => {
+                    let mut l = EmulatedLink::<f32>::new(&scenario.config(), g, r, p, d, lc)?;
+                    let warn = l.feasibility();
+                    Ok((run(scenario, &mut l, progress)?, warn))
+                }
+                Precision::F64 => {
+                    let mut l = EmulatedLink::<f64>::new(&scenario.config(), g, r, p, d, lc)?;
+                    let warn = l.feasibility();
+                    Ok((run(scenario, &mut l, progress)?, warn))
+                }
+            }
+        }
+    }
 }
 
 /// Runs `scenario` through the ideal link in its configured precision.

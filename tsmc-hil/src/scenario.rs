@@ -196,6 +196,9 @@ pub struct Scenario {
     /// Sensor.
     #[serde(default)]
     pub sensor: SensorConfig,
+    /// The emulated serial link (used unless the ideal link is asked for).
+    #[serde(default)]
+    pub link: crate::emulated::LinkConfig,
 }
 
 /// A scenario that cannot be used, with the field at fault.

@@ -1,0 +1,140 @@
+//! The emulated serial link: it adds only what it models.
+
+use indicatif::ProgressBar;
+use tsmc_hil::emulated::{EmulatedLink, LinkConfig};
+use tsmc_hil::runner::{run, run_with, LinkKind};
+use tsmc_hil::scenario::Scenario;
+
+fn short(duration: f64) -> Scenario {
+    let mut s = Scenario::section4();
+    s.duration = duration;
+    s
+}
+
+/// With an instantaneous wire (baud 0), no latency, no compute time and no faults, the
+/// run through the node and the framing gives the ideal link's torques bit for bit.
+/// The wire carries f32: the f32 controller rounds its f64 measurement to f32 on either
+/// path (f64 → f32 once, or f64 → f32 → f64 → f32, the same value), and its f32 torque
+/// widens to f64 exactly; both paths take time in whole microseconds and the reference
+/// from the same rule (tsmc-proto's `Reference`).
+#[test]
+fn zero_delay_link_is_bit_exact() {
+    let mut s = short(5.0);
+    s.link = LinkConfig {
+        baud: 0,
+        latency: 0.0,
+        compute: 0.0,
+        ..LinkConfig::default()
+    };
+    let (ideal, _) = run_with(&s, LinkKind::Ideal, &ProgressBar::hidden()).unwrap();
+    let (uart, warn) = run_with(&s, LinkKind::Uart, &ProgressBar::hidden()).unwrap();
+    assert!(warn.is_none());
+    assert_eq!(ideal.rows.len(), uart.rows.len());
+    for (a, b) in ideal.rows.iter().zip(&uart.rows) {
+        assert_eq!(a.tau, b.tau, "torques differ at t = {}", a.t);
+        assert_eq!(a.q, b.q);
+    }
+}
+
+/// At the default 921,600 baud the paper run tracks through the link with no deadline
+/// miss; the latency is the wire time of both frames plus latency and compute.
+#[test]
+fn default_uart_tracks() {
+    let s = short(10.0);
+    let (r, warn) = run_with(&s, LinkKind::Uart, &ProgressBar::hidden()).unwrap();
+    assert!(warn.is_none());
+    let l = r.summary.link_stats.clone().unwrap();
+    assert_eq!(l.deadline_misses, 0);
+    assert_eq!(l.frames_up, 10_001); // one Hello and one Measurement a period
+                                     // measurement (26–29 bytes) + command (17–19 bytes) at 10 bits / 921600 baud,
+                                     // 2 × 50 µs latency, 20 µs compute: 600–640 µs
+    assert!(
+        (600e-6..700e-6).contains(&l.latency_p50),
+        "{}",
+        l.latency_p50
+    );
+    for j in &r.summary.joints {
+        assert!(j.rms_error_after_5s < 5e-4);
+    }
+}
+
+/// 1 kHz at 115,200 baud: the round trip (≈ 4.2 ms) cannot fit; the warning says so and
+/// every command misses its deadline.
+#[test]
+fn infeasible_baud_warns_and_misses() {
+    let mut s = short(0.2);
+    s.link.baud = 115_200;
+    let (r, warn) = run_with(&s, LinkKind::Uart, &ProgressBar::hidden()).unwrap();
+    assert!(warn.unwrap().contains("exceeds the period"));
+    let l = r.summary.link_stats.unwrap();
+    // the up direction is oversubscribed (offered load > 100 %): frames queue, no
+    // command arrives within its period, late ones are counted
+    assert!(l.deadline_misses > 50, "{l:?}");
+    assert_eq!(l.periods_without_command, 200, "{l:?}");
+    assert!(l.utilisation_up > 1.0);
+}
+
+/// A 100 ms cut at 1 kHz: the node's watchdog trips within its k periods, the host
+/// re-handshakes when the link returns, and the run goes on tracking.
+#[test]
+fn outage_trips_watchdog_and_recovers() {
+    let mut s = short(10.0);
+    s.link.outage_start = 3.0;
+    s.link.outage_length = 0.1;
+    let cfg = s.config::<f32>();
+    let mut link = EmulatedLink::<f32>::new(
+        &cfg,
+        s.arm.g,
+        s.reference(),
+        s.period,
+        s.duration,
+        s.link.clone(),
+    )
+    .unwrap();
+    let r = run(&s, &mut link, &ProgressBar::hidden()).unwrap();
+    let l = r.summary.link_stats.unwrap();
+    assert_eq!(l.watchdog_trips, 1);
+    assert_eq!(l.handshakes, 2);
+    assert!(l.lost_in_outage >= 190, "{l:?}");
+    // The drive holds the torque for its 20-period timeout, then applies zero: the arm
+    // falls for ~80 ms (|e| up to 0.09 rad). After the new handshake (Â kept, filters
+    // restarted) the law reaches the surface again within the paper's gains' pace
+    // (K = 1.5, ρ = 0.1: a decaying swing of ~1.5 s period, measured |e| 1.2e-3 at
+    // 8.1 s, 2e-4 at 8.7 s); the last second is back near the uninterrupted level.
+    let tail: f64 = r
+        .rows
+        .iter()
+        .filter(|x| x.t > 9.0)
+        .map(|x| x.e[0].abs().max(x.e[1].abs()))
+        .fold(0.0, f64::max);
+    assert!(tail < 2e-3, "tail error {tail}");
+}
+
+/// Seeded faults (2 % drops, 2 % corruptions, 1 % duplicates): everything is counted,
+/// no corrupted frame gets through, the loop keeps tracking.
+#[test]
+fn injected_faults_are_counted_and_survived() {
+    let mut s = short(10.0);
+    s.link.drop = 0.02;
+    s.link.corrupt = 0.02;
+    s.link.duplicate = 0.01;
+    let (r, _) = run_with(&s, LinkKind::Uart, &ProgressBar::hidden()).unwrap();
+    let l = r.summary.link_stats.clone().unwrap();
+    assert!(
+        l.dropped > 100 && l.corrupted > 100 && l.duplicated > 50,
+        "{l:?}"
+    );
+    // every corrupted frame is rejected by one side or the other
+    assert!(
+        l.node_decode_errors + l.host_decode_errors >= l.corrupted - l.dropped.min(l.corrupted),
+        "{l:?}"
+    );
+    assert!(l.node_duplicates > 0);
+    assert_eq!(r.summary.non_finite_samples, 0);
+    for j in &r.summary.joints {
+        assert!(j.max_abs_error_after_1s < 0.05, "{j:?}");
+    }
+    // same seed, same run
+    let (again, _) = run_with(&s, LinkKind::Uart, &ProgressBar::hidden()).unwrap();
+    assert_eq!(again.rows.last().unwrap().tau, r.rows.last().unwrap().tau);
+}

@@ -1,0 +1,566 @@
+//! The emulated serial link, in virtual time: a UART at a baud rate, latency and
+//! jitter, the controller node (tsmc-proto, the firmware's code) at the far end, and
+//! seeded faults.
+//!
+//! Timing of one frame: it starts when the UART is free (frames queue behind each
+//! other), takes `bytes · bits_per_byte / baud`, and arrives `latency + U(0, jitter)`
+//! after its last bit. The node answers `compute` after a measurement arrives. A command
+//! that reaches the plant after the next sample instant has missed its deadline: it is
+//! counted and dropped, and the previous torque is held. `baud = 0` means an
+//! instantaneous wire (for the bit-exactness test against the ideal link).
+
+use std::collections::VecDeque;
+
+use nalgebra::{SVector, Vector2};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use tsmc_core::{ArmModel, Config, Real, SumOfSines, TwoLink};
+use tsmc_proto::message::{SCALAR_F32, SCALAR_F64};
+use tsmc_proto::{
+    encode, status, Decoder, Hello, Measurement, Message, Node, Outbox, MAX_FRAME, VERSION,
+};
+
+use crate::link::{time_us, Link, LinkError, Reply, Sample, Telemetry};
+
+/// The link's configuration (the scenario's `[link]` table).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LinkConfig {
+    /// Baud rate (bit/s); 0: instantaneous.
+    pub baud: u32,
+    /// Bits on the wire a byte: 10 for 8N1.
+    pub bits_per_byte: u32,
+    /// One-way latency after the last bit (s).
+    pub latency: f64,
+    /// Extra one-way delay, uniform in `[0, jitter]` (s), seeded.
+    pub jitter: f64,
+    /// The node's compute time from measurement to command (s).
+    pub compute: f64,
+    /// Probability that a frame is lost.
+    pub drop: f64,
+    /// Probability that a frame has bytes corrupted.
+    pub corrupt: f64,
+    /// Probability that a frame is sent twice.
+    pub duplicate: f64,
+    /// Probability that a frame is held back by `delay_time`.
+    pub delay: f64,
+    /// How long a delayed frame is held back (s).
+    pub delay_time: f64,
+    /// Link cut: every byte in `[outage_start, outage_start + outage_length)` is lost.
+    pub outage_start: f64,
+    /// Length of the cut (s); 0: none.
+    pub outage_length: f64,
+    /// The node's watchdog, in periods.
+    pub watchdog_periods: u16,
+    /// The drive's own timeout: with no command for this many periods it applies zero
+    /// torque (0: hold the last torque forever).
+    pub drive_timeout_periods: u32,
+    /// A telemetry frame every this many measurements.
+    pub telemetry_every: u16,
+    /// Seed of the fault and jitter generator.
+    pub seed: u64,
+}
+
+impl Default for LinkConfig {
+    fn default() -> Self {
+        LinkConfig {
+            baud: 921_600,
+            bits_per_byte: 10,
+            latency: 50e-6,
+            jitter: 0.0,
+            compute: 20e-6,
+            drop: 0.0,
+            corrupt: 0.0,
+            duplicate: 0.0,
+            delay: 0.0,
+            delay_time: 2e-3,
+            outage_start: 0.0,
+            outage_length: 0.0,
+            watchdog_periods: 10,
+            drive_timeout_periods: 20,
+            telemetry_every: 10,
+            seed: 1,
+        }
+    }
+}
+
+/// What crossed the link, for the report.
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+pub struct LinkStats {
+    /// Frames sent host → node.
+    pub frames_up: u64,
+    /// Frames sent node → host.
+    pub frames_down: u64,
+    /// Bytes sent host → node.
+    pub bytes_up: u64,
+    /// Bytes sent node → host.
+    pub bytes_down: u64,
+    /// Frames the node rejected (CRC, COBS, length, kind, version).
+    pub node_decode_errors: u64,
+    /// Of which CRC mismatches.
+    pub node_crc_errors: u64,
+    /// Frames the host rejected.
+    pub host_decode_errors: u64,
+    /// Frames lost by injection.
+    pub dropped: u64,
+    /// Frames corrupted by injection.
+    pub corrupted: u64,
+    /// Frames duplicated by injection.
+    pub duplicated: u64,
+    /// Frames delayed by injection.
+    pub delayed: u64,
+    /// Frames lost to the link cut.
+    pub lost_in_outage: u64,
+    /// Duplicate measurements the node dropped.
+    pub node_duplicates: u64,
+    /// Out-of-order measurements the node dropped.
+    pub node_out_of_order: u64,
+    /// Commands that arrived after their period's deadline (previous torque held).
+    pub deadline_misses: u64,
+    /// Periods that ended without a new command.
+    pub periods_without_command: u64,
+    /// Node watchdog trips.
+    pub watchdog_trips: u64,
+    /// Handshakes (the first included).
+    pub handshakes: u64,
+    /// Times the drive's own timeout set zero torque.
+    pub drive_timeouts: u64,
+    /// Measurement-to-command latency, median (s).
+    pub latency_p50: f64,
+    /// 99th percentile (s).
+    pub latency_p99: f64,
+    /// Maximum (s).
+    pub latency_max: f64,
+    /// Fraction of the run the up direction was transmitting.
+    pub utilisation_up: f64,
+    /// Fraction of the run the down direction was transmitting.
+    pub utilisation_down: f64,
+}
+
+/// A frame in flight.
+#[derive(Debug, Clone)]
+struct InFlight {
+    arrival: f64,
+    bytes: Vec<u8>,
+}
+
+/// One direction of the UART.
+#[derive(Debug, Clone, Default)]
+struct Wire {
+    free_at: f64,
+    busy: f64,
+    queue: VecDeque<InFlight>,
+}
+
+/// The emulated link with the node at its far end.
+pub struct EmulatedLink<T: Real> {
+    cfg: LinkConfig,
+    period: f64,
+    hello: Hello<2, 7>,
+    node: Node<T, TwoLink<T>, SumOfSines<f64, 2, 2>, 2, 7>,
+    rng: ChaCha8Rng,
+    up: Wire,
+    down: Wire,
+    host_rx: Decoder<2, 7>,
+    stats: LinkStats,
+    sent_at: std::collections::HashMap<u32, f64>,
+    latencies: Vec<f64>,
+    last_command_period: u64,
+    period_index: u64,
+    need_hello: bool,
+    hello_seq: u32,
+    end: f64,
+    telemetry: Option<Telemetry>,
+}
+
+/// The `Hello` describing `config` for period `period`.
+pub fn hello_of<T: Real>(config: &Config<T, 2, 7>, period: f64, cfg: &LinkConfig) -> Hello<2, 7> {
+    let f = |x: T| x.to_f64() as f32;
+    let g = &config.gains;
+    let arr2 = |v: &SVector<T, 2>| [f(v[0]), f(v[1])];
+    let mut adaptation = [0.0; 7];
+    let mut a_hat0 = [0.0; 7];
+    for i in 0..7 {
+        adaptation[i] = f(g.adaptation[i]);
+        a_hat0[i] = f(config.a_hat0[i]);
+    }
+    let ratio = |r: tsmc_core::OddRatio| (r.numerator() as u8, r.denominator() as u8);
+    Hello {
+        version: VERSION,
+        joints: 2,
+        params: 7,
+        scalar: if T::EPSILON.to_f64() > 1e-10 {
+            SCALAR_F32
+        } else {
+            SCALAR_F64
+        },
+        period_us: time_us(period),
+        watchdog_periods: cfg.watchdog_periods,
+        telemetry_every: cfg.telemetry_every,
+        lambda: arr2(&g.lambda),
+        k: arr2(&g.k),
+        rho: arr2(&g.rho),
+        adaptation,
+        gamma: f(g.gamma),
+        lambda_f: f(g.lambda_f),
+        p: ratio(g.p),
+        r: ratio(g.r),
+        a_hat0,
+        error_floor: f(config.options.error_floor),
+    }
+}
+
+/// Bytes of a frame on the wire.
+fn frame_bytes(seq: u32, msg: &Message<2, 7>) -> Vec<u8> {
+    let mut buf = [0u8; MAX_FRAME];
+    match encode(seq, msg, &mut buf) {
+        Ok(n) => buf[..n].to_vec(),
+        Err(_) => Vec::new(),
+    }
+}
+
+impl<T: Real> EmulatedLink<T>
+where
+    TwoLink<T>: ArmModel<T, 2, 7>,
+{
+    /// A link around a new node; the handshake is done before `t = 0`.
+    pub fn new(
+        config: &Config<T, 2, 7>,
+        g: f64,
+        reference: SumOfSines<f64, 2, 2>,
+        period: f64,
+        duration: f64,
+        cfg: LinkConfig,
+    ) -> Result<Self, LinkError> {
+        let hello = hello_of(config, period, &cfg);
+        let node = Node::new(TwoLink { g: T::of(g) }, reference);
+        let mut link = EmulatedLink {
+            rng: ChaCha8Rng::seed_from_u64(cfg.seed),
+            cfg,
+            period,
+            hello,
+            node,
+            up: Wire::default(),
+            down: Wire::default(),
+            host_rx: Decoder::new(),
+            stats: LinkStats::default(),
+            sent_at: Default::default(),
+            latencies: Vec::new(),
+            last_command_period: 0,
+            period_index: 0,
+            need_hello: false,
+            hello_seq: 0,
+            end: duration,
+            telemetry: None,
+        };
+        let mut out = Outbox::new();
+        let bytes = frame_bytes(0, &Message::Hello(hello));
+        link.stats.frames_up += 1;
+        link.stats.bytes_up += bytes.len() as u64;
+        link.stats.handshakes += 1;
+        link.node.receive(&bytes, &mut out);
+        let mut acked = false;
+        for r in out.iter().filter_map(|&b| link.host_rx.feed(b)) {
+            match r {
+                Ok((_, Message::HelloAck)) => acked = true,
+                Ok((_, Message::HelloReject(why))) => {
+                    return Err(LinkError(format!(
+                        "node refused the handshake: {:?}",
+                        why.reason
+                    )));
+                }
+                _ => {}
+            }
+        }
+        if !acked {
+            return Err(LinkError("node did not acknowledge the handshake".into()));
+        }
+        Ok(link)
+    }
+
+    /// The node.
+    pub fn node(&self) -> &Node<T, TwoLink<T>, SumOfSines<f64, 2, 2>, 2, 7> {
+        &self.node
+    }
+
+    /// Why the configured period cannot fit the round trip, if it cannot: measurement
+    /// and command frames at their largest (seq and time at their longest varints).
+    pub fn feasibility(&self) -> Option<String> {
+        if self.cfg.baud == 0 {
+            return None;
+        }
+        let meas = frame_bytes(
+            u32::MAX,
+            &Message::Measurement(Measurement {
+                time_us: u32::MAX,
+                q: [0.0; 2],
+                qd: [0.0; 2],
+            }),
+        );
+        let cmd = frame_bytes(
+            u32::MAX,
+            &Message::Command(tsmc_proto::Command {
+                torque: [0.0; 2],
+                status: 0,
+            }),
+        );
+        let wire =
+            |n: usize| n as f64 * f64::from(self.cfg.bits_per_byte) / f64::from(self.cfg.baud);
+        let rtt = wire(meas.len())
+            + wire(cmd.len())
+            + 2.0 * (self.cfg.latency + self.cfg.jitter)
+            + self.cfg.compute;
+        (rtt > self.period).then(|| {
+            format!(
+                "warning: the round trip ({:.0} µs: {} + {} bytes at {} baud, 2 × {:.0} µs latency+jitter, {:.0} µs compute) exceeds the period ({:.0} µs); commands will miss their deadlines",
+                rtt * 1e6,
+                meas.len(),
+                cmd.len(),
+                self.cfg.baud,
+                (self.cfg.latency + self.cfg.jitter) * 1e6,
+                self.cfg.compute * 1e6,
+                self.period * 1e6
+            )
+        })
+    }
+
+    fn in_outage(&self, t0: f64, t1: f64) -> bool {
+        let (a, b) = (
+            self.cfg.outage_start,
+            self.cfg.outage_start + self.cfg.outage_length,
+        );
+        self.cfg.outage_length > 0.0 && t0 < b && t1 >= a
+    }
+
+    /// Puts a frame on a wire at `t`, with the faults; returns nothing (queued).
+    fn transmit(&mut self, up: bool, t: f64, bytes: Vec<u8>) {
+        if bytes.is_empty() {
+            return;
+        }
+        let copies = if self.rng.random_bool(self.cfg.duplicate.clamp(0.0, 1.0)) {
+            self.stats.duplicated += 1;
+            2
+        } else {
+            1
+        };
+        for _ in 0..copies {
+            let tx = if self.cfg.baud == 0 {
+                0.0
+            } else {
+                bytes.len() as f64 * f64::from(self.cfg.bits_per_byte) / f64::from(self.cfg.baud)
+            };
+            let wire = if up { &mut self.up } else { &mut self.down };
+            let start = t.max(wire.free_at);
+            wire.free_at = start + tx;
+            wire.busy += tx;
+            let end = start + tx;
+            if up {
+                self.stats.frames_up += 1;
+                self.stats.bytes_up += bytes.len() as u64;
+            } else {
+                self.stats.frames_down += 1;
+                self.stats.bytes_down += bytes.len() as u64;
+            }
+            if self.in_outage(start, end) {
+                self.stats.lost_in_outage += 1;
+                continue;
+            }
+            if self.rng.random_bool(self.cfg.drop.clamp(0.0, 1.0)) {
+                self.stats.dropped += 1;
+                continue;
+            }
+            let mut b = bytes.clone();
+            if self.rng.random_bool(self.cfg.corrupt.clamp(0.0, 1.0)) {
+                self.stats.corrupted += 1;
+                let hits = self.rng.random_range(1..=3);
+                for _ in 0..hits {
+                    let i = self.rng.random_range(0..b.len());
+                    b[i] ^= self.rng.random_range(1..=255u8);
+                }
+            }
+            let mut arrival = end + self.cfg.latency;
+            if self.cfg.jitter > 0.0 {
+                arrival += self.rng.random_range(0.0..self.cfg.jitter);
+            }
+            if self.rng.random_bool(self.cfg.delay.clamp(0.0, 1.0)) {
+                self.stats.delayed += 1;
+                arrival += self.cfg.delay_time;
+            }
+            let wire = if up { &mut self.up } else { &mut self.down };
+            // keep each direction in order of arrival (a delayed frame is overtaken)
+            let pos = wire
+                .queue
+                .iter()
+                .position(|f| f.arrival > arrival)
+                .unwrap_or(wire.queue.len());
+            wire.queue.insert(pos, InFlight { arrival, bytes: b });
+        }
+    }
+
+    fn node_output(&mut self, t: f64, out: &Outbox) {
+        // the node writes its frames back to back; split at delimiters
+        for chunk in out.split_inclusive(|&b| b == 0) {
+            self.transmit(false, t, chunk.to_vec());
+        }
+    }
+
+    /// Runs every event before `until`; commands for the current period go to
+    /// `replies`.
+    fn run_until(&mut self, until: f64, deadline_seq: u32, replies: &mut Vec<Reply>) {
+        loop {
+            let next_up = self.up.queue.front().map(|f| f.arrival);
+            let next_down = self.down.queue.front().map(|f| f.arrival);
+            let (is_up, at) = match (next_up, next_down) {
+                (Some(u), Some(d)) if u <= d => (true, u),
+                (Some(u), None) => (true, u),
+                (_, Some(d)) => (false, d),
+                (None, None) => return,
+            };
+            if at >= until {
+                return;
+            }
+            if is_up {
+                let Some(f) = self.up.queue.pop_front() else {
+                    return;
+                };
+                let mut out = Outbox::new();
+                self.node.receive(&f.bytes, &mut out);
+                self.node_output(at + self.cfg.compute, &out);
+            } else {
+                let Some(f) = self.down.queue.pop_front() else {
+                    return;
+                };
+                self.host_receive(at, &f.bytes, deadline_seq, replies);
+            }
+        }
+    }
+
+    fn host_receive(&mut self, at: f64, bytes: &[u8], current: u32, replies: &mut Vec<Reply>) {
+        let decoded: Vec<_> = bytes.iter().filter_map(|&b| self.host_rx.feed(b)).collect();
+        for r in decoded {
+            match r {
+                Err(_) => self.stats.host_decode_errors += 1,
+                Ok((h, Message::Command(c))) => {
+                    if c.status & status::WATCHDOG != 0 {
+                        self.need_hello = true;
+                    }
+                    if h.seq != current {
+                        // an answer to an earlier period's measurement: too late
+                        self.stats.deadline_misses += 1;
+                        continue;
+                    }
+                    if let Some(t0) = self.sent_at.remove(&h.seq) {
+                        self.latencies.push(at - t0);
+                    }
+                    self.last_command_period = self.period_index;
+                    replies.push(Reply {
+                        seq: h.seq,
+                        arrival: at,
+                        torque: Vector2::new(f64::from(c.torque[0]), f64::from(c.torque[1])),
+                        diagnostics: None,
+                        telemetry: self.telemetry.take(),
+                    });
+                }
+                Ok((_, Message::Telemetry(t))) => {
+                    let tel = Telemetry {
+                        s: Vector2::new(f64::from(t.s[0]), f64::from(t.s[1])),
+                        e_f: f64::from(t.e_f),
+                        a_hat: SVector::<f64, 7>::from(t.a_hat.map(f64::from)),
+                    };
+                    // it follows its command and may arrive a period later: hand it on
+                    // with the next command that reaches the plant
+                    self.telemetry = Some(tel);
+                }
+                Ok((_, Message::HelloAck)) => self.need_hello = false,
+                Ok(_) => {}
+            }
+        }
+    }
+
+    fn finish_stats(&mut self) {
+        self.stats.watchdog_trips = u64::from(self.node.stats().watchdog_trips);
+        self.stats.node_decode_errors = u64::from(self.node.stats().decode_errors());
+        self.stats.node_crc_errors = u64::from(self.node.stats().crc);
+        self.stats.node_duplicates = u64::from(self.node.stats().duplicates);
+        self.stats.node_out_of_order = u64::from(self.node.stats().out_of_order);
+        let mut l = self.latencies.clone();
+        l.sort_by(f64::total_cmp);
+        let q = |p: f64| {
+            l.get(((l.len() as f64 - 1.0) * p).round() as usize)
+                .copied()
+                .unwrap_or(0.0)
+        };
+        self.stats.latency_p50 = q(0.5);
+        self.stats.latency_p99 = q(0.99);
+        self.stats.latency_max = l.last().copied().unwrap_or(0.0);
+        let span = self.end.max(1e-9);
+        self.stats.utilisation_up = self.up.busy / span;
+        self.stats.utilisation_down = self.down.busy / span;
+    }
+}
+
+impl<T: Real> Link for EmulatedLink<T>
+where
+    TwoLink<T>: ArmModel<T, 2, 7>,
+{
+    fn exchange(
+        &mut self,
+        sample: &Sample,
+        next_t: f64,
+        replies: &mut Vec<Reply>,
+    ) -> Result<(), LinkError> {
+        self.period_index = u64::from(sample.seq) + 1;
+        // the node's timer fires at the period's start
+        let mut out = Outbox::new();
+        self.node.tick(&mut out);
+        self.node_output(sample.t, &out);
+        if self.need_hello {
+            self.hello_seq = self.hello_seq.wrapping_add(1);
+            self.stats.handshakes += 1;
+            let bytes = frame_bytes(self.hello_seq, &Message::Hello(self.hello));
+            self.transmit(true, sample.t, bytes);
+            self.need_hello = false;
+        }
+        let m = Message::Measurement(Measurement {
+            time_us: time_us(sample.t),
+            q: [sample.q[0] as f32, sample.q[1] as f32],
+            qd: [sample.qd[0] as f32, sample.qd[1] as f32],
+        });
+        self.sent_at.insert(sample.seq, sample.t);
+        if sample.seq % 64 == 0 {
+            self.sent_at.retain(|&s, _| s + 64 > sample.seq);
+        }
+        self.transmit(true, sample.t, frame_bytes(sample.seq, &m));
+        self.run_until(next_t, sample.seq, replies);
+        if replies.is_empty() {
+            self.stats.periods_without_command += 1;
+            let idle = self.period_index - self.last_command_period;
+            if self.cfg.drive_timeout_periods > 0
+                && idle == u64::from(self.cfg.drive_timeout_periods)
+            {
+                // the drive's own watchdog: zero torque until a command arrives
+                self.stats.drive_timeouts += 1;
+                replies.push(Reply {
+                    seq: sample.seq,
+                    arrival: sample.t,
+                    torque: Vector2::zeros(),
+                    diagnostics: None,
+                    telemetry: None,
+                });
+            }
+        }
+        if next_t >= self.end - 0.5 * self.period {
+            self.finish_stats();
+        }
+        Ok(())
+    }
+
+    fn name(&self) -> &'static str {
+        "emulated-uart"
+    }
+
+    fn stats(&self) -> Option<LinkStats> {
+        Some(self.stats.clone())
+    }
+}
