@@ -68,9 +68,12 @@ struct Common {
     /// emulated serial link of the scenario's `[link]` table) or `ideal`.
     #[arg(long, global = true, value_enum, default_value = "uart")]
     link: LinkKind,
-    /// Baud rate of the emulated UART [scenario: link.baud].
+    /// Baud rate of the emulated UART [scenario: link.baud], or of the real port.
     #[arg(long, global = true)]
     baud: Option<u32>,
+    /// Serial port or pty for `--link serial` (and for `node`).
+    #[arg(long, global = true)]
+    port: Option<String>,
     /// Do not draw the figures.
     #[arg(long, global = true)]
     no_plots: bool,
@@ -86,6 +89,14 @@ enum Command {
     /// Run the paper's law and the baselines (linear surface, tracking-error
     /// adaptation only, no adaptation with a raised switching gain) and compare.
     Compare,
+    /// Serve the controller node (the firmware's code, f32) on `--port`, as a board
+    /// would; ends when the other side closes the port or after `--max-idle` seconds
+    /// without a byte.
+    Node {
+        /// Seconds without a byte before giving up.
+        #[arg(long, default_value_t = 5.0)]
+        max_idle: f64,
+    },
 }
 
 impl Common {
@@ -168,7 +179,26 @@ fn main_inner(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                     eprintln!("{w}");
                 }
             }
-            let (run, _) = run_with(&scenario, c.link, &bar)?;
+            let run = if c.link == LinkKind::Serial {
+                let path = c.port.as_deref().ok_or("--link serial needs --port PATH")?;
+                if scenario.precision != Precision::F32 {
+                    return Err("the node on the port runs f32: use --precision f32".into());
+                }
+                let port = tsmc_hil::serial::open_port(path, c.baud.unwrap_or(921_600))?;
+                let hello = tsmc_hil::emulated::hello_of(
+                    &scenario.config::<f32>(),
+                    scenario.period,
+                    &scenario.link,
+                );
+                let mut link = tsmc_hil::serial::SerialLink::new(
+                    port,
+                    hello,
+                    std::time::Duration::from_secs(2),
+                )?;
+                tsmc_hil::runner::run(&scenario, &mut link, &bar)?
+            } else {
+                run_with(&scenario, c.link, &bar)?.0
+            };
             bar.finish_and_clear();
             write_run(&c.out, &run, !c.no_plots)?;
             print!("{}", table(&run.summary));
@@ -177,6 +207,17 @@ fn main_inner(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 c.out.display(),
                 if c.no_plots { "" } else { ", fig2–fig4 PNGs" }
             );
+        }
+        Command::Node { max_idle } => {
+            let path = c.port.as_deref().ok_or("node needs --port PATH")?;
+            let mut port = tsmc_hil::serial::open_port(path, c.baud.unwrap_or(921_600))?;
+            let stats = tsmc_hil::serial::serve(
+                &mut port,
+                scenario.reference(),
+                scenario.arm.g,
+                std::time::Duration::from_secs_f64(max_idle),
+            )?;
+            eprintln!("node: {stats:?}");
         }
         Command::Compare => {
             bar.set_message("comparing laws");

@@ -244,6 +244,8 @@ pub enum LinkKind {
     Ideal,
     /// The controller node behind the emulated UART of the scenario's `[link]`.
     Uart,
+    /// A real serial port or pty (`--port`), in lock step.
+    Serial,
 }
 
 /// Runs `scenario` through `kind` of link in its configured precision; returns the run
@@ -256,6 +258,9 @@ pub fn run_with(
     use crate::emulated::EmulatedLink;
     match kind {
         LinkKind::Ideal => Ok((run_ideal(scenario, progress)?, None)),
+        LinkKind::Serial => Err(LinkError(
+            "the serial link needs a port: use --port PATH".into(),
+        )),
         LinkKind::Uart => {
             let (g, r, p, d) = (
                 scenario.arm.g,

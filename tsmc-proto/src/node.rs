@@ -202,6 +202,11 @@ where
         }
     }
 
+    /// The control period of the accepted handshake (µs), if any.
+    pub fn period_us(&self) -> Option<u32> {
+        self.hello.map(|h| h.period_us)
+    }
+
     /// The counters.
     pub fn stats(&self) -> &NodeStats {
         &self.stats

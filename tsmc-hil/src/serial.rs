@@ -1,0 +1,233 @@
+//! Real transports: the same frames over a serial port or a pty.
+//!
+//! - [`SerialLink`]: the host side. It runs the plant in lock step with whatever answers
+//!   on the port (a board, or `tsmc-hil node` on the other end of a pty): send the
+//!   measurement, wait for the command with the same sequence number, apply it at the
+//!   sample instant. Virtual time stops while it waits; the wall-clock round trip is
+//!   reported as the latency.
+//! - [`serve`]: the node side, the host's stand-in for the firmware: bytes in, node,
+//!   bytes out, its watchdog ticked by the wall clock at the handshake's period.
+
+use std::io::{ErrorKind, Read, Write};
+use std::time::{Duration, Instant};
+
+use nalgebra::{SVector, Vector2};
+use tsmc_core::{SumOfSines, TwoLink};
+use tsmc_proto::{encode, status, Decoder, Hello, Measurement, Message, Node, Outbox, MAX_FRAME};
+
+use crate::emulated::LinkStats;
+use crate::link::{time_us, Link, LinkError, Reply, Sample, Telemetry};
+
+/// Opens a serial port (or pty) by path: 8N1, no flow control, reads time out after
+/// 10 ms. Built without `libudev`, so it needs no system library and cannot enumerate
+/// ports, only open them by path.
+pub fn open_port(path: &str, baud: u32) -> Result<Box<dyn serialport::SerialPort>, LinkError> {
+    serialport::new(path, baud)
+        .timeout(Duration::from_millis(10))
+        .open()
+        .map_err(|e| LinkError(format!("{path}: {e}")))
+}
+
+/// The host side of a real serial link.
+pub struct SerialLink<P: Read + Write> {
+    port: P,
+    decoder: Decoder<2, 7>,
+    timeout: Duration,
+    stats: LinkStats,
+    latencies: Vec<f64>,
+    telemetry: Option<Telemetry>,
+    started: Instant,
+}
+
+fn frame(seq: u32, m: &Message<2, 7>) -> Vec<u8> {
+    let mut buf = [0u8; MAX_FRAME];
+    encode(seq, m, &mut buf)
+        .map(|n| buf[..n].to_vec())
+        .unwrap_or_default()
+}
+
+impl<P: Read + Write> SerialLink<P> {
+    /// Handshakes over `port`; `timeout` bounds every wait for an answer.
+    pub fn new(port: P, hello: Hello<2, 7>, timeout: Duration) -> Result<Self, LinkError> {
+        let mut link = SerialLink {
+            port,
+            decoder: Decoder::new(),
+            timeout,
+            stats: LinkStats::default(),
+            latencies: Vec::new(),
+            telemetry: None,
+            started: Instant::now(),
+        };
+        link.send(&frame(0, &Message::Hello(hello)))?;
+        link.stats.handshakes += 1;
+        let deadline = Instant::now() + timeout;
+        loop {
+            match link.next_message(deadline)? {
+                Some(Message::HelloAck) => return Ok(link),
+                Some(Message::HelloReject(r)) => {
+                    return Err(LinkError(format!(
+                        "node refused the handshake: {:?}",
+                        r.reason
+                    )))
+                }
+                Some(_) => {}
+                None => return Err(LinkError("no answer to the handshake".into())),
+            }
+        }
+    }
+
+    fn send(&mut self, bytes: &[u8]) -> Result<(), LinkError> {
+        self.stats.frames_up += 1;
+        self.stats.bytes_up += bytes.len() as u64;
+        self.port
+            .write_all(bytes)
+            .and_then(|_| self.port.flush())
+            .map_err(|e| LinkError(format!("write: {e}")))
+    }
+
+    /// The next decoded message (`None` at the deadline); counts bad frames.
+    fn next_message(&mut self, deadline: Instant) -> Result<Option<Message<2, 7>>, LinkError> {
+        Ok(self.next_frame(deadline)?.map(|(_, m)| m))
+    }
+
+    fn next_frame(&mut self, deadline: Instant) -> Result<Option<(u32, Message<2, 7>)>, LinkError> {
+        let mut byte = [0u8; 1];
+        while Instant::now() < deadline {
+            match self.port.read(&mut byte) {
+                Ok(0) => return Err(LinkError("port closed".into())),
+                Ok(_) => {
+                    self.stats.bytes_down += 1;
+                    match self.decoder.feed(byte[0]) {
+                        Some(Ok((h, m))) => {
+                            self.stats.frames_down += 1;
+                            return Ok(Some((h.seq, m)));
+                        }
+                        Some(Err(_)) => self.stats.host_decode_errors += 1,
+                        None => {}
+                    }
+                }
+                Err(e) if e.kind() == ErrorKind::TimedOut || e.kind() == ErrorKind::WouldBlock => {}
+                Err(e) if e.kind() == ErrorKind::Interrupted => {}
+                Err(e) => return Err(LinkError(format!("read: {e}"))),
+            }
+        }
+        Ok(None)
+    }
+}
+
+impl<P: Read + Write> Link for SerialLink<P> {
+    fn exchange(
+        &mut self,
+        sample: &Sample,
+        _next_t: f64,
+        replies: &mut Vec<Reply>,
+    ) -> Result<(), LinkError> {
+        let m = Message::Measurement(Measurement {
+            time_us: time_us(sample.t),
+            q: [sample.q[0] as f32, sample.q[1] as f32],
+            qd: [sample.qd[0] as f32, sample.qd[1] as f32],
+        });
+        let sent = Instant::now();
+        self.send(&frame(sample.seq, &m))?;
+        let deadline = sent + self.timeout;
+        while let Some((seq, msg)) = self.next_frame(deadline)? {
+            match msg {
+                Message::Command(c) if seq == sample.seq => {
+                    self.latencies.push(sent.elapsed().as_secs_f64());
+                    if c.status & status::WATCHDOG != 0 {
+                        self.stats.watchdog_trips += 1;
+                    }
+                    replies.push(Reply {
+                        seq,
+                        arrival: sample.t,
+                        torque: Vector2::new(f64::from(c.torque[0]), f64::from(c.torque[1])),
+                        diagnostics: None,
+                        telemetry: self.telemetry.take(),
+                    });
+                    return Ok(());
+                }
+                Message::Command(_) => self.stats.deadline_misses += 1,
+                Message::Telemetry(t) => {
+                    self.telemetry = Some(Telemetry {
+                        s: Vector2::new(f64::from(t.s[0]), f64::from(t.s[1])),
+                        e_f: f64::from(t.e_f),
+                        a_hat: SVector::<f64, 7>::from(t.a_hat.map(f64::from)),
+                    });
+                }
+                _ => {}
+            }
+        }
+        self.stats.periods_without_command += 1;
+        Ok(())
+    }
+
+    fn name(&self) -> &'static str {
+        "serial"
+    }
+
+    fn stats(&self) -> Option<LinkStats> {
+        let mut s = self.stats.clone();
+        let mut l = self.latencies.clone();
+        l.sort_by(f64::total_cmp);
+        let q = |p: f64| {
+            l.get(((l.len() as f64 - 1.0) * p).round() as usize)
+                .copied()
+                .unwrap_or(0.0)
+        };
+        s.latency_p50 = q(0.5);
+        s.latency_p99 = q(0.99);
+        s.latency_max = l.last().copied().unwrap_or(0.0);
+        // utilisation of the real wire is not observable from here (a pty has no baud):
+        // reported as the share of wall time spent waiting for answers
+        let wall = self.started.elapsed().as_secs_f64().max(1e-9);
+        s.utilisation_up = l.iter().sum::<f64>() / wall;
+        s.utilisation_down = s.utilisation_up;
+        Some(s)
+    }
+}
+
+/// Serves the controller node on `port` until the port closes or `max_idle` passes
+/// without a byte; ticks the node's watchdog every handshake period of wall time.
+/// Returns the node's counters.
+pub fn serve<P: Read + Write>(
+    port: &mut P,
+    reference: SumOfSines<f64, 2, 2>,
+    g: f64,
+    max_idle: Duration,
+) -> Result<tsmc_proto::NodeStats, LinkError> {
+    let mut node: Node<f32, TwoLink<f32>, _, 2, 7> = Node::new(TwoLink { g: g as f32 }, reference);
+    let mut buf = [0u8; 256];
+    let mut last_byte = Instant::now();
+    let mut next_tick: Option<Instant> = None;
+    loop {
+        let mut out = Outbox::new();
+        match port.read(&mut buf) {
+            Ok(0) => break,
+            Ok(n) => {
+                last_byte = Instant::now();
+                node.receive(&buf[..n], &mut out);
+            }
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    ErrorKind::TimedOut | ErrorKind::WouldBlock | ErrorKind::Interrupted
+                ) => {}
+            Err(_) => break, // EIO once the other end has closed a pty
+        }
+        if let Some(p) = node.period_us() {
+            let period = Duration::from_micros(u64::from(p));
+            let due = next_tick.get_or_insert_with(|| Instant::now() + period);
+            while Instant::now() >= *due {
+                node.tick(&mut out);
+                *due += period;
+            }
+        }
+        if !out.is_empty() && port.write_all(&out).and_then(|_| port.flush()).is_err() {
+            break; // the other side stopped reading or closed the port: the session is over
+        }
+        if last_byte.elapsed() > max_idle {
+            break;
+        }
+    }
+    Ok(*node.stats())
+}

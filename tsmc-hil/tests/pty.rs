@@ -1,0 +1,45 @@
+//! Two processes over a pty pair, exactly as host and board would talk: this test is
+//! the host (plant and runner), `tsmc-hil node --port <pty>` the board.
+
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+use indicatif::ProgressBar;
+use tsmc_hil::emulated::hello_of;
+use tsmc_hil::runner::run;
+use tsmc_hil::scenario::Scenario;
+use tsmc_hil::serial::SerialLink;
+
+#[test]
+fn two_processes_over_a_pty() {
+    let (master, slave) = serialport::TTYPort::pair().expect("pty pair");
+    let path = serialport::SerialPort::name(&slave).expect("slave path");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_tsmc-hil"))
+        .args(["node", "--port", &path, "--max-idle", "3"])
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn node");
+    drop(slave); // the child holds its own handle now
+    let mut scenario = Scenario::section4();
+    scenario.duration = 2.0;
+    scenario.decimate = 10;
+    let hello = hello_of(&scenario.config::<f32>(), scenario.period, &scenario.link);
+    // give the child a moment to open the port, then handshake (retried inside)
+    std::thread::sleep(Duration::from_millis(300));
+    let mut link = SerialLink::new(master, hello, Duration::from_secs(5)).expect("handshake");
+    let r = run(&scenario, &mut link, &ProgressBar::hidden()).expect("run");
+    drop(link);
+    let out = child.wait_with_output().expect("node exit");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let l = r.summary.link_stats.clone().unwrap();
+    assert_eq!(l.periods_without_command, 0, "{l:?}");
+    assert_eq!(l.host_decode_errors, 0);
+    assert_eq!(r.summary.non_finite_samples, 0);
+    // the first 2 s: past the reaching phase, below the Section 4 run's 1 s level
+    let e_end = r.rows.last().unwrap().e;
+    assert!(e_end[0].abs() < 5e-3 && e_end[1].abs() < 5e-3, "{e_end:?}");
+}
