@@ -437,7 +437,8 @@ where
     }
 
     fn host_receive(&mut self, at: f64, bytes: &[u8], current: u32, replies: &mut Vec<Reply>) {
-        let decoded: Vec<_> = bytes.iter().filter_map(|&b| self.host_rx.feed(b)).collect();
+        let mut decoded = Vec::with_capacity(2);
+        self.host_rx.feed_slice(bytes, |r| decoded.push(r));
         for r in decoded {
             match r {
                 Err(_) => self.stats.host_decode_errors += 1,

@@ -14,7 +14,7 @@ use tsmc_hil::serial::SerialLink;
 fn two_processes_over_a_pty() {
     let (master, slave) = serialport::TTYPort::pair().expect("pty pair");
     let path = serialport::SerialPort::name(&slave).expect("slave path");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_tsmc-hil"))
+    let child = Command::new(env!("CARGO_BIN_EXE_tsmc-hil"))
         .args(["node", "--port", &path, "--max-idle", "3"])
         .stderr(Stdio::piped())
         .spawn()

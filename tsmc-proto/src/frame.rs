@@ -176,6 +176,46 @@ impl<const N: usize, const Q: usize> Decoder<N, Q> {
         }
     }
 
+    /// Feeds a run of bytes, calling `f` with each frame (or error) it completes: the
+    /// same results as [`Decoder::feed`] byte by byte, with a block copy up to each
+    /// delimiter instead of a call a byte.
+    pub fn feed_slice(
+        &mut self,
+        mut bytes: &[u8],
+        mut f: impl FnMut(Result<(Header, Message<N, Q>), DecodeError>),
+    ) {
+        while !bytes.is_empty() {
+            let (chunk, delimited, rest) = match bytes.iter().position(|&b| b == 0) {
+                Some(i) => (
+                    bytes.get(..i).unwrap_or(&[]),
+                    true,
+                    bytes.get(i + 1..).unwrap_or(&[]),
+                ),
+                None => (bytes, false, &[][..]),
+            };
+            if !self.discarding {
+                let end = self.len + chunk.len();
+                match self.buf.get_mut(self.len..end) {
+                    Some(dst) => {
+                        dst.copy_from_slice(chunk);
+                        self.len = end;
+                    }
+                    None => {
+                        self.len = 0;
+                        self.discarding = true;
+                        f(Err(DecodeError::Overlong));
+                    }
+                }
+            }
+            if delimited {
+                if let Some(r) = self.feed(0) {
+                    f(r);
+                }
+            }
+            bytes = rest;
+        }
+    }
+
     /// Feeds one byte; returns a decoded frame or the error that rejected it when a
     /// delimiter completes one (or when a frame overruns [`MAX_FRAME`]).
     pub fn feed(&mut self, byte: u8) -> Option<Result<(Header, Message<N, Q>), DecodeError>> {

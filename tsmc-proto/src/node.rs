@@ -259,23 +259,20 @@ where
         out: &mut Outbox,
         mut clock: impl FnMut() -> u32,
     ) {
-        for &b in bytes {
-            match self.decoder.feed(b) {
-                None => {}
-                Some(Err(e)) => self.stats.count(e),
-                Some(Ok((header, msg))) => {
-                    self.stats.frames_ok = self.stats.frames_ok.saturating_add(1);
-                    match msg {
-                        Message::Hello(h) => self.on_hello(header.seq, &h, out),
-                        Message::Measurement(m) => {
-                            self.on_measurement(header.seq, &m, out, &mut clock)
-                        }
-                        Message::Heartbeat => self.send(header.seq, &Message::Heartbeat, out),
-                        _ => self.stats.unexpected = self.stats.unexpected.saturating_add(1),
-                    }
+        let mut decoder = core::mem::take(&mut self.decoder);
+        decoder.feed_slice(bytes, |r| match r {
+            Err(e) => self.stats.count(e),
+            Ok((header, msg)) => {
+                self.stats.frames_ok = self.stats.frames_ok.saturating_add(1);
+                match msg {
+                    Message::Hello(h) => self.on_hello(header.seq, &h, out),
+                    Message::Measurement(m) => self.on_measurement(header.seq, &m, out, &mut clock),
+                    Message::Heartbeat => self.send(header.seq, &Message::Heartbeat, out),
+                    _ => self.stats.unexpected = self.stats.unexpected.saturating_add(1),
                 }
             }
-        }
+        });
+        self.decoder = decoder;
     }
 
     /// Once a control period, from the node's timer: advances the watchdog.
