@@ -43,3 +43,46 @@ fn two_processes_over_a_pty() {
     let e_end = r.rows.last().unwrap().e;
     assert!(e_end[0].abs() < 5e-3 && e_end[1].abs() < 5e-3, "{e_end:?}");
 }
+
+/// The other way round: the command-line host (`--link serial --port`) against a node
+/// served in this process on the pty's master side.
+#[test]
+fn command_line_host_over_a_pty() {
+    let (mut master, slave) = serialport::TTYPort::pair().expect("pty pair");
+    let path = serialport::SerialPort::name(&slave).expect("slave path");
+    // Kept open until the end: with no slave open, the master's reads fail (EIO) and
+    // the node would take that for the end of the session. It ends after 3 s idle.
+    let _keep = slave;
+    let server = std::thread::spawn(move || {
+        let s = Scenario::section4();
+        tsmc_hil::serial::serve(&mut master, s.reference(), s.arm.g, Duration::from_secs(3))
+    });
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_tsmc-hil"))
+        .args([
+            "--link",
+            "serial",
+            "--port",
+            &path,
+            "--duration",
+            "1",
+            "--decimate",
+            "10",
+            "--no-plots",
+            "--quiet",
+            "--out",
+        ])
+        .arg(dir.path())
+        .output()
+        .expect("host");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("link serial"), "{text}");
+    let stats = server.join().expect("server thread").expect("serve");
+    assert_eq!(stats.steps, 1000, "{stats:?}");
+    assert_eq!(stats.decode_errors(), 0);
+}
