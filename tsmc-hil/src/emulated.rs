@@ -21,7 +21,7 @@ use tsmc_proto::{
     encode, status, Decoder, Hello, Measurement, Message, Node, Outbox, MAX_FRAME, VERSION,
 };
 
-use crate::link::{time_us, Link, LinkError, Reply, Sample, Telemetry};
+use crate::link::{diagnostics_of, time_us, Link, LinkError, Reply, Sample, Telemetry};
 
 /// The link's configuration (the scenario's `[link]` table).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -172,6 +172,7 @@ pub struct EmulatedLink<T: Real> {
     hello_seq: u32,
     end: f64,
     telemetry: Option<Telemetry>,
+    inside: Option<(u32, crate::link::Diagnostics)>,
 }
 
 /// The `Hello` describing `config` for period `period`.
@@ -253,6 +254,7 @@ where
             hello_seq: 0,
             end: duration,
             telemetry: None,
+            inside: None,
         };
         let mut out = Outbox::new();
         let bytes = frame_bytes(0, &Message::Hello(hello));
@@ -426,6 +428,13 @@ where
                 };
                 let mut out = Outbox::new();
                 self.node.receive(&f.bytes, &mut out);
+                // the emulation may look inside the node: the full diagnostics of its
+                // step ride along with the command (a real link has only telemetry)
+                if let Some((seq, o)) = self.node.last_output() {
+                    if let Some(ctl) = self.node.controller() {
+                        self.inside = Some((*seq, diagnostics_of(o, &ctl.a_hat())));
+                    }
+                }
                 self.node_output(at + self.cfg.compute, &out);
             } else {
                 let Some(f) = self.down.queue.pop_front() else {
@@ -455,11 +464,17 @@ where
                         self.latencies.push(at - t0);
                     }
                     self.last_command_period = self.period_index;
+                    let diagnostics = match self.inside {
+                        Some((seq, d)) if seq == h.seq && c.status & status::WATCHDOG == 0 => {
+                            Some(d)
+                        }
+                        _ => None,
+                    };
                     replies.push(Reply {
                         seq: h.seq,
                         arrival: at,
                         torque: Vector2::new(f64::from(c.torque[0]), f64::from(c.torque[1])),
-                        diagnostics: None,
+                        diagnostics,
                         telemetry: self.telemetry.take(),
                     });
                 }

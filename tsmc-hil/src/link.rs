@@ -7,7 +7,7 @@
 
 use nalgebra::{SMatrix, SVector, Vector2};
 use tsmc_core::{
-    ArmModel, Config, Controller, Measurement, Real, ReferencePoint, SumOfSines, TwoLink,
+    ArmModel, Config, Controller, Measurement, Output, Real, ReferencePoint, SumOfSines, TwoLink,
 };
 use tsmc_proto::node::Reference;
 
@@ -170,18 +170,24 @@ where
         seq: sample.seq,
         arrival,
         torque: to_f(&out.torque),
-        diagnostics: Some(Diagnostics {
-            s: to_f(&out.s),
-            e_f: out.e_f.to_f64(),
-            a_hat: controller.a_hat().map(|x| x.to_f64()),
-            equivalent: to_f(&out.equivalent),
-            qdd_r: to_f(&out.qdd_r),
-            w: out.w.map(|x| x.to_f64()),
-            regressor: out.regressor.map(|x| x.to_f64()),
-            guarded: out.flags.guarded,
-        }),
+        diagnostics: Some(diagnostics_of(&out, &controller.a_hat())),
         telemetry: None,
     })
+}
+
+/// The diagnostics of a controller output, in `f64`.
+pub fn diagnostics_of<T: Real>(out: &Output<T, 2, 7>, a_hat: &SVector<T, 7>) -> Diagnostics {
+    let to_f = |v: &Vector2<T>| v.map(|x| x.to_f64());
+    Diagnostics {
+        s: to_f(&out.s),
+        e_f: out.e_f.to_f64(),
+        a_hat: a_hat.map(|x| x.to_f64()),
+        equivalent: to_f(&out.equivalent),
+        qdd_r: to_f(&out.qdd_r),
+        w: out.w.map(|x| x.to_f64()),
+        regressor: out.regressor.map(|x| x.to_f64()),
+        guarded: out.flags.guarded,
+    }
 }
 
 impl<T: Real> Link for IdealLink<T>

@@ -155,6 +155,11 @@ impl Metrics {
         }
     }
 
+    /// A prediction error reported by telemetry (a link without full diagnostics).
+    pub fn observe_prediction_error(&mut self, e_f: f64) {
+        self.max_abs_ef = self.max_abs_ef.max(e_f.abs());
+    }
+
     /// Samples seen.
     pub fn samples(&self) -> usize {
         self.samples

@@ -135,6 +135,9 @@ pub fn table(s: &Summary) -> String {
         s.parameter_error_initial, s.parameter_error_final
     );
     let ev = |v: &[f64]| {
+        if v.is_empty() {
+            return "n/a (the link carried no regressors)".to_owned();
+        }
         v.iter()
             .map(|x| format!("{x:.2e}"))
             .collect::<Vec<_>>()

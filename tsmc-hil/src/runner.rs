@@ -178,6 +178,9 @@ pub fn run(
                 a_hat = t.a_hat;
                 s = t.s;
                 ef = t.e_f;
+                if reply.diagnostics.is_none() {
+                    metrics.observe_prediction_error(t.e_f);
+                }
             }
         }
         // the torque this sample's reply sets (the held one if none arrived)

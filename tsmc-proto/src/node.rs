@@ -22,7 +22,7 @@ use nalgebra::SVector;
 use tsmc_core::{
     ArmModel, Config, Controller, Gains, Measurement as CoreMeasurement, OddRatio, Options, Real,
 };
-use tsmc_core::{ReferencePoint, SumOfSines};
+use tsmc_core::{Output, ReferencePoint, SumOfSines};
 
 use crate::frame::{encode, DecodeError, Decoder, MAX_FRAME};
 use crate::message::{
@@ -175,6 +175,7 @@ pub struct Node<T: Real, M, R, const N: usize, const Q: usize> {
     fault: bool,
     since_telemetry: u16,
     step_ticks: u32,
+    last_output: Option<(u32, Output<T, N, Q>)>,
     stats: NodeStats,
 }
 
@@ -198,8 +199,15 @@ where
             fault: false,
             since_telemetry: 0,
             step_ticks: 0,
+            last_output: None,
             stats: NodeStats::default(),
         }
+    }
+
+    /// The last controller output with the sequence number of its measurement (for
+    /// an emulation that can look inside the node; a real link sees only telemetry).
+    pub fn last_output(&self) -> Option<&(u32, Output<T, N, Q>)> {
+        self.last_output.as_ref()
     }
 
     /// The control period of the accepted handshake (µs), if any.
@@ -392,6 +400,7 @@ where
         self.step_ticks = clock().wrapping_sub(t0);
         let out_msg = match result {
             Ok(o) => {
+                self.last_output = Some((seq, o));
                 self.last_time_us = Some(m.time_us);
                 self.stats.steps = self.stats.steps.saturating_add(1);
                 let mut torque = [0.0_f32; N];

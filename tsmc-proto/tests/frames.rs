@@ -133,7 +133,11 @@ fn wire_sizes_for_two_joints() {
         status: 0,
     });
     assert_eq!(frame(60_000, &c).len(), 19);
-    assert!(frame(0, &M::Hello(hello())).len() <= MAX_FRAME);
+    // telemetry: 9 f32 + step ticks (1800: 2-byte varint) + header
+    let t = |seq| frame(seq, &all_messages()[5]).len();
+    assert_eq!((t(1), t(60_000)), (50, 52));
+    assert_eq!(frame(0, &M::Hello(hello())).len(), 112);
+    assert!(112 <= MAX_FRAME);
 }
 
 #[test]
