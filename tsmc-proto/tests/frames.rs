@@ -137,7 +137,7 @@ fn wire_sizes_for_two_joints() {
     let t = |seq| frame(seq, &all_messages()[5]).len();
     assert_eq!((t(1), t(60_000)), (50, 52));
     assert_eq!(frame(0, &M::Hello(hello())).len(), 112);
-    assert!(112 <= MAX_FRAME);
+    const { assert!(112 <= MAX_FRAME) };
 }
 
 #[test]
