@@ -32,7 +32,7 @@ pub mod node;
 
 pub use frame::{encode, parse, DecodeError, Decoder, EncodeError, Header, MAX_FRAME};
 pub use message::{
-    status, Command, Fault, FaultCode, Hello, HelloReject, Kind, Measurement, Message,
+    status, Command, Fault, FaultCode, Heartbeat, Hello, HelloReject, Kind, Measurement, Message,
     RejectReason, Telemetry, VERSION,
 };
 pub use node::{Node, NodeStats, Outbox};
