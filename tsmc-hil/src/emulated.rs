@@ -136,6 +136,26 @@ pub struct LinkStats {
     pub utilisation_up: f64,
     /// Fraction of the run the down direction was transmitting.
     pub utilisation_down: f64,
+    /// The firmware's own time per controller step (processor in the loop only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub firmware_profile: Option<StepProfile>,
+}
+
+/// Time per controller step as the firmware measured it, in instructions.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct StepProfile {
+    /// Steps measured.
+    pub steps: usize,
+    /// Minimum.
+    pub min: u32,
+    /// Median.
+    pub median: u32,
+    /// 99th percentile.
+    pub p99: u32,
+    /// Maximum.
+    pub max: u32,
+    /// How the count was made.
+    pub unit: &'static str,
 }
 
 /// A frame in flight.

@@ -15,6 +15,7 @@ pub mod link;
 pub mod metrics;
 pub mod plots;
 pub mod report;
+pub mod qemu;
 pub mod runner;
 pub mod scenario;
 pub mod serial;

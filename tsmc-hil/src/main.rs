@@ -71,6 +71,10 @@ struct Common {
     /// Baud rate of the emulated UART [scenario: link.baud], or of the real port.
     #[arg(long, global = true)]
     baud: Option<u32>,
+    /// Where the controller runs: `host` (the node in this process, behind `--link`) or
+    /// `qemu` (the real firmware, tsmc-fw, under qemu-system-arm, in lock step).
+    #[arg(long, global = true, value_enum, default_value = "host")]
+    controller: ControllerKind,
     /// Serial port or pty for `--link serial` (and for `node`).
     #[arg(long, global = true)]
     port: Option<String>,
@@ -80,6 +84,14 @@ struct Common {
     /// No progress bar.
     #[arg(long, global = true)]
     quiet: bool,
+}
+
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+enum ControllerKind {
+    /// In this process.
+    Host,
+    /// The firmware under QEMU (processor in the loop).
+    Qemu,
 }
 
 #[derive(Subcommand, Debug)]
@@ -179,7 +191,27 @@ fn main_inner(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                     eprintln!("{w}");
                 }
             }
-            let run = if c.link == LinkKind::Serial {
+            let run = if c.controller == ControllerKind::Qemu {
+                if scenario.precision != Precision::F32 {
+                    return Err("the firmware runs f32: use --precision f32".into());
+                }
+                bar.set_message("building the firmware");
+                let elf = tsmc_hil::qemu::build_firmware()?;
+                let qemu = tsmc_hil::qemu::Qemu::start(&elf)?;
+                let mut lc = scenario.link.clone();
+                // lock step: the firmware's virtual clock runs with its instruction
+                // count, not with the plant's time, so its watchdog is parked
+                lc.watchdog_periods = u16::MAX;
+                lc.telemetry_every = 1;
+                let hello = tsmc_hil::emulated::hello_of(&scenario.config::<f32>(), scenario.period, &lc);
+                let stream = qemu.stream.try_clone().map_err(|e| e.to_string())?;
+                let mut link = tsmc_hil::serial::SerialLink::new(stream, hello, std::time::Duration::from_secs(10))?
+                    .with_step_profile(tsmc_hil::qemu::INSTRUCTIONS_PER_TICK);
+                bar.set_message("processor in the loop");
+                let r = tsmc_hil::runner::run(&scenario, &mut link, &bar)?;
+                drop(qemu);
+                r
+            } else if c.link == LinkKind::Serial {
                 let path = c.port.as_deref().ok_or("--link serial needs --port PATH")?;
                 if scenario.precision != Precision::F32 {
                     return Err("the node on the port runs f32: use --precision f32".into());

@@ -191,6 +191,13 @@ pub fn table(s: &Summary) -> String {
             l.node_duplicates, l.node_out_of_order, l.watchdog_trips, l.handshakes, l.drive_timeouts
         );
     }
+    if let Some(p) = s.link_stats.as_ref().and_then(|l| l.firmware_profile) {
+        let _ = writeln!(
+            o,
+            "firmware step: min/median/p99/max {}/{}/{}/{} instructions over {} steps ({})",
+            p.min, p.median, p.p99, p.max, p.steps, p.unit
+        );
+    }
     let _ = writeln!(
         o,
         "max |e_f| {:.3e} · non-finite samples {} · wall {:.3} s ({:.0}× real time)",

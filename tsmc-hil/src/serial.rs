@@ -37,6 +37,8 @@ pub struct SerialLink<P: Read + Write> {
     latencies: Vec<f64>,
     telemetry: Option<Telemetry>,
     started: Instant,
+    step_ticks: Vec<u32>,
+    ticks_to_instructions: Option<u32>,
 }
 
 fn frame(seq: u32, m: &Message<2, 7>) -> Vec<u8> {
@@ -57,6 +59,8 @@ impl<P: Read + Write> SerialLink<P> {
             latencies: Vec::new(),
             telemetry: None,
             started: Instant::now(),
+            step_ticks: Vec::new(),
+            ticks_to_instructions: None,
         };
         link.send(&frame(0, &Message::Hello(hello)))?;
         link.stats.handshakes += 1;
@@ -74,6 +78,13 @@ impl<P: Read + Write> SerialLink<P> {
                 None => return Err(LinkError("no answer to the handshake".into())),
             }
         }
+    }
+
+    /// Reports the node's `step_ticks` telemetry as a step profile, `factor`
+    /// instructions a tick (the firmware under QEMU).
+    pub fn with_step_profile(mut self, factor: u32) -> Self {
+        self.ticks_to_instructions = Some(factor);
+        self
     }
 
     fn send(&mut self, bytes: &[u8]) -> Result<(), LinkError> {
@@ -148,6 +159,7 @@ impl<P: Read + Write> Link for SerialLink<P> {
                 }
                 Message::Command(_) => self.stats.deadline_misses += 1,
                 Message::Telemetry(t) => {
+                    self.step_ticks.push(t.step_ticks);
                     self.telemetry = Some(Telemetry {
                         s: Vector2::new(f64::from(t.s[0]), f64::from(t.s[1])),
                         e_f: f64::from(t.e_f),
@@ -182,6 +194,19 @@ impl<P: Read + Write> Link for SerialLink<P> {
         let wall = self.started.elapsed().as_secs_f64().max(1e-9);
         s.utilisation_up = l.iter().sum::<f64>() / wall;
         s.utilisation_down = s.utilisation_up;
+        if let Some(f) = self.ticks_to_instructions {
+            let mut t = self.step_ticks.clone();
+            t.sort_unstable();
+            let q = |p: f64| t.get(((t.len() as f64 - 1.0) * p).round() as usize).copied().unwrap_or(0) * f;
+            s.firmware_profile = Some(crate::emulated::StepProfile {
+                steps: t.len(),
+                min: t.first().copied().unwrap_or(0) * f,
+                median: q(0.5),
+                p99: q(0.99),
+                max: t.last().copied().unwrap_or(0) * f,
+                unit: "instructions (SysTick ticks x 40 under -icount shift=0)",
+            });
+        }
         Some(s)
     }
 }
