@@ -61,8 +61,10 @@ fn main() -> ! {
 
     let uart = Uart::new(UART0);
     let mut clock = Clock { last: 0, total: 0 };
-    let mut node: Node<f32, TwoLink<f32>, SumOfSines<f64, 2, 2>, 2, 7> =
-        Node::new(TwoLinkParams::<f32>::section4().model(), SumOfSines::section4());
+    let mut node: Node<f32, TwoLink<f32>, SumOfSines<f64, 2, 2>, 2, 7> = Node::new(
+        TwoLinkParams::<f32>::section4().model(),
+        SumOfSines::section4(),
+    );
     let mut out = Outbox::new();
     let mut rx = [0u8; 64];
     let mut next_tick: Option<u32> = None;
@@ -110,7 +112,10 @@ fn main() -> ! {
 fn panic(_: &core::panic::PanicInfo) -> ! {
     let uart = Uart::new(UART0);
     let mut buf = [0u8; MAX_FRAME];
-    let safe = Message::<2, 7>::Command(Command { torque: [0.0; 2], status: status::WATCHDOG | status::REJECTED });
+    let safe = Message::<2, 7>::Command(Command {
+        torque: [0.0; 2],
+        status: status::WATCHDOG | status::REJECTED,
+    });
     if let Ok(n) = encode(u32::MAX, &safe, &mut buf) {
         for &b in buf.iter().take(n) {
             uart.write(b);

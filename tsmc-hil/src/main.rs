@@ -203,10 +203,15 @@ fn main_inner(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 // count, not with the plant's time, so its watchdog is parked
                 lc.watchdog_periods = u16::MAX;
                 lc.telemetry_every = 1;
-                let hello = tsmc_hil::emulated::hello_of(&scenario.config::<f32>(), scenario.period, &lc);
+                let hello =
+                    tsmc_hil::emulated::hello_of(&scenario.config::<f32>(), scenario.period, &lc);
                 let stream = qemu.stream.try_clone().map_err(|e| e.to_string())?;
-                let mut link = tsmc_hil::serial::SerialLink::new(stream, hello, std::time::Duration::from_secs(10))?
-                    .with_step_profile(tsmc_hil::qemu::INSTRUCTIONS_PER_TICK);
+                let mut link = tsmc_hil::serial::SerialLink::new(
+                    stream,
+                    hello,
+                    std::time::Duration::from_secs(10),
+                )?
+                .with_step_profile(tsmc_hil::qemu::INSTRUCTIONS_PER_TICK);
                 bar.set_message("processor in the loop");
                 let r = tsmc_hil::runner::run(&scenario, &mut link, &bar)?;
                 drop(qemu);

@@ -20,7 +20,10 @@ pub const INSTRUCTIONS_PER_TICK: u32 = 40;
 
 /// The repository root (where `tsmc-fw/` and `.tools/` are).
 pub fn repo_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).parent().map(Path::to_path_buf).unwrap_or_default()
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_default()
 }
 
 /// The firmware ELF, built with `cargo build --release` in `tsmc-fw/` (cargo reads
@@ -67,11 +70,24 @@ impl Qemu {
     /// Starts `elf` on `mps2-an386` with UART0 connected to a socket this process
     /// listens on (`nodelay=on`, or every frame waits ~40 ms for Nagle).
     pub fn start(elf: &Path) -> Result<Qemu, LinkError> {
-        let listener = TcpListener::bind("127.0.0.1:0").map_err(|e| LinkError(format!("listen: {e}")))?;
-        let port = listener.local_addr().map_err(|e| LinkError(e.to_string()))?.port();
+        let listener =
+            TcpListener::bind("127.0.0.1:0").map_err(|e| LinkError(format!("listen: {e}")))?;
+        let port = listener
+            .local_addr()
+            .map_err(|e| LinkError(e.to_string()))?
+            .port();
         let qemu = qemu_binary();
         let mut child = Command::new(&qemu)
-            .args(["-M", "mps2-an386", "-nographic", "-monitor", "none", "-no-reboot", "-icount", "shift=0"])
+            .args([
+                "-M",
+                "mps2-an386",
+                "-nographic",
+                "-monitor",
+                "none",
+                "-no-reboot",
+                "-icount",
+                "shift=0",
+            ])
             .arg("-kernel")
             .arg(elf)
             .arg("-serial")
@@ -80,8 +96,15 @@ impl Qemu {
             .stdout(Stdio::null())
             .stderr(Stdio::piped())
             .spawn()
-            .map_err(|e| LinkError(format!("{}: {e} (run scripts/install-qemu.sh, or set TSMC_QEMU)", qemu.display())))?;
-        listener.set_nonblocking(true).map_err(|e| LinkError(e.to_string()))?;
+            .map_err(|e| {
+                LinkError(format!(
+                    "{}: {e} (run scripts/install-qemu.sh, or set TSMC_QEMU)",
+                    qemu.display()
+                ))
+            })?;
+        listener
+            .set_nonblocking(true)
+            .map_err(|e| LinkError(e.to_string()))?;
         let deadline = Instant::now() + Duration::from_secs(20);
         let stream = loop {
             match listener.accept() {
@@ -96,16 +119,24 @@ impl Qemu {
                     }
                     if Instant::now() > deadline {
                         let _ = child.kill();
-                        return Err(LinkError("QEMU did not connect its UART within 20 s".into()));
+                        return Err(LinkError(
+                            "QEMU did not connect its UART within 20 s".into(),
+                        ));
                     }
                     std::thread::sleep(Duration::from_millis(10));
                 }
                 Err(e) => return Err(LinkError(format!("accept: {e}"))),
             }
         };
-        stream.set_nonblocking(false).map_err(|e| LinkError(e.to_string()))?;
-        stream.set_nodelay(true).map_err(|e| LinkError(e.to_string()))?;
-        stream.set_read_timeout(Some(Duration::from_millis(10))).map_err(|e| LinkError(e.to_string()))?;
+        stream
+            .set_nonblocking(false)
+            .map_err(|e| LinkError(e.to_string()))?;
+        stream
+            .set_nodelay(true)
+            .map_err(|e| LinkError(e.to_string()))?;
+        stream
+            .set_read_timeout(Some(Duration::from_millis(10)))
+            .map_err(|e| LinkError(e.to_string()))?;
         Ok(Qemu { child, stream })
     }
 }

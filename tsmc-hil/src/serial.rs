@@ -197,7 +197,12 @@ impl<P: Read + Write> Link for SerialLink<P> {
         if let Some(f) = self.ticks_to_instructions {
             let mut t = self.step_ticks.clone();
             t.sort_unstable();
-            let q = |p: f64| t.get(((t.len() as f64 - 1.0) * p).round() as usize).copied().unwrap_or(0) * f;
+            let q = |p: f64| {
+                t.get(((t.len() as f64 - 1.0) * p).round() as usize)
+                    .copied()
+                    .unwrap_or(0)
+                    * f
+            };
             s.firmware_profile = Some(crate::emulated::StepProfile {
                 steps: t.len(),
                 min: t.first().copied().unwrap_or(0) * f,
