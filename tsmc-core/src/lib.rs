@@ -66,6 +66,7 @@ mod bounds;
 mod config;
 mod controller;
 mod error;
+pub mod f32math;
 mod filter;
 mod model;
 mod power;

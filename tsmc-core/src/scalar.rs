@@ -55,13 +55,15 @@ impl Real for f32 {
     fn to_f64(self) -> f64 {
         f64::from(self)
     }
+    /// f32-native ([`crate::f32math::sincos`]): no software `f64` on an M4F.
     #[inline]
     fn m_sincos(x: Self) -> (Self, Self) {
-        libm::sincosf(x)
+        crate::f32math::sincos(x)
     }
+    /// f32-native ([`crate::f32math::pow`]).
     #[inline]
     fn m_pow(x: Self, y: Self) -> Self {
-        libm::expf(y * libm::logf(x))
+        crate::f32math::pow(x, y)
     }
     #[inline]
     fn m_expm1(x: Self) -> Self {
