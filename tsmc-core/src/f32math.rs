@@ -23,7 +23,7 @@
 const PIO2_HI: f32 = 1.570_312_5;
 const PIO2_MID: f32 = 4.837_513e-4;
 const PIO2_LO: f32 = 7.549_79e-8;
-const TWO_OVER_PI: f32 = 0.636_619_77;
+const TWO_OVER_PI: f32 = core::f32::consts::FRAC_2_PI;
 
 #[inline]
 fn sin_poly(r: f32) -> f32 {
@@ -45,7 +45,7 @@ fn cos_poly(r: f32) -> f32 {
 /// ```
 #[inline]
 pub fn sincos(x: f32) -> (f32, f32) {
-    if !(x.abs() <= 8192.0) {
+    if x.is_nan() || x.abs() > 8192.0 {
         return libm::sincosf(x); // large or non-finite: the exact reduction of libm
     }
     // k = nearest integer to x·2/π (|k| ≤ 5216: exact in f32)
@@ -67,7 +67,7 @@ pub fn sincos(x: f32) -> (f32, f32) {
 /// ```
 #[inline]
 pub fn log2(x: f32) -> f32 {
-    if !(x > 0.0) || x.is_infinite() {
+    if x.is_nan() || x <= 0.0 || x.is_infinite() {
         return libm::log2f(x); // 0, negative, NaN, +∞: libm's special values
     }
     let mut bits = x.to_bits();
