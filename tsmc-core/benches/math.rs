@@ -25,6 +25,9 @@ fn math(c: &mut Criterion) {
     c.bench_function("math/m_pow_f32", |b| {
         b.iter(|| <f32 as tsmc_core::Real>::m_pow(black_box(next() as f32), 13.0 / 15.0))
     });
+    c.bench_function("math/libm_powf", |b| {
+        b.iter(|| libm::powf(black_box(next() as f32), 13.0 / 15.0))
+    });
 }
 
 criterion_group!(benches, math);
