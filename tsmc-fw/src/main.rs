@@ -24,6 +24,47 @@ use tsmc_proto::{encode, status, Command, Message, Node, Outbox, MAX_FRAME};
 
 use uart::{Uart, UART0};
 
+/// How far below the top of the stack the paint reaches (bytes).
+const STACK_WINDOW: usize = 32 * 1024;
+/// The paint.
+const PAINT: u32 = 0xA5A5_A5A5;
+
+extern "C" {
+    /// The top of the stack (cortex-m-rt's linker script).
+    static _stack_start: u32;
+}
+
+fn stack_top() -> usize {
+    // only the address of the linker symbol is taken, never its value
+    core::ptr::addr_of!(_stack_start) as usize
+}
+
+/// Paints the unused stack below the current stack pointer, down to `STACK_WINDOW`
+/// below its top.
+fn paint_stack() {
+    let sp = cortex_m::register::msp::read() as usize;
+    let bottom = stack_top() - STACK_WINDOW;
+    let mut a = bottom;
+    while a + 64 < sp {
+        // SAFETY: [bottom, sp − 64) is RAM below the live stack frame, unused by
+        // anything else (no heap, statics live at the start of RAM).
+        unsafe { core::ptr::write_volatile(a as *mut u32, PAINT) };
+        a += 4;
+    }
+}
+
+/// The stack's high-water mark: bytes from the top down to the lowest word the paint
+/// no longer holds (capped at the window).
+fn stack_used() -> u32 {
+    let bottom = stack_top() - STACK_WINDOW;
+    let mut a = bottom;
+    // SAFETY: reads of painted RAM, as in `paint_stack`.
+    while a < stack_top() && unsafe { core::ptr::read_volatile(a as *const u32) } == PAINT {
+        a += 4;
+    }
+    (stack_top() - a) as u32
+}
+
 /// SysTick counts down from this (24 bits).
 const RELOAD: u32 = 0x00FF_FFFF;
 /// SysTick ticks a microsecond (the board's 25 MHz system clock).
@@ -59,7 +100,9 @@ fn main() -> ! {
     p.SYST.clear_current();
     p.SYST.enable_counter();
 
+    paint_stack();
     let uart = Uart::new(UART0);
+    let mut frames: u32 = 0;
     let mut clock = Clock { last: 0, total: 0 };
     let mut node: Node<f32, TwoLink<f32>, SumOfSines<f64, 2, 2>, 2, 7> = Node::new(
         TwoLinkParams::<f32>::section4().model(),
@@ -86,6 +129,11 @@ fn main() -> ! {
             if !bytes.is_empty() {
                 let mut c = || clock.now();
                 node.receive_timed(bytes, &mut out, &mut c);
+                // the scan walks up to 8 K words: once in 1024 passes, and at the start
+                if frames % 1024 == 1 {
+                    node.set_stack_bytes(stack_used());
+                }
+                frames = frames.wrapping_add(1);
             }
         }
         // the node's watchdog: one tick a control period of SysTick time

@@ -156,6 +156,8 @@ pub struct StepProfile {
     pub max: u32,
     /// How the count was made.
     pub unit: &'static str,
+    /// The firmware's stack high-water mark (bytes), by stack painting.
+    pub stack_bytes: u32,
 }
 
 /// A frame in flight.

@@ -38,6 +38,7 @@ pub struct SerialLink<P: Read + Write> {
     telemetry: Option<Telemetry>,
     started: Instant,
     step_ticks: Vec<u32>,
+    stack_bytes: u32,
     ticks_to_instructions: Option<u32>,
 }
 
@@ -60,6 +61,7 @@ impl<P: Read + Write> SerialLink<P> {
             telemetry: None,
             started: Instant::now(),
             step_ticks: Vec::new(),
+            stack_bytes: 0,
             ticks_to_instructions: None,
         };
         link.send(&frame(0, &Message::Hello(hello)))?;
@@ -160,6 +162,7 @@ impl<P: Read + Write> Link for SerialLink<P> {
                 Message::Command(_) => self.stats.deadline_misses += 1,
                 Message::Telemetry(t) => {
                     self.step_ticks.push(t.step_ticks);
+                    self.stack_bytes = self.stack_bytes.max(t.stack_bytes);
                     self.telemetry = Some(Telemetry {
                         s: Vector2::new(f64::from(t.s[0]), f64::from(t.s[1])),
                         e_f: f64::from(t.e_f),
@@ -210,6 +213,7 @@ impl<P: Read + Write> Link for SerialLink<P> {
                 p99: q(0.99),
                 max: t.last().copied().unwrap_or(0) * f,
                 unit: "instructions (SysTick ticks x 40 under -icount shift=0)",
+                stack_bytes: self.stack_bytes,
             });
         }
         Some(s)

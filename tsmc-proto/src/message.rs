@@ -170,6 +170,9 @@ pub struct Telemetry<const N: usize, const Q: usize> {
     /// Instructions (or timer ticks) the last step took, as the node measures them;
     /// 0 where it cannot.
     pub step_ticks: u32,
+    /// The platform's stack high-water mark (bytes), as it measures it; 0 where it
+    /// cannot.
+    pub stack_bytes: u32,
 }
 
 /// Fault codes of a [`Fault`] frame.

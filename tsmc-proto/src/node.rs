@@ -175,6 +175,7 @@ pub struct Node<T: Real, M, R, const N: usize, const Q: usize> {
     fault: bool,
     since_telemetry: u16,
     step_ticks: u32,
+    stack_bytes: u32,
     last_output: Option<(u32, Output<T, N, Q>)>,
     stats: NodeStats,
 }
@@ -199,6 +200,7 @@ where
             fault: false,
             since_telemetry: 0,
             step_ticks: 0,
+            stack_bytes: 0,
             last_output: None,
             stats: NodeStats::default(),
         }
@@ -208,6 +210,11 @@ where
     /// an emulation that can look inside the node; a real link sees only telemetry).
     pub fn last_output(&self) -> Option<&(u32, Output<T, N, Q>)> {
         self.last_output.as_ref()
+    }
+
+    /// The platform tells the node its stack high-water mark, for telemetry.
+    pub fn set_stack_bytes(&mut self, bytes: u32) {
+        self.stack_bytes = bytes;
     }
 
     /// The control period of the accepted handshake (µs), if any.
@@ -423,6 +430,7 @@ where
                             e_f: o.e_f.to_f64() as f32,
                             a_hat: [0.0; Q],
                             step_ticks: self.step_ticks,
+                            stack_bytes: self.stack_bytes,
                         };
                         for (d, &x) in t.s.iter_mut().zip(o.s.iter()) {
                             *d = x.to_f64() as f32;

@@ -48,6 +48,7 @@ fn all_messages() -> Vec<M> {
             e_f: 0.03,
             a_hat: [1.6, 0.2, -0.15, 2.0, 0.36, -0.01, -0.04],
             step_ticks: 1800,
+            stack_bytes: 2048,
         }),
         M::Fault(Fault {
             code: FaultCode::Watchdog,
@@ -133,9 +134,9 @@ fn wire_sizes_for_two_joints() {
         status: 0,
     });
     assert_eq!(frame(60_000, &c).len(), 19);
-    // telemetry: 9 f32 + step ticks (1800: 2-byte varint) + header
+    // telemetry: 9 f32, step ticks (1800) and stack bytes (2048): 2-byte varints, header
     let t = |seq| frame(seq, &all_messages()[5]).len();
-    assert_eq!((t(1), t(60_000)), (50, 52));
+    assert_eq!((t(1), t(60_000)), (52, 54));
     assert_eq!(frame(0, &M::Hello(hello())).len(), 112);
     const { assert!(112 <= MAX_FRAME) };
 }
