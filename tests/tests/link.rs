@@ -138,3 +138,26 @@ fn injected_faults_are_counted_and_survived() {
     let (again, _) = run_with(&s, LinkKind::Uart, &ProgressBar::hidden()).unwrap();
     assert_eq!(again.rows.last().unwrap().tau, r.rows.last().unwrap().tau);
 }
+
+/// The sweep: a grid runs in parallel, the same inputs give the same rows, and the
+/// axis values reach the scenario.
+#[test]
+fn sweep_is_deterministic_and_applies_the_axes() {
+    use tsmc_hil::sweep::{grid, sweep, Axis};
+    let axes = [
+        Axis::parse("link.drop=0:0.2:3").unwrap(),
+        Axis::parse("link.corrupt=0,0.1").unwrap(),
+    ];
+    assert_eq!(grid(&axes).len(), 6);
+    let o = vec!["duration=3".to_owned()];
+    let text = tsmc_hil::scenario::SECTION4;
+    let a = sweep(text, &o, &axes, LinkKind::Uart, &ProgressBar::hidden());
+    let b = sweep(text, &o, &axes, LinkKind::Uart, &ProgressBar::hidden());
+    assert_eq!(a, b);
+    assert_eq!(a[0].values, vec![0.0, 0.0]);
+    assert_eq!((a[0].dropped, a[0].corrupted), (0, 0));
+    let last = a.last().unwrap();
+    assert_eq!(last.values, vec![0.2, 0.1]);
+    assert!(last.dropped > 0 && last.corrupted > 0 && last.corrupted_accepted == 0);
+    assert!(Axis::parse("link.drop=1:2").is_err());
+}

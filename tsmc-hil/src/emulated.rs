@@ -106,6 +106,8 @@ pub struct LinkStats {
     pub dropped: u64,
     /// Frames corrupted by injection.
     pub corrupted: u64,
+    /// Corrupted frames that a decoder nevertheless accepted (must stay 0).
+    pub corrupted_accepted: u64,
     /// Frames duplicated by injection.
     pub duplicated: u64,
     /// Frames delayed by injection.
@@ -165,6 +167,7 @@ pub struct StepProfile {
 struct InFlight {
     arrival: f64,
     bytes: Vec<u8>,
+    corrupted: bool,
 }
 
 /// One direction of the UART.
@@ -395,7 +398,9 @@ where
                 continue;
             }
             let mut b = bytes.clone();
+            let mut corrupted = false;
             if self.rng.random_bool(self.cfg.corrupt.clamp(0.0, 1.0)) {
+                corrupted = true;
                 self.stats.corrupted += 1;
                 let hits = self.rng.random_range(1..=3);
                 for _ in 0..hits {
@@ -418,7 +423,15 @@ where
                 .iter()
                 .position(|f| f.arrival > arrival)
                 .unwrap_or(wire.queue.len());
-            wire.queue.insert(pos, InFlight { arrival, bytes: b });
+            let corrupted = corrupted && b != bytes;
+            wire.queue.insert(
+                pos,
+                InFlight {
+                    arrival,
+                    bytes: b,
+                    corrupted,
+                },
+            );
         }
     }
 
@@ -449,7 +462,11 @@ where
                     return;
                 };
                 let mut out = Outbox::new();
+                let ok_before = self.node.stats().frames_ok;
                 self.node.receive(&f.bytes, &mut out);
+                if f.corrupted && self.node.stats().frames_ok > ok_before {
+                    self.stats.corrupted_accepted += 1;
+                }
                 // the emulation may look inside the node: the full diagnostics of its
                 // step ride along with the command (a real link has only telemetry)
                 if let Some((seq, o)) = self.node.last_output() {
@@ -467,9 +484,17 @@ where
         }
     }
 
-    fn host_receive(&mut self, at: f64, bytes: &[u8], current: u32, replies: &mut Vec<Reply>) {
+    /// Decodes what reached the host; returns how many frames were accepted.
+    fn host_receive(
+        &mut self,
+        at: f64,
+        bytes: &[u8],
+        current: u32,
+        replies: &mut Vec<Reply>,
+    ) -> usize {
         let mut decoded = Vec::with_capacity(2);
         self.host_rx.feed_slice(bytes, |r| decoded.push(r));
+        let accepted = decoded.iter().filter(|r| r.is_ok()).count();
         for r in decoded {
             match r {
                 Err(_) => self.stats.host_decode_errors += 1,
@@ -514,6 +539,7 @@ where
                 Ok(_) => {}
             }
         }
+        accepted
     }
 
     fn finish_stats(&mut self) {

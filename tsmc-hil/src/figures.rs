@@ -42,6 +42,7 @@ fn per_joint<'a>(
                     dashed: false,
                 })
                 .collect(),
+            x_label: None,
         })
         .collect()
 }
@@ -68,12 +69,14 @@ pub fn paper_figures(
                 y_label: "e (rad)".into(),
                 log: false,
                 series: joint(&e, "e"),
+                x_label: None,
             },
             Panel {
                 title: "tracking errors, log scale".into(),
                 y_label: "e".into(),
                 log: true,
                 series: joint(&e, "e"),
+                x_label: None,
             },
         ],
     )?;
@@ -85,6 +88,7 @@ pub fn paper_figures(
             y_label: "τ (N m)".into(),
             log: false,
             series: joint(&tau, "τ"),
+            x_label: None,
         }],
     )?;
     let est: Vec<Vec<(f64, f64)>> = (0..7).map(|i| column(rows, |r| r.a[i])).collect();
@@ -120,6 +124,7 @@ pub fn paper_figures(
             y_label: "Â".into(),
             log: false,
             series,
+            x_label: None,
         }],
     )?;
     Ok(vec![fig2, fig3, fig4])

@@ -10,6 +10,8 @@ use tsmc_hil::figures::{compare_figures, paper_figures};
 use tsmc_hil::report::{table, write_json, write_trace};
 use tsmc_hil::runner::{run_with, LinkKind, RunResult};
 use tsmc_hil::scenario::{Law, Precision, Scenario};
+#[allow(unused_imports)]
+use tsmc_hil::sweep as _;
 
 /// Runs the adaptive terminal sliding-mode controller of the paper on the simulated
 /// two-link arm (the paper's Section 4 by default) and writes the trace, a summary and
@@ -101,6 +103,18 @@ enum Command {
     /// Run the paper's law and the baselines (linear surface, tracking-error
     /// adaptation only, no adaptation with a raised switching gain) and compare.
     Compare,
+    /// Run a grid of scenario overrides in parallel on all cores: `--vary
+    /// key=start:stop:count` (or `key=v1,v2,...`), one or two axes, any scenario field;
+    /// writes sweep.csv and sweep.png (line plots for one axis, heat maps for two).
+    Sweep {
+        /// An axis (repeat for a second one).
+        #[arg(long = "vary", required = true, value_name = "KEY=START:STOP:COUNT")]
+        vary: Vec<String>,
+        /// Run the sweep for each of these laws (comma-separated); default: the
+        /// scenario's law.
+        #[arg(long, value_delimiter = ',', value_enum)]
+        laws: Vec<Law>,
+    },
     /// Serve the controller node (the firmware's code, f32) on `--port`, as a board
     /// would; ends when the other side closes the port or after `--max-idle` seconds
     /// without a byte.
@@ -255,6 +269,81 @@ fn main_inner(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 std::time::Duration::from_secs_f64(max_idle),
             )?;
             eprintln!("node: {stats:?}");
+        }
+        Command::Sweep { vary, laws } => {
+            use tsmc_hil::sweep::{plot, sweep, write_csv, Axis, TRACKING_BOUND};
+            let axes = vary
+                .iter()
+                .map(|v| Axis::parse(v))
+                .collect::<Result<Vec<_>, _>>()?;
+            if axes.len() > 2 {
+                return Err("a sweep has one or two axes".into());
+            }
+            let text = match &c.scenario {
+                Some(p) => {
+                    std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?
+                }
+                None => tsmc_hil::scenario::SECTION4.to_owned(),
+            };
+            std::fs::create_dir_all(&c.out).map_err(|e| format!("{}: {e}", c.out.display()))?;
+            let named = !laws.is_empty();
+            let laws = if named {
+                laws
+            } else {
+                vec![scenario.controller.law]
+            };
+            let start = std::time::Instant::now();
+            for law in &laws {
+                let mut o = c.overrides();
+                o.push(format!("controller.law=\"{}\"", law.name()));
+                bar.set_message(format!("sweep ({law})"));
+                let rows = sweep(&text, &o, &axes, c.link, &bar);
+                let suffix = if named {
+                    format!("_{}", law.name())
+                } else {
+                    String::new()
+                };
+                write_csv(&c.out.join(format!("sweep{suffix}.csv")), &axes, &rows)?;
+                if !c.no_plots {
+                    let p = plot(&c.out, &axes, &rows)?;
+                    std::fs::rename(&p, c.out.join(format!("sweep{suffix}.png")))
+                        .map_err(|e| e.to_string())?;
+                }
+                let tracked = rows.iter().filter(|r| r.tracked).count();
+                let failed = rows.iter().filter(|r| r.error.is_some()).count();
+                println!(
+                    "{law}: {} runs, tracking held (max |e| < {TRACKING_BOUND} rad) in {tracked}, failed to run {failed}",
+                    rows.len()
+                );
+                for r in &rows {
+                    let v: Vec<String> = r
+                        .values
+                        .iter()
+                        .map(|x| tsmc_hil::sweep::short(*x))
+                        .collect();
+                    println!(
+                        "  {:<24} rms {:.2e}/{:.2e}  max {:.2e}/{:.2e}  misses {:>6}  dropped {:>6}  corrupted {:>6}  rejected {:>6}  trips {:>3}  {}",
+                        v.join(", "),
+                        r.rms_error[0],
+                        r.rms_error[1],
+                        r.max_error[0],
+                        r.max_error[1],
+                        r.deadline_misses,
+                        r.dropped,
+                        r.corrupted,
+                        r.rejected,
+                        r.watchdog_trips,
+                        if r.tracked { "held" } else { "LOST" }
+                    );
+                }
+            }
+            bar.finish_and_clear();
+            println!(
+                "wall {:.1} s; wrote {}/sweep*.csv{}",
+                start.elapsed().as_secs_f64(),
+                c.out.display(),
+                if c.no_plots { "" } else { " and sweep*.png" }
+            );
         }
         Command::Compare => {
             bar.set_message("comparing laws");

@@ -36,6 +36,8 @@ pub struct Panel<'a> {
     pub log: bool,
     /// Curves.
     pub series: Vec<Series<'a>>,
+    /// X axis label (default `t (s)`).
+    pub x_label: Option<String>,
 }
 
 /// The colours used for joints, parameters and laws.
@@ -49,7 +51,8 @@ pub const PALETTE: [RGBColor; 7] = [
     RGBColor(23, 190, 207),
 ];
 
-fn ensure_font() {
+/// Registers the shipped font with plotters (once).
+pub fn ensure_font() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         // The shipped font is a valid TrueType file; if registration failed, text would
@@ -106,7 +109,7 @@ pub fn draw(path: &Path, panels: &[Panel<'_>]) -> Result<(), ReportError> {
         };
         chart
             .configure_mesh()
-            .x_desc("t (s)")
+            .x_desc(panel.x_label.clone().unwrap_or_else(|| "t (s)".into()))
             .y_desc(y_label)
             .label_style(("sans-serif", 16))
             .draw()

@@ -175,12 +175,13 @@ pub fn table(s: &Summary) -> String {
         );
         let _ = writeln!(
             o,
-            "link: CRC errors {} · node decode errors {} · host decode errors {} · dropped {} · corrupted {} · duplicated {} · delayed {} · lost in outage {}",
+            "link: CRC errors {} · node decode errors {} · host decode errors {} · dropped {} · corrupted {} (accepted {}) · duplicated {} · delayed {} · lost in outage {}",
             l.node_crc_errors,
             l.node_decode_errors,
             l.host_decode_errors,
             l.dropped,
             l.corrupted,
+            l.corrupted_accepted,
             l.duplicated,
             l.delayed,
             l.lost_in_outage
