@@ -25,12 +25,19 @@ fn hello() -> Message<2, 7> {
         r: (9, 11),
         a_hat0: [1.5, 0.15, 0.25, 1.5, 0.25, 0.0, 0.0],
         error_floor: 1e-6,
+        options: 0,
+        boundary_layer: [0.0; 2],
+        projection_lower: [0.0; 7],
+        projection_upper: [0.0; 7],
+        torque_limit: [0.0; 2],
     })
 }
 
 fuzz_target!(|data: &[u8]| {
-    let mut node: Node<f32, TwoLink<f32>, SumOfSines<f64, 2, 2>, 2, 7> =
-        Node::new(TwoLinkParams::<f32>::section4().model(), SumOfSines::section4());
+    let mut node: Node<f32, TwoLink<f32>, SumOfSines<f64, 2, 2>, 2, 7> = Node::new(
+        TwoLinkParams::<f32>::section4().model(),
+        SumOfSines::section4(),
+    );
     let mut out = Outbox::new();
     let mut buf = [0u8; MAX_FRAME];
     if let Ok(n) = encode(0, &hello(), &mut buf) {
@@ -46,7 +53,10 @@ fuzz_target!(|data: &[u8]| {
         if let Some(r) = d.feed(b) {
             let (_, m) = r.expect("the node only sends valid frames");
             if let Message::Command(c) = m {
-                assert!(c.torque.iter().all(|t| t.is_finite()), "non-finite torque out");
+                assert!(
+                    c.torque.iter().all(|t| t.is_finite()),
+                    "non-finite torque out"
+                );
             }
         }
     }

@@ -161,3 +161,60 @@ fn sweep_is_deterministic_and_applies_the_axes() {
     assert!(last.dropped > 0 && last.corrupted > 0 && last.corrupted_accepted == 0);
     assert!(Axis::parse("link.drop=1:2").is_err());
 }
+
+/// The options beyond the paper cross the handshake: with projection, torque limits and
+/// a boundary layer on, the zero-delay link still equals the ideal link bit for bit
+/// (before the Hello carried them, the node silently ran without them).
+#[test]
+fn options_cross_the_handshake() {
+    let mut s = short(5.0);
+    s.controller.projection_lower = Some([0.0; 7]);
+    s.controller.projection_upper = Some([4.0, 0.6, 0.8, 4.0, 0.8, 0.3, 0.3]);
+    s.controller.torque_limit = Some([25.0, 8.0]);
+    s.controller.boundary_layer = Some([1e-3, 1e-3]);
+    s.link = LinkConfig {
+        baud: 0,
+        latency: 0.0,
+        compute: 0.0,
+        ..LinkConfig::default()
+    };
+    let (ideal, _) = run_with(&s, LinkKind::Ideal, &ProgressBar::hidden()).unwrap();
+    let (uart, _) = run_with(&s, LinkKind::Uart, &ProgressBar::hidden()).unwrap();
+    for (a, b) in ideal.rows.iter().zip(&uart.rows) {
+        assert_eq!(a.tau, b.tau, "t = {}", a.t);
+    }
+    // the limit acted (the reaching phase asks for ~29 N m on joint 1)
+    assert!(ideal.summary.joints[0].max_abs_torque <= 25.0 + 1e-6);
+}
+
+/// The soak scenario, one simulated minute (the hour is `scripts/soak.sh`): with
+/// projection the estimates stay in their box, nothing is non-finite, and tracking
+/// stays within the sweep's bound under disturbance, noise and quantisation.
+#[test]
+fn soak_minute_stays_in_the_box() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../scenarios/soak.toml"
+    ))
+    .unwrap();
+    let s = Scenario::parse(&text, &["duration=60".into()]).unwrap();
+    let (r, _) = run_with(&s, LinkKind::Uart, &ProgressBar::hidden()).unwrap();
+    let (lo, hi) = (
+        s.controller.projection_lower.unwrap(),
+        s.controller.projection_upper.unwrap(),
+    );
+    for i in 0..7 {
+        assert!(
+            r.summary.a_hat_min[i] >= lo[i] && r.summary.a_hat_max[i] <= hi[i],
+            "a{} left the box",
+            i + 1
+        );
+    }
+    assert_eq!(r.summary.non_finite_samples, 0);
+    for j in &r.summary.joints {
+        assert!(
+            j.max_abs_error_after_1s < tsmc_hil::sweep::TRACKING_BOUND,
+            "{j:?}"
+        );
+    }
+}

@@ -16,7 +16,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use tsmc_core::{ArmModel, Config, Real, SumOfSines, TwoLink};
-use tsmc_proto::message::{SCALAR_F32, SCALAR_F64};
+use tsmc_proto::message::{options, SCALAR_F32, SCALAR_F64};
 use tsmc_proto::{
     encode, status, Decoder, Hello, Measurement, Message, Node, Outbox, MAX_FRAME, VERSION,
 };
@@ -212,6 +212,14 @@ pub fn hello_of<T: Real>(config: &Config<T, 2, 7>, period: f64, cfg: &LinkConfig
         a_hat0[i] = f(config.a_hat0[i]);
     }
     let ratio = |r: tsmc_core::OddRatio| (r.numerator() as u8, r.denominator() as u8);
+    let arr7 = |v: &SVector<T, 7>| {
+        let mut a = [0.0; 7];
+        for (d, &x) in a.iter_mut().zip(v.iter()) {
+            *d = f(x);
+        }
+        a
+    };
+    let o = &config.options;
     Hello {
         version: VERSION,
         joints: 2,
@@ -234,6 +242,13 @@ pub fn hello_of<T: Real>(config: &Config<T, 2, 7>, period: f64, cfg: &LinkConfig
         r: ratio(g.r),
         a_hat0,
         error_floor: f(config.options.error_floor),
+        options: o.boundary_layer.map_or(0, |_| options::BOUNDARY_LAYER)
+            | o.projection.map_or(0, |_| options::PROJECTION)
+            | o.torque_limit.map_or(0, |_| options::TORQUE_LIMIT),
+        boundary_layer: o.boundary_layer.map_or([0.0; 2], |b| arr2(&b)),
+        projection_lower: o.projection.map_or([0.0; 7], |b| arr7(&b.lower)),
+        projection_upper: o.projection.map_or([0.0; 7], |b| arr7(&b.upper)),
+        torque_limit: o.torque_limit.map_or([0.0; 2], |t| arr2(&t)),
     }
 }
 

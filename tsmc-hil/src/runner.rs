@@ -94,6 +94,10 @@ pub struct Summary {
     pub a_hat_initial: [f64; 7],
     /// `Â` at the end.
     pub a_hat_final: [f64; 7],
+    /// Smallest value each estimate took over the run.
+    pub a_hat_min: [f64; 7],
+    /// Largest value each estimate took over the run.
+    pub a_hat_max: [f64; 7],
     /// `‖Â(0) − A‖`.
     pub parameter_error_initial: f64,
     /// `‖Â(T) − A‖`.
@@ -142,6 +146,7 @@ pub fn run(
     let mut rows = Vec::with_capacity(steps / scenario.decimate as usize + 1);
     let mut replies: Vec<Reply> = Vec::with_capacity(4);
     let mut a_hat = SVector::<f64, 7>::from(scenario.controller.a_hat0);
+    let (mut a_min, mut a_max) = (a_hat, a_hat);
     let mut s = Vector2::repeat(f64::NAN);
     let mut ef = f64::NAN;
     let tick = (steps / 200).max(1);
@@ -183,6 +188,8 @@ pub fn run(
                 }
             }
         }
+        a_min = a_min.inf(&a_hat);
+        a_max = a_max.sup(&a_hat);
         // the torque this sample's reply sets (the held one if none arrived)
         let tau = replies.last().map_or(plant.torque(), |r| r.torque);
         metrics.observe(t, &e, &tau, diagnostics.as_ref(), required.as_ref());
@@ -225,6 +232,8 @@ pub fn run(
         printed_parameters: PRINTED_PARAMETERS,
         a_hat_initial: a_hat0.into(),
         a_hat_final: a_hat.into(),
+        a_hat_min: a_min.into(),
+        a_hat_max: a_max.into(),
         parameter_error_initial: parameter_error(&a_hat0, &a_true),
         parameter_error_final: parameter_error(&a_hat, &a_true),
         joints: metrics.joints(),

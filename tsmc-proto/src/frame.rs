@@ -26,7 +26,7 @@ use crate::message::{
 /// The CRC of every frame.
 pub const CRC32: Crc<u32> = Crc::<u32>::new(&CRC_32_ISO_HDLC);
 
-/// Largest encoded frame, delimiter included (a `Hello` for N = 2, Q = 7 is 112 bytes).
+/// Largest encoded frame, delimiter included (a `Hello` for N = 2, Q = 7 is 185 bytes).
 pub const MAX_FRAME: usize = 256;
 
 /// The header of a frame.

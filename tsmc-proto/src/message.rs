@@ -91,6 +91,30 @@ pub struct Hello<const N: usize, const Q: usize> {
     pub a_hat0: [f32; Q],
     /// Singularity guard floor (rad).
     pub error_floor: f32,
+    /// Options beyond the paper: [`options`] bits saying which of the next fields apply.
+    pub options: u8,
+    /// Boundary-layer widths (with [`options::BOUNDARY_LAYER`]).
+    #[serde(with = "crate::array")]
+    pub boundary_layer: [f32; N],
+    /// Projection box, lower bounds (with [`options::PROJECTION`]).
+    #[serde(with = "crate::array")]
+    pub projection_lower: [f32; Q],
+    /// Projection box, upper bounds.
+    #[serde(with = "crate::array")]
+    pub projection_upper: [f32; Q],
+    /// Torque limits (with [`options::TORQUE_LIMIT`]).
+    #[serde(with = "crate::array")]
+    pub torque_limit: [f32; N],
+}
+
+/// The option bits of a [`Hello`].
+pub mod options {
+    /// `sat(s/φ)` instead of `sgn(s)`.
+    pub const BOUNDARY_LAYER: u8 = 1 << 0;
+    /// Projection of `Â` onto a box.
+    pub const PROJECTION: u8 = 1 << 1;
+    /// Torque limits, adaptation frozen while limited.
+    pub const TORQUE_LIMIT: u8 = 1 << 2;
 }
 
 /// Why a [`Hello`] was refused.

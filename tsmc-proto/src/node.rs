@@ -20,14 +20,15 @@
 
 use nalgebra::SVector;
 use tsmc_core::{
-    ArmModel, Config, Controller, Gains, Measurement as CoreMeasurement, OddRatio, Options, Real,
+    ArmModel, Config, Controller, Gains, Measurement as CoreMeasurement, OddRatio, Options,
+    ParamBox, Real,
 };
 use tsmc_core::{Output, ReferencePoint, SumOfSines};
 
 use crate::frame::{encode, DecodeError, Decoder, MAX_FRAME};
 use crate::message::{
-    status, Command, Fault, FaultCode, Hello, HelloReject, Measurement, Message, RejectReason,
-    Telemetry, SCALAR_F32, SCALAR_F64, VERSION,
+    options, status, Command, Fault, FaultCode, Hello, HelloReject, Measurement, Message,
+    RejectReason, Telemetry, SCALAR_F32, SCALAR_F64, VERSION,
 };
 
 /// Bytes waiting to be sent.
@@ -155,7 +156,14 @@ pub fn config_of<T: Real, const N: usize, const Q: usize>(
         },
         options: Options {
             error_floor: T::of(f64::from(h.error_floor)),
-            ..Options::paper()
+            boundary_layer: (h.options & options::BOUNDARY_LAYER != 0)
+                .then(|| SVector::from_iterator(v::<T>(&h.boundary_layer))),
+            projection: (h.options & options::PROJECTION != 0).then(|| ParamBox {
+                lower: SVector::from_iterator(v::<T>(&h.projection_lower)),
+                upper: SVector::from_iterator(v::<T>(&h.projection_upper)),
+            }),
+            torque_limit: (h.options & options::TORQUE_LIMIT != 0)
+                .then(|| SVector::from_iterator(v::<T>(&h.torque_limit))),
         },
         a_hat0: SVector::from_iterator(v::<T>(&h.a_hat0)),
     })

@@ -24,6 +24,11 @@ fn hello() -> Hello<2, 7> {
         r: (9, 11),
         a_hat0: [1.5, 0.15, 0.25, 1.5, 0.25, 0.0, 0.0],
         error_floor: 1e-6,
+        options: 0,
+        boundary_layer: [0.0; 2],
+        projection_lower: [0.0; 7],
+        projection_upper: [0.0; 7],
+        torque_limit: [0.0; 2],
     }
 }
 
@@ -137,8 +142,8 @@ fn wire_sizes_for_two_joints() {
     // telemetry: 9 f32, step ticks (1800) and stack bytes (2048): 2-byte varints, header
     let t = |seq| frame(seq, &all_messages()[5]).len();
     assert_eq!((t(1), t(60_000)), (52, 54));
-    assert_eq!(frame(0, &M::Hello(hello())).len(), 112);
-    const { assert!(112 <= MAX_FRAME) };
+    assert_eq!(frame(0, &M::Hello(hello())).len(), 185);
+    const { assert!(185 <= MAX_FRAME) };
 }
 
 #[test]

@@ -32,6 +32,11 @@ fn hello(watchdog: u16) -> M {
         r: (9, 11),
         a_hat0: [1.5, 0.15, 0.25, 1.5, 0.25, 0.0, 0.0],
         error_floor: 1e-6,
+        options: 0,
+        boundary_layer: [0.0; 2],
+        projection_lower: [0.0; 7],
+        projection_upper: [0.0; 7],
+        torque_limit: [0.0; 2],
     })
 }
 
