@@ -186,7 +186,12 @@ pub fn sweep(
         .map(|values| {
             let mut o = overrides.to_vec();
             for (axis, v) in axes.iter().zip(&values) {
-                o.push(format!("{}={v:?}", axis.key));
+                // whole numbers as integers, so integer fields (seeds, counts) take them
+                if v.fract() == 0.0 && v.abs() < 1e15 {
+                    o.push(format!("{}={}", axis.key, *v as i64));
+                } else {
+                    o.push(format!("{}={v:?}", axis.key));
+                }
             }
             let row = match Scenario::parse(text, &o) {
                 Err(e) => SweepRow::failed(values, e.to_string()),
