@@ -7,30 +7,7 @@ use tsmc_core::{SumOfSines, TwoLink, TwoLinkParams};
 use tsmc_proto::{encode, Decoder, Hello, Message, Node, Outbox, MAX_FRAME, VERSION};
 
 fn hello() -> Message<2, 7> {
-    Message::Hello(Hello {
-        version: VERSION,
-        joints: 2,
-        params: 7,
-        scalar: 0,
-        period_us: 1000,
-        watchdog_periods: 10,
-        telemetry_every: 5,
-        lambda: [10.0, 10.0],
-        k: [1.5, 1.5],
-        rho: [0.1, 0.1],
-        adaptation: [0.5; 7],
-        gamma: 0.1,
-        lambda_f: 10.0,
-        p: (13, 15),
-        r: (9, 11),
-        a_hat0: [1.5, 0.15, 0.25, 1.5, 0.25, 0.0, 0.0],
-        error_floor: 1e-6,
-        options: 0,
-        boundary_layer: [0.0; 2],
-        projection_lower: [0.0; 7],
-        projection_upper: [0.0; 7],
-        torque_limit: [0.0; 2],
-    })
+    Message::Hello(tsmc_proto::node::hello_of(&tsmc_core::Config::<f32, 2, 7>::paper(), 1000, 10, 5))
 }
 
 fuzz_target!(|data: &[u8]| {

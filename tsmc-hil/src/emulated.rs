@@ -11,15 +11,12 @@
 
 use std::collections::VecDeque;
 
-use nalgebra::{SVector, Vector2};
+use nalgebra::Vector2;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use tsmc_core::{ArmModel, Config, Real, SumOfSines, TwoLink};
-use tsmc_proto::message::{options, SCALAR_F32, SCALAR_F64};
-use tsmc_proto::{
-    encode, status, Decoder, Hello, Measurement, Message, Node, Outbox, MAX_FRAME, VERSION,
-};
+use tsmc_proto::{encode, status, Decoder, Hello, Measurement, Message, Node, Outbox, MAX_FRAME};
 
 use crate::link::{diagnostics_of, time_us, Link, LinkError, Reply, Sample, Telemetry};
 
@@ -202,54 +199,12 @@ pub struct EmulatedLink<T: Real> {
 
 /// The `Hello` describing `config` for period `period`.
 pub fn hello_of<T: Real>(config: &Config<T, 2, 7>, period: f64, cfg: &LinkConfig) -> Hello<2, 7> {
-    let f = |x: T| x.to_f64() as f32;
-    let g = &config.gains;
-    let arr2 = |v: &SVector<T, 2>| [f(v[0]), f(v[1])];
-    let mut adaptation = [0.0; 7];
-    let mut a_hat0 = [0.0; 7];
-    for i in 0..7 {
-        adaptation[i] = f(g.adaptation[i]);
-        a_hat0[i] = f(config.a_hat0[i]);
-    }
-    let ratio = |r: tsmc_core::OddRatio| (r.numerator() as u8, r.denominator() as u8);
-    let arr7 = |v: &SVector<T, 7>| {
-        let mut a = [0.0; 7];
-        for (d, &x) in a.iter_mut().zip(v.iter()) {
-            *d = f(x);
-        }
-        a
-    };
-    let o = &config.options;
-    Hello {
-        version: VERSION,
-        joints: 2,
-        params: 7,
-        scalar: if T::EPSILON.to_f64() > 1e-10 {
-            SCALAR_F32
-        } else {
-            SCALAR_F64
-        },
-        period_us: time_us(period),
-        watchdog_periods: cfg.watchdog_periods,
-        telemetry_every: cfg.telemetry_every,
-        lambda: arr2(&g.lambda),
-        k: arr2(&g.k),
-        rho: arr2(&g.rho),
-        adaptation,
-        gamma: f(g.gamma),
-        lambda_f: f(g.lambda_f),
-        p: ratio(g.p),
-        r: ratio(g.r),
-        a_hat0,
-        error_floor: f(config.options.error_floor),
-        options: o.boundary_layer.map_or(0, |_| options::BOUNDARY_LAYER)
-            | o.projection.map_or(0, |_| options::PROJECTION)
-            | o.torque_limit.map_or(0, |_| options::TORQUE_LIMIT),
-        boundary_layer: o.boundary_layer.map_or([0.0; 2], |b| arr2(&b)),
-        projection_lower: o.projection.map_or([0.0; 7], |b| arr7(&b.lower)),
-        projection_upper: o.projection.map_or([0.0; 7], |b| arr7(&b.upper)),
-        torque_limit: o.torque_limit.map_or([0.0; 2], |t| arr2(&t)),
-    }
+    tsmc_proto::node::hello_of(
+        config,
+        time_us(period),
+        cfg.watchdog_periods,
+        cfg.telemetry_every,
+    )
 }
 
 /// Bytes of a frame on the wire.
@@ -541,11 +496,7 @@ where
                     });
                 }
                 Ok((_, Message::Telemetry(t))) => {
-                    let tel = Telemetry {
-                        s: Vector2::new(f64::from(t.s[0]), f64::from(t.s[1])),
-                        e_f: f64::from(t.e_f),
-                        a_hat: SVector::<f64, 7>::from(t.a_hat.map(f64::from)),
-                    };
+                    let tel = Telemetry::from(&t);
                     // it follows its command and may arrive a period later: hand it on
                     // with the next command that reaches the plant
                     self.telemetry = Some(tel);
@@ -565,11 +516,7 @@ where
         self.stats.node_out_of_order = u64::from(self.node.stats().out_of_order);
         let mut l = self.latencies.clone();
         l.sort_by(f64::total_cmp);
-        let q = |p: f64| {
-            l.get(((l.len() as f64 - 1.0) * p).round() as usize)
-                .copied()
-                .unwrap_or(0.0)
-        };
+        let q = |p: f64| crate::link::quantile(&l, p);
         self.stats.latency_p50 = q(0.5);
         self.stats.latency_p99 = q(0.99);
         self.stats.latency_max = l.last().copied().unwrap_or(0.0);

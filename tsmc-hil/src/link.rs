@@ -61,6 +61,26 @@ pub struct Reply {
     pub telemetry: Option<Telemetry>,
 }
 
+impl From<&tsmc_proto::Telemetry<2, 7>> for Telemetry {
+    fn from(t: &tsmc_proto::Telemetry<2, 7>) -> Self {
+        Telemetry {
+            s: Vector2::new(f64::from(t.s[0]), f64::from(t.s[1])),
+            e_f: f64::from(t.e_f),
+            a_hat: SVector::<f64, 7>::from(t.a_hat.map(f64::from)),
+        }
+    }
+}
+
+/// The value at quantile `p` (0–1) of `sorted` (nearest rank), or `T::default()` when
+/// empty.
+pub fn quantile<T: Copy + Default>(sorted: &[T], p: f64) -> T {
+    if sorted.is_empty() {
+        return T::default();
+    }
+    let i = ((sorted.len() as f64 - 1.0) * p.clamp(0.0, 1.0)).round() as usize;
+    sorted.get(i).copied().unwrap_or_default()
+}
+
 /// The part of the diagnostics a serial link's telemetry frame carries.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Telemetry {

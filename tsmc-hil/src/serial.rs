@@ -11,7 +11,7 @@
 use std::io::{ErrorKind, Read, Write};
 use std::time::{Duration, Instant};
 
-use nalgebra::{SVector, Vector2};
+use nalgebra::Vector2;
 use tsmc_core::{SumOfSines, TwoLink};
 use tsmc_proto::{encode, status, Decoder, Hello, Measurement, Message, Node, Outbox, MAX_FRAME};
 
@@ -163,11 +163,7 @@ impl<P: Read + Write> Link for SerialLink<P> {
                 Message::Telemetry(t) => {
                     self.step_ticks.push(t.step_ticks);
                     self.stack_bytes = self.stack_bytes.max(t.stack_bytes);
-                    self.telemetry = Some(Telemetry {
-                        s: Vector2::new(f64::from(t.s[0]), f64::from(t.s[1])),
-                        e_f: f64::from(t.e_f),
-                        a_hat: SVector::<f64, 7>::from(t.a_hat.map(f64::from)),
-                    });
+                    self.telemetry = Some(Telemetry::from(&t));
                 }
                 _ => {}
             }
@@ -184,11 +180,7 @@ impl<P: Read + Write> Link for SerialLink<P> {
         let mut s = self.stats.clone();
         let mut l = self.latencies.clone();
         l.sort_by(f64::total_cmp);
-        let q = |p: f64| {
-            l.get(((l.len() as f64 - 1.0) * p).round() as usize)
-                .copied()
-                .unwrap_or(0.0)
-        };
+        let q = |p: f64| crate::link::quantile(&l, p);
         s.latency_p50 = q(0.5);
         s.latency_p99 = q(0.99);
         s.latency_max = l.last().copied().unwrap_or(0.0);
@@ -200,12 +192,7 @@ impl<P: Read + Write> Link for SerialLink<P> {
         if let Some(f) = self.ticks_to_instructions {
             let mut t = self.step_ticks.clone();
             t.sort_unstable();
-            let q = |p: f64| {
-                t.get(((t.len() as f64 - 1.0) * p).round() as usize)
-                    .copied()
-                    .unwrap_or(0)
-                    * f
-            };
+            let q = |p: f64| crate::link::quantile(&t, p) * f;
             s.firmware_profile = Some(crate::emulated::StepProfile {
                 steps: t.len(),
                 min: t.first().copied().unwrap_or(0) * f,

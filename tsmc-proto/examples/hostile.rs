@@ -5,7 +5,7 @@
 //! follows garbage (resynchronisation on the next delimiter).
 
 use tsmc_core::{SumOfSines, TwoLink, TwoLinkParams};
-use tsmc_proto::{encode, Hello, Measurement, Message, Node, Outbox, MAX_FRAME, VERSION};
+use tsmc_proto::{encode, Measurement, Message, Node, Outbox, MAX_FRAME};
 
 /// xorshift64*, seeded: no dependency, repeatable.
 struct Rng(u64);
@@ -29,30 +29,12 @@ fn main() {
     );
     let mut out = Outbox::new();
     let mut buf = [0u8; MAX_FRAME];
-    let hello = Message::<2, 7>::Hello(Hello {
-        version: VERSION,
-        joints: 2,
-        params: 7,
-        scalar: 0,
-        period_us: 1000,
-        watchdog_periods: u16::MAX,
-        telemetry_every: 0,
-        lambda: [10.0; 2],
-        k: [1.5; 2],
-        rho: [0.1; 2],
-        adaptation: [0.5; 7],
-        gamma: 0.1,
-        lambda_f: 10.0,
-        p: (13, 15),
-        r: (9, 11),
-        a_hat0: [1.5, 0.15, 0.25, 1.5, 0.25, 0.0, 0.0],
-        error_floor: 1e-6,
-        options: 0,
-        boundary_layer: [0.0; 2],
-        projection_lower: [0.0; 7],
-        projection_upper: [0.0; 7],
-        torque_limit: [0.0; 2],
-    });
+    let hello = Message::<2, 7>::Hello(tsmc_proto::node::hello_of(
+        &tsmc_core::Config::<f32, 2, 7>::paper(),
+        1000,
+        u16::MAX,
+        0,
+    ));
     let k = encode(0, &hello, &mut buf).unwrap_or(0);
     node.receive(&buf[..k], &mut out);
     let mut rng = Rng(0x9E37_79B9_7F4A_7C15);

@@ -127,6 +127,62 @@ fn scalar_tag<T: Real>() -> u8 {
     }
 }
 
+/// `v` as `f32`s.
+fn to_f32s<T: Real, const D: usize>(v: &SVector<T, D>) -> [f32; D] {
+    let mut a = [0.0_f32; D];
+    for (d, &x) in a.iter_mut().zip(v.iter()) {
+        *d = x.to_f64() as f32;
+    }
+    a
+}
+
+/// The [`Hello`] that describes `config` (the inverse of [`config_of`], up to the
+/// rounding of the gains to `f32` on the wire).
+///
+/// ```
+/// use tsmc_core::Config;
+/// use tsmc_proto::node::{config_of, hello_of};
+/// let h = hello_of(&Config::<f32, 2, 7>::paper(), 1000, 10, 0);
+/// assert_eq!(config_of::<f32, 2, 7>(&h), Some(Config::paper()));
+/// ```
+pub fn hello_of<T: Real, const N: usize, const Q: usize>(
+    config: &Config<T, N, Q>,
+    period_us: u32,
+    watchdog_periods: u16,
+    telemetry_every: u16,
+) -> Hello<N, Q> {
+    let g = &config.gains;
+    let o = &config.options;
+    let f = |x: T| x.to_f64() as f32;
+    let ratio = |r: OddRatio| (r.numerator() as u8, r.denominator() as u8);
+    Hello {
+        version: VERSION,
+        joints: N as u8,
+        params: Q as u8,
+        scalar: scalar_tag::<T>(),
+        period_us,
+        watchdog_periods,
+        telemetry_every,
+        lambda: to_f32s(&g.lambda),
+        k: to_f32s(&g.k),
+        rho: to_f32s(&g.rho),
+        adaptation: to_f32s(&g.adaptation),
+        gamma: f(g.gamma),
+        lambda_f: f(g.lambda_f),
+        p: ratio(g.p),
+        r: ratio(g.r),
+        a_hat0: to_f32s(&config.a_hat0),
+        error_floor: f(o.error_floor),
+        options: o.boundary_layer.map_or(0, |_| options::BOUNDARY_LAYER)
+            | o.projection.map_or(0, |_| options::PROJECTION)
+            | o.torque_limit.map_or(0, |_| options::TORQUE_LIMIT),
+        boundary_layer: o.boundary_layer.map_or([0.0; N], |b| to_f32s(&b)),
+        projection_lower: o.projection.map_or([0.0; Q], |b| to_f32s(&b.lower)),
+        projection_upper: o.projection.map_or([0.0; Q], |b| to_f32s(&b.upper)),
+        torque_limit: o.torque_limit.map_or([0.0; N], |t| to_f32s(&t)),
+    }
+}
+
 /// The controller configuration a [`Hello`] describes.
 pub fn config_of<T: Real, const N: usize, const Q: usize>(
     h: &Hello<N, Q>,
