@@ -13,7 +13,7 @@ fn reference() -> SumOfSines<f64, 2, 2> {
 /// `e_f = WᵀÂ − y` is zero up to the filters' discretisation, from the first sample.
 ///
 /// The arm starts away from `Θ = 0` so that its initial energy (`HᵀA ≈ 10 J`) is large:
-/// with the `W` filter started at zero instead of `−H(0)` (NOTES item 7), `e_f` would
+/// with the `W` filter started at zero instead of `−H(0)` (correction 7), `e_f` would
 /// start at that energy and decay as `e^(−λf t)`.
 fn prediction_error_vanishes<T: Real>(dt: f64) -> f64 {
     let a = TwoLinkParams::<T>::section4().parameters();
@@ -140,7 +140,7 @@ fn lyapunov_function_decreases_f32() {
 }
 
 /// Started on the surface (`ė = −λ e^p`) with exact parameters (`Γ = 0`), each joint
-/// follows `ė = −λ e^p` and reaches zero at `|e(0)|^(1−p)/(λ(1−p))` (NOTES item 10).
+/// follows `ė = −λ e^p` and reaches zero at `|e(0)|^(1−p)/(λ(1−p))` (correction 10).
 ///
 /// Tolerance from `dt`: the switching term held over a sample moves `S` by up to
 /// `ρ dt / m_min` (m_min = λmin(M) ≥ 0.24 for this arm), and on `ė = −λe^p + S`
@@ -250,7 +250,7 @@ fn f32_and_f64_agree() {
     assert!(median < 0.02, "median torque difference {median}");
 }
 
-/// The reaching-time bound (21) in the case it can be evaluated (NOTES item 10): exact
+/// The reaching-time bound (21) in the case it can be evaluated (correction 10): exact
 /// parameters, `V = ½SᵀMS`, `α_m = k_min (2/m̄)^η`. The surface is "reached" when `|S|`
 /// enters the band the sampled switching term leaves it in, `ρ dt / m_min` per
 /// component (see `finite_time`).

@@ -1,9 +1,9 @@
 //! The controller's regressors against the plant's independent dynamics, for f32 and f64.
 //!
 //! The plant computes `M`, `C`, `G`, `F` and the energy from the physical parameters of
-//! (27) (with NOTES item 4's `g`), never from `Y`, `H` or `Φ`; these tests would fail if a
-//! regressor entry, a sign, a factor of two (NOTES item 2) or the friction regressor
-//! (NOTES item 3) were wrong.
+//! (27) (with correction 4's `g`), never from `Y`, `H` or `Φ`; these tests would fail if a
+//! regressor entry, a sign, a factor of two (correction 2) or the friction regressor
+//! (correction 3) were wrong.
 
 use nalgebra::{Matrix2, SVector, Vector2};
 use rand::{Rng, SeedableRng};
@@ -161,7 +161,7 @@ fn energy_identity<T: Real>() {
         assert!((lhs - rhs).abs() < tol, "t = {t}: ΔE {lhs} vs work {rhs}");
         // the plant's own energy (from M and the potential, not from H) agrees too
         assert!((plant.energy() - (energy(&plant))).abs() < tol);
-        // Φᵀ A is the friction power (NOTES item 3)
+        // Φᵀ A is the friction power (correction 3)
         let phi = model
             .dissipation_regressor(&to_t(&s.q), &to_t(&s.qd))
             .dot(&a)

@@ -32,7 +32,7 @@ pub fn adaptation_rate<T: Real, const N: usize, const Q: usize>(
 /// The estimate `Â` with the compensation term of Kahan summation.
 ///
 /// At `Ts = 1 ms` the composite term adds about 1e-7 a step, comparable with the spacing
-/// of `f32` values near `Â` (NOTES item 13). The compensation carries what each
+/// of `f32` values near `Â` (correction 13). The compensation carries what each
 /// addition rounded away into the next, so that the sum of increments is kept to about
 /// one rounding of the running value instead of one a step.
 #[derive(Debug, Clone, Copy, PartialEq)]

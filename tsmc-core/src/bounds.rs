@@ -1,4 +1,4 @@
-//! The computable bounds of Theorem 1 (NOTES item 10).
+//! The computable bounds of Theorem 1 (correction 10).
 
 use nalgebra::{SMatrix, SVector};
 
@@ -50,7 +50,7 @@ pub fn sliding_phase_bound<T: Real, const N: usize>(
     Some(T::m_pow(vs, one_minus) / (T::m_pow(T::of(2.0), eta) * lambda_min * one_minus))
 }
 
-/// The reaching-time bound (21) in the case it can be evaluated (NOTES item 10): exact
+/// The reaching-time bound (21) in the case it can be evaluated (correction 10): exact
 /// parameters (`Ã = 0`, so `V = V1 = ½ SᵀMS`) and `α_m = α1 = k_min (2/m̄)^η`,
 /// `η = (1+r)/2`: `t_r ≤ V(0)^(1−η) / (α1 (1−η))`. `None` for `r = 1` or bad inputs.
 ///

@@ -45,12 +45,12 @@ pub struct ParamBox<T: Real, const Q: usize> {
 pub struct Options<T: Real, const N: usize, const Q: usize> {
     /// Replace `sgn(s_i)` by `sat(s_i/φ_i)` with these widths `φ_i > 0`.
     pub boundary_layer: Option<SVector<T, N>>,
-    /// Project `Â` onto this box after every update (NOTES item 9).
+    /// Project `Â` onto this box after every update (correction 9).
     pub projection: Option<ParamBox<T, Q>>,
     /// Saturate `|τ_i| ≤ limit_i`; the adaptation is frozen on a step whose torque was
     /// limited (so that `Â` does not wind up on an error the torque could not correct).
     pub torque_limit: Option<SVector<T, N>>,
-    /// Floor `ε > 0` (rad) on `|e_i|` in `|e_i|^(p−1)` (NOTES item 8). The paper's law
+    /// Floor `ε > 0` (rad) on `|e_i|` in `|e_i|^(p−1)` (correction 8). The paper's law
     /// is undefined at `e_i = 0`; any floor keeps the output finite, but the floor must
     /// not be below the resolution of `e`, or the factor jumps from `|e|^(p−1)` at the
     /// smallest nonzero `|e|` to `ε^(p−1)` when `e` rounds to zero. (In `f32`, `e` is
@@ -116,7 +116,7 @@ const R_SECTION4: OddRatio = match OddRatio::new(9, 11) {
 
 impl<T: Real> Config<T, 2, 7> {
     /// Section 4 exactly: `Λ = diag(10, 10)`, `K = diag(1.5, 1.5)`, `P = diag(0.1, 0.1)`,
-    /// `r = 9/11`, `p = 13/15`, `γ = 0.1`, `λf = 10`, `Γ = 0.5 I₇` (NOTES item 1: the
+    /// `r = 9/11`, `p = 13/15`, `γ = 0.1`, `λf = 10`, `Γ = 0.5 I₇` (correction 1: the
     /// paper prints five entries for seven parameters),
     /// `Â(0) = [1.5, 0.15, 0.25, 1.5, 0.25, 0, 0]`, every option off.
     pub fn paper() -> Self {

@@ -26,7 +26,7 @@ pub struct Flags {
     /// The first step since construction or [`Controller::reset`]: it started the
     /// filters (`W = 0`, `y = 0`) and did not integrate the adaptation law.
     pub first: bool,
-    /// The singularity guard acted on `Θ̈r` (NOTES item 8).
+    /// The singularity guard acted on `Θ̈r` (correction 8).
     pub guarded: bool,
     /// The torque was limited (option); the adaptation was frozen on this step.
     pub saturated: bool,
@@ -82,15 +82,15 @@ struct Previous<T: Real, const N: usize, const Q: usize> {
 ///
 /// ## Discretisation
 /// - The power filter `y = 1/(s+λf)[TᵀΘ̇]` and the regressor filter
-///   `W = H + 1/(s+λf)[Φ − λf H]` (NOTES item 7) are stepped with [`LowPass`], exact for
+///   `W = H + 1/(s+λf)[Φ − λf H]` (correction 7) are stepped with [`LowPass`], exact for
 ///   an input held over the step; the input is the step's trapezoidal mean (for the
 ///   power: the torque commanded at the previous step, which was held over the
 ///   interval, times the mean velocity). Both filters see the same rule, so
 ///   `y = WᵀA` holds to `O(dt²)`.
 /// - At the first step the filters start at `W = 0`, `y = 0`, so that `y = WᵀA` holds
-///   from `t = 0` (NOTES item 7).
+///   from `t = 0` (correction 7).
 /// - `Â` is integrated by explicit Euler: the rate (8) computed at step `k` is applied
-///   with step `k+1`'s `dt`, with compensated summation (NOTES item 13).
+///   with step `k+1`'s `dt`, with compensated summation (correction 13).
 ///
 /// ## Faults
 /// A step with a non-finite input, a bad `dt`, or an arithmetic result that is not
@@ -223,7 +223,7 @@ impl<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize> Controller<T
         let filter = self.filter.for_step(dt);
         let half = T::of(0.5);
         let (z, y) = match &self.prev {
-            // W(0) = 0 and y(0) = 0: y = WᵀA holds from the start (NOTES item 7).
+            // W(0) = 0 and y(0) = 0: y = WᵀA holds from the start (correction 7).
             None => (-reg.h, T::zero()),
             Some(prev) => {
                 let power = prev.torque.dot(&((prev.qd + m.qd) * half));

@@ -16,7 +16,8 @@
 //!
 //! `x^p` is the real odd root `sign(x)|x|^p` ([`signed_pow`], [`OddRatio`]);
 //! `sgn(0) = 0` ([`sgn`]). Where the paper is misprinted this crate follows
-//! the corrections of the project's `paper/NOTES.md`; each is stated where it acts:
+//! the corrections listed in the repository's `docs/PAPER_CORRECTIONS.md`, each stated where
+//! it acts:
 //! `Γ` has seven entries ([`Config::paper`]), `H` is half the printed kinetic terms and
 //! `Φ` is the friction power ([`TwoLink`]), `A` is computed from the physical parameters
 //! ([`TwoLinkParams::parameters`]), the `W` filter starts at `−H(0)` ([`Controller`]),

@@ -22,7 +22,7 @@ pub struct Regressors<T: Real, const N: usize, const Q: usize> {
 /// energy is linear in them (iii) and whose friction power is too (iv).
 ///
 /// The parameter vector `A` is the same for all three regressors: `A = [B; χ]` in the
-/// paper's notation, and each regressor is zero-padded to length `Q` (NOTES item 7), so
+/// paper's notation, and each regressor is zero-padded to length `Q` (correction 7), so
 /// that the filtered regressor is one vector `W = H + F(Φ − λf H)`.
 ///
 /// Implementations must be pure functions of their arguments. The identities they must

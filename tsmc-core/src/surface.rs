@@ -46,7 +46,7 @@ impl<T: Real, const N: usize> SurfaceLaw<T, N> {
     ///
     /// `|e|^(p−1)` is taken as `|e|^p / |e|`, sharing the `pow` of `E^p`.
     ///
-    /// **Singularity guard (NOTES item 8).** For `p < 1`, `|e|^(p−1)` is unbounded as
+    /// **Singularity guard (correction 8).** For `p < 1`, `|e|^(p−1)` is unbounded as
     /// `e → 0` and infinite at `e = 0`, where `ė` need not vanish (off the surface).
     /// Below the floor `ε` the factor is held at `ε^(p−1)`; above it the law is the
     /// paper's exactly. On the surface `ė = −λ e^p`, so the term the guard changes is

@@ -1,4 +1,4 @@
-//! The planar two-link arm of Section 4: regressors (28), (NOTES 2, 3) and parameters.
+//! The planar two-link arm of Section 4: regressors (28), (corrections 2, 3) and parameters.
 
 use nalgebra::{ArrayStorage, SMatrix, SVector};
 
@@ -30,7 +30,7 @@ pub struct TwoLinkParams<T> {
     pub v1: T,
     /// Viscous friction of joint 2 (N m s).
     pub v2: T,
-    /// Gravity (m/s²); the paper gives none, 9.81 is used (NOTES item 6).
+    /// Gravity (m/s²); the paper gives none, 9.81 is used (correction 6).
     pub g: T,
 }
 
@@ -40,7 +40,7 @@ impl<T: Real> TwoLinkParams<T> {
     /// ```
     /// use tsmc_core::TwoLinkParams;
     /// let a = TwoLinkParams::<f64>::section4().parameters();
-    /// assert!((a[0] - 2.028).abs() < 1e-12); // not the 2.00 printed in (31): NOTES item 5
+    /// assert!((a[0] - 2.028).abs() < 1e-12); // not the 2.00 printed in (31): correction 5
     /// ```
     pub fn section4() -> Self {
         TwoLinkParams {
@@ -87,9 +87,9 @@ impl<T: Real> TwoLinkParams<T> {
 ///
 /// - `Y` is (28) as printed;
 /// - `H = [½θ̇1², ½(θ̇2 + 2θ̇1)θ̇2, θ̇1(θ̇1 + θ̇2)cos θ2, g sin θ1, g sin(θ1+θ2), 0, 0]`:
-///   the printed `h1..h3` are twice the kinetic energy (NOTES item 2);
+///   the printed `h1..h3` are twice the kinetic energy (correction 2);
 /// - `Φ = [0, 0, 0, 0, 0, θ̇1², θ̇2²]`: the friction *power*, not the matrix (29)
-///   (NOTES item 3).
+///   (correction 3).
 ///
 /// [`ArmModel::regressors`] costs two `sincos` calls: `θ1 + θ2` comes from the
 /// angle-sum identities.

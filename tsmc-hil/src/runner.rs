@@ -11,8 +11,8 @@ use crate::link::{IdealLink, Link, LinkError, Reply, Sample};
 use crate::metrics::{parameter_error, Excitation, JointMetrics, Metrics};
 use crate::scenario::{ControllerSpec, Law, Precision, Scenario};
 
-/// The parameter vector as printed in the paper's (31), for comparison only (NOTES
-/// item 5: the run uses the one computed from the physical parameters).
+/// The parameter vector as printed in the paper's (31), for comparison only (correction
+/// 5: the run uses the one computed from the physical parameters).
 pub const PRINTED_PARAMETERS: [f64; 7] = [2.00, 0.25, 0.38, 2.1, 0.33, 0.1, 0.1];
 
 /// One row of `trace.csv`.
@@ -86,7 +86,7 @@ pub struct Summary {
     pub period: f64,
     /// Control periods run.
     pub steps: usize,
-    /// The true `A`, computed from the physical parameters (NOTES item 5).
+    /// The true `A`, computed from the physical parameters (correction 5).
     pub true_parameters: [f64; 7],
     /// `A` as printed in (31), not used.
     pub printed_parameters: [f64; 7],

@@ -309,7 +309,7 @@ impl Scenario {
         (self.duration / self.period).round() as usize
     }
 
-    /// The true parameter vector of the arm (NOTES item 5: computed, not the printed one).
+    /// The true parameter vector of the arm (correction 5: computed, not the printed one).
     pub fn true_parameters(&self) -> SVector<f64, 7> {
         let a = self.arm;
         tsmc_core::TwoLinkParams {

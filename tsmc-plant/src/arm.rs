@@ -77,7 +77,7 @@ pub struct TwoLinkArm {
 }
 
 impl TwoLinkArm {
-    /// The arm of Section 4 with `g = 9.81` (NOTES item 6).
+    /// The arm of Section 4 with `g = 9.81` (correction 6).
     pub fn section4() -> Self {
         TwoLinkArm {
             m1: 2.0,

@@ -2,7 +2,7 @@
 //!
 //! A host simulation of the planar two-link arm of the paper's Section 4, written from
 //! the physical parameters (the mass matrix, Coriolis matrix, gravity and friction of
-//! (27), with the missing `g` of `g1` restored: NOTES item 4), independently of the
+//! (27), with the missing `g` of `g1` restored: correction 4), independently of the
 //! controller's regressor so that the two can be checked against each other.
 //!
 //! - [`TwoLinkArm`]: `M`, `C`, `G`, `F`, energy ([`Dynamics`]).
