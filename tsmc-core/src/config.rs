@@ -57,6 +57,15 @@ pub struct Options<T: Real, const N: usize, const Q: usize> {
     /// `0` or at least one ulp of `Θ`, ~1e-7 rad; a floor at the smallest normal number
     /// would make that jump 1.2e5 and the torque spike by hundreds of N m.)
     pub error_floor: T,
+    /// Inputs (positions, velocities, reference values and accelerations) larger than
+    /// this in magnitude are rejected as absurd, like non-finite ones. The paper preset
+    /// uses 1e6 (rad, rad/s, rad/s²): no arm is there, and the law's arithmetic stays far
+    /// from overflow below it, in f32 too.
+    pub input_limit: T,
+    /// Steps longer than this (s) are rejected: after such a gap the filters and the
+    /// Euler step of `Â` are meaningless. The paper preset uses 1 s; `restart` the
+    /// controller after a longer pause.
+    pub max_dt: T,
 }
 
 impl<T: Real, const N: usize, const Q: usize> Options<T, N, Q> {
@@ -71,6 +80,8 @@ impl<T: Real, const N: usize, const Q: usize> Options<T, N, Q> {
             projection: None,
             torque_limit: None,
             error_floor: T::of(1e-6),
+            input_limit: T::of(1e6),
+            max_dt: T::one(),
         }
     }
 }

@@ -188,14 +188,15 @@ impl<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize> Controller<T
         reference: &ReferencePoint<T, N>,
         dt: T,
     ) -> Result<Output<T, N, Q>, Error> {
-        if !(dt.finite() && dt > T::zero()) {
+        if !(dt.finite() && dt > T::zero() && dt <= self.config.options.max_dt) {
             return Err(Error::InvalidTimeStep);
         }
-        check_input(&m.q, "q")?;
-        check_input(&m.qd, "qd")?;
-        check_input(&reference.q, "q_des")?;
-        check_input(&reference.qd, "qd_des")?;
-        check_input(&reference.qdd, "qdd_des")?;
+        let limit = self.config.options.input_limit;
+        check_input(&m.q, "q", limit)?;
+        check_input(&m.qd, "qd", limit)?;
+        check_input(&reference.q, "q_des", limit)?;
+        check_input(&reference.qd, "qd_des", limit)?;
+        check_input(&reference.qdd, "qdd_des", limit)?;
 
         let g = &self.config.gains;
         let opts = &self.config.options;
@@ -321,11 +322,17 @@ fn saturate<T: Real>(x: T) -> T {
 fn check_input<T: Real, const N: usize>(
     v: &SVector<T, N>,
     field: &'static str,
+    limit: T,
 ) -> Result<(), Error> {
-    match v.iter().position(|x| !x.finite()) {
-        Some(index) => Err(Error::NonFiniteInput { field, index }),
-        None => Ok(()),
+    for (index, x) in v.iter().enumerate() {
+        if !x.finite() {
+            return Err(Error::NonFiniteInput { field, index });
+        }
+        if x.abs() > limit {
+            return Err(Error::InputOutOfRange { field, index });
+        }
     }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -429,20 +436,47 @@ mod tests {
                 Err(Error::InvalidTimeStep)
             );
         }
-        // overflow inside the step: finite inputs, non-finite arithmetic
-        // a value whose square overflows the scalar type
+        // absurd but finite inputs are refused by the input limit (1e6)
+        let before = ctl.clone();
+        let absurd = meas([2e6, 0.0], [0.0, 0.0]);
+        assert_eq!(
+            ctl.step(&absurd, &good_r, dt),
+            Err(Error::InputOutOfRange {
+                field: "q",
+                index: 0
+            })
+        );
+        let mut r = good_r;
+        r.qdd[1] = T::of(-3e6);
+        assert_eq!(
+            ctl.step(&good_m, &r, dt),
+            Err(Error::InputOutOfRange {
+                field: "qdd_des",
+                index: 1
+            })
+        );
+        // a step longer than max_dt (1 s)
+        assert_eq!(
+            ctl.step(&good_m, &good_r, T::of(1.5)),
+            Err(Error::InvalidTimeStep)
+        );
+        assert_eq!(ctl, before);
+        // with the limit lifted, a value whose square overflows the scalar type is caught
+        // after the arithmetic, and nothing is committed
         let big = if T::EPSILON.to_f64() > 1e-10 {
             1e30
         } else {
             1e200
         };
+        let mut wide = ctl.clone();
+        wide.config.options.input_limit = T::of(f64::MAX);
+        let before_wide = wide.clone();
         let huge = meas([big, 0.0], [big, big]);
-        let before = ctl.clone();
         assert!(matches!(
-            ctl.step(&huge, &good_r, dt),
+            wide.step(&huge, &good_r, dt),
             Err(Error::NonFiniteResult { .. })
         ));
-        assert_eq!(ctl, before);
+        assert_eq!(wide, before_wide);
         assert_eq!(ctl.step(&good_m, &good_r, dt).unwrap(), want);
     }
 

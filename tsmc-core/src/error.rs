@@ -36,7 +36,16 @@ pub enum Error {
         /// The joint.
         index: usize,
     },
-    /// The step's `dt` was not a positive finite number.
+    /// A finite but absurd measurement or reference value: beyond
+    /// [`Options::input_limit`](crate::Options::input_limit) in magnitude.
+    InputOutOfRange {
+        /// `"q"`, `"qd"`, `"q_des"`, `"qd_des"` or `"qdd_des"`.
+        field: &'static str,
+        /// The joint.
+        index: usize,
+    },
+    /// The step's `dt` was not a positive finite number no longer than
+    /// [`Options::max_dt`](crate::Options::max_dt).
     InvalidTimeStep,
     /// The step's arithmetic produced a non-finite value (for instance through overflow
     /// with absurd inputs); nothing was committed.
@@ -65,7 +74,16 @@ impl fmt::Display for Error {
             Error::NonFiniteInput { field, index } => {
                 write!(f, "non-finite input `{field}[{index}]`")
             }
-            Error::InvalidTimeStep => write!(f, "time step must be positive and finite"),
+            Error::InputOutOfRange { field, index } => {
+                write!(
+                    f,
+                    "input `{field}[{index}]` beyond the configured input limit"
+                )
+            }
+            Error::InvalidTimeStep => write!(
+                f,
+                "time step must be positive, finite and at most the configured maximum"
+            ),
             Error::NonFiniteResult { quantity } => {
                 write!(
                     f,

@@ -375,6 +375,7 @@ impl Scenario {
                 },
                 torque_limit: c.torque_limit.map(v2),
                 error_floor: T::of(c.error_floor),
+                ..Options::paper()
             },
             a_hat0: v7(c.a_hat0),
         }

@@ -220,6 +220,8 @@ pub fn config_of<T: Real, const N: usize, const Q: usize>(
             }),
             torque_limit: (h.options & options::TORQUE_LIMIT != 0)
                 .then(|| SVector::from_iterator(v::<T>(&h.torque_limit))),
+            // not on the wire: the node keeps the paper preset's input limit and max dt
+            ..Options::paper()
         },
         a_hat0: SVector::from_iterator(v::<T>(&h.a_hat0)),
     })
