@@ -4,10 +4,15 @@
 
 use libfuzzer_sys::fuzz_target;
 use tsmc_core::{SumOfSines, TwoLink, TwoLinkParams};
-use tsmc_proto::{encode, Decoder, Hello, Message, Node, Outbox, MAX_FRAME, VERSION};
+use tsmc_proto::{encode, Decoder, Message, Node, Outbox, MAX_FRAME};
 
 fn hello() -> Message<2, 7> {
-    Message::Hello(tsmc_proto::node::hello_of(&tsmc_core::Config::<f32, 2, 7>::paper(), 1000, 10, 5))
+    Message::Hello(tsmc_proto::node::hello_of(
+        &tsmc_core::Config::<f32, 2, 7>::paper(),
+        1000,
+        10,
+        5,
+    ))
 }
 
 fuzz_target!(|data: &[u8]| {
