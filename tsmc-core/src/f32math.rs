@@ -25,6 +25,15 @@ const PIO2_MID: f32 = 4.837_513e-4;
 const PIO2_LO: f32 = 7.549_79e-8;
 const TWO_OVER_PI: f32 = core::f32::consts::FRAC_2_PI;
 
+/// Round to nearest (ties to even) for `|x| < 2²²`: adding and subtracting 1.5·2²³
+/// pushes the fraction out of the significand. Two FPU instructions instead of a call
+/// to `roundf`; both callers stay far inside the range (|x| ≤ 5216 and ≤ 150).
+#[inline]
+fn round_small(x: f32) -> f32 {
+    const SHIFT: f32 = 12_582_912.0; // 1.5 · 2²³
+    (x + SHIFT) - SHIFT
+}
+
 #[inline]
 fn sin_poly(r: f32) -> f32 {
     let z = r * r;
@@ -49,7 +58,7 @@ pub fn sincos(x: f32) -> (f32, f32) {
         return libm::sincosf(x); // large or non-finite: the exact reduction of libm
     }
     // k = nearest integer to x·2/π (|k| ≤ 5216: exact in f32)
-    let kf = libm::roundf(x * TWO_OVER_PI);
+    let kf = round_small(x * TWO_OVER_PI);
     let r = ((x - kf * PIO2_HI) - kf * PIO2_MID) - kf * PIO2_LO;
     let (s, c) = (sin_poly(r), cos_poly(r));
     match (kf as i32) & 3 {
@@ -106,7 +115,7 @@ pub fn exp2(x: f32) -> f32 {
     if x <= -150.0 {
         return 0.0;
     }
-    let n = libm::roundf(x);
+    let n = round_small(x);
     let f = x - n; // [−½, ½], exact
     let t = f * core::f32::consts::LN_2;
     let p = 1.0
