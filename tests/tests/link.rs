@@ -11,15 +11,9 @@ fn short(duration: f64) -> Scenario {
     s
 }
 
-/// With an instantaneous wire (baud 0), no latency, no compute time and no faults, the
-/// run through the node and the framing gives the ideal link's torques bit for bit.
-/// The wire carries f32: the f32 controller rounds its f64 measurement to f32 on either
-/// path (f64 → f32 once, or f64 → f32 → f64 → f32, the same value), and its f32 torque
-/// widens to f64 exactly; both paths take time in whole microseconds and the reference
-/// from the same rule (tsmc-proto's `Reference`).
-#[test]
-fn zero_delay_link_is_bit_exact() {
-    let mut s = short(5.0);
+/// Runs `s` through the ideal link and through an instantaneous emulated link, asserts
+/// the same torques and positions bit for bit, returns the ideal run.
+fn assert_zero_delay_bit_exact(mut s: Scenario) -> tsmc_hil::runner::RunResult {
     s.link = LinkConfig {
         baud: 0,
         latency: 0.0,
@@ -34,6 +28,19 @@ fn zero_delay_link_is_bit_exact() {
         assert_eq!(a.tau, b.tau, "torques differ at t = {}", a.t);
         assert_eq!(a.q, b.q);
     }
+    ideal
+}
+
+/// With an instantaneous wire (baud 0), no latency, no compute time and no faults, the
+/// run through the node and the framing gives the ideal link's torques bit for bit.
+/// The wire carries f32: the f32 controller rounds its f64 measurement to f32 on either
+/// path (f64 → f32 once, or f64 → f32 → f64 → f32, the same value), and its f32 torque
+/// widens to f64 exactly; both paths take time in whole microseconds and the reference
+/// from the same rule (tsmc-proto's `Reference`).
+#[test]
+fn zero_delay_link_is_bit_exact() {
+    let ideal = assert_zero_delay_bit_exact(short(5.0));
+    assert_eq!(ideal.rows.len(), 5000);
 }
 
 /// At the default 921,600 baud the paper run tracks through the link with no deadline
@@ -172,17 +179,7 @@ fn options_cross_the_handshake() {
     s.controller.projection_upper = Some([4.0, 0.6, 0.8, 4.0, 0.8, 0.3, 0.3]);
     s.controller.torque_limit = Some([25.0, 8.0]);
     s.controller.boundary_layer = Some([1e-3, 1e-3]);
-    s.link = LinkConfig {
-        baud: 0,
-        latency: 0.0,
-        compute: 0.0,
-        ..LinkConfig::default()
-    };
-    let (ideal, _) = run_with(&s, LinkKind::Ideal, &ProgressBar::hidden()).unwrap();
-    let (uart, _) = run_with(&s, LinkKind::Uart, &ProgressBar::hidden()).unwrap();
-    for (a, b) in ideal.rows.iter().zip(&uart.rows) {
-        assert_eq!(a.tau, b.tau, "t = {}", a.t);
-    }
+    let ideal = assert_zero_delay_bit_exact(s);
     // the limit acted (the reaching phase asks for ~29 N m on joint 1)
     assert!(ideal.summary.joints[0].max_abs_torque <= 25.0 + 1e-6);
 }
