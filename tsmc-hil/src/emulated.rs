@@ -186,7 +186,9 @@ pub struct EmulatedLink<T: Real> {
     down: Wire,
     host_rx: Decoder<2, 7>,
     stats: LinkStats,
-    sent_at: std::collections::HashMap<u32, f64>,
+    /// Send time of the last 64 measurements, by `seq % 64` (a command older than that
+    /// is long past its deadline).
+    sent_at: [(u32, f64); 64],
     latencies: Vec<f64>,
     last_command_period: u64,
     period_index: u64,
@@ -205,6 +207,12 @@ pub fn hello_of<T: Real>(config: &Config<T, 2, 7>, period: f64, cfg: &LinkConfig
         cfg.watchdog_periods,
         cfg.telemetry_every,
     )
+}
+
+/// A seeded coin with probability `p`; draws nothing when `p ≤ 0`, so a fault that is
+/// off costs no random numbers.
+fn chance(rng: &mut ChaCha8Rng, p: f64) -> bool {
+    p > 0.0 && rng.random_bool(p.min(1.0))
 }
 
 /// Bytes of a frame on the wire.
@@ -241,7 +249,7 @@ where
             down: Wire::default(),
             host_rx: Decoder::new(),
             stats: LinkStats::default(),
-            sent_at: Default::default(),
+            sent_at: [(u32::MAX, 0.0); 64],
             latencies: Vec::new(),
             last_command_period: 0,
             period_index: 0,
@@ -335,7 +343,7 @@ where
         if bytes.is_empty() {
             return;
         }
-        let copies = if self.rng.random_bool(self.cfg.duplicate.clamp(0.0, 1.0)) {
+        let copies = if chance(&mut self.rng, self.cfg.duplicate) {
             self.stats.duplicated += 1;
             2
         } else {
@@ -363,13 +371,13 @@ where
                 self.stats.lost_in_outage += 1;
                 continue;
             }
-            if self.rng.random_bool(self.cfg.drop.clamp(0.0, 1.0)) {
+            if chance(&mut self.rng, self.cfg.drop) {
                 self.stats.dropped += 1;
                 continue;
             }
             let mut b = bytes.clone();
             let mut corrupted = false;
-            if self.rng.random_bool(self.cfg.corrupt.clamp(0.0, 1.0)) {
+            if chance(&mut self.rng, self.cfg.corrupt) {
                 corrupted = true;
                 self.stats.corrupted += 1;
                 let hits = self.rng.random_range(1..=3);
@@ -382,7 +390,7 @@ where
             if self.cfg.jitter > 0.0 {
                 arrival += self.rng.random_range(0.0..self.cfg.jitter);
             }
-            if self.rng.random_bool(self.cfg.delay.clamp(0.0, 1.0)) {
+            if chance(&mut self.rng, self.cfg.delay) {
                 self.stats.delayed += 1;
                 arrival += self.cfg.delay_time;
             }
@@ -477,8 +485,10 @@ where
                         self.stats.deadline_misses += 1;
                         continue;
                     }
-                    if let Some(t0) = self.sent_at.remove(&h.seq) {
-                        self.latencies.push(at - t0);
+                    if let Some((seq, t0)) = self.sent_at.get((h.seq % 64) as usize).copied() {
+                        if seq == h.seq {
+                            self.latencies.push(at - t0);
+                        }
                     }
                     self.last_command_period = self.period_index;
                     let diagnostics = match self.inside {
@@ -553,9 +563,8 @@ where
             q: [sample.q[0] as f32, sample.q[1] as f32],
             qd: [sample.qd[0] as f32, sample.qd[1] as f32],
         });
-        self.sent_at.insert(sample.seq, sample.t);
-        if sample.seq % 64 == 0 {
-            self.sent_at.retain(|&s, _| s + 64 > sample.seq);
+        if let Some(slot) = self.sent_at.get_mut((sample.seq % 64) as usize) {
+            *slot = (sample.seq, sample.t);
         }
         self.transmit(true, sample.t, frame_bytes(sample.seq, &m));
         self.run_until(next_t, sample.seq, replies);
