@@ -10,8 +10,6 @@ use tsmc_hil::figures::{compare_figures, paper_figures};
 use tsmc_hil::report::{table, write_json, write_trace};
 use tsmc_hil::runner::{run_with, LinkKind, RunResult};
 use tsmc_hil::scenario::{Law, Precision, Scenario};
-#[allow(unused_imports)]
-use tsmc_hil::sweep as _;
 
 /// Runs the adaptive terminal sliding-mode controller of the paper on the simulated
 /// two-link arm (the paper's Section 4 by default) and writes the trace, a summary and

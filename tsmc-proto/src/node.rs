@@ -190,14 +190,10 @@ pub fn config_of<T: Real, const N: usize, const Q: usize>(
     fn v<T: Real>(a: &[f32]) -> impl Iterator<Item = T> + '_ {
         a.iter().map(|&x| T::of(f64::from(x)))
     }
-    let ratio = |z: (u8, u8)| {
-        OddRatio::new(u32::from(z.0), u32::from(z.1)).ok().or({
-            if z == (1, 1) {
-                Some(OddRatio::ONE)
-            } else {
-                None
-            }
-        })
+    // (1, 1) is the linear surface of the baselines, outside (6) but valid
+    let ratio = |z: (u8, u8)| match z {
+        (1, 1) => Some(OddRatio::ONE),
+        _ => OddRatio::new(u32::from(z.0), u32::from(z.1)).ok(),
     };
     Some(Config {
         gains: Gains {
