@@ -40,15 +40,18 @@
 //! denies `clippy::unwrap_used`, `expect_used`, `panic` and `indexing_slicing`, so CI's
 //! clippy run fails on any of them; vectors are walked with iterators, never indexed;
 //! the only `panic!`s sit in `const` items and are evaluated by the compiler; there is
-//! no integer arithmetic on inputs. Every input is checked for finiteness and every
-//! result is checked before it is committed. (nalgebra's own code paths for the fixed
-//! sizes used here are not proven panic-free by this; a link-time check on the firmware
-//! binary is the stronger test.)
+//! no integer arithmetic on inputs. Every input is checked for finiteness and range
+//! ([`Options::input_limit`], [`Options::max_dt`]) and every result is checked before it
+//! is committed. (nalgebra's own code paths for the fixed sizes used here are not proven
+//! panic-free by this; a link-time check on the firmware binary would be the stronger
+//! test, and the firmware still links panic paths from its protocol dependencies.)
 //!
 //! ## Cost of a step
 //! For the two-link arm: two `sincos` (the angle-sum identities give `θ1 + θ2`), one
 //! `pow` a joint for `E^p` (`|e|^(p−1)` is `|e|^p/|e|`), one a joint for `S^r`, one for
-//! `e_f^r`; one `expm1` only when `dt` changes.
+//! `e_f^r`; one `expm1` only when `dt` changes. In `f32` these are the FPU-only
+//! functions of [`f32math`] (about 2060 instructions a step on a Cortex-M4F); in `f64`,
+//! `libm`'s.
 #![cfg_attr(not(test), no_std)]
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
