@@ -148,6 +148,25 @@ impl<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize> Controller<T
     }
 
     /// Back to the initial state: `Â = Â(0)`, filters to be restarted at the next step.
+    ///
+    /// ```
+    /// use tsmc_core::{Config, Controller, Measurement, SumOfSines, TwoLinkParams};
+    /// let cfg = Config::<f64, 2, 7>::paper();
+    /// let mut ctl = Controller::new(TwoLinkParams::section4().model(), cfg)?;
+    /// let r = SumOfSines::<f64, 2, 2>::section4();
+    /// let m = Measurement { q: nalgebra::zero(), qd: nalgebra::zero() };
+    /// for k in 0..3 {
+    ///     ctl.step(&m, &r.evaluate(k as f64 * 1e-3), 1e-3)?;
+    /// }
+    /// assert_ne!(ctl.a_hat(), cfg.a_hat0); // adapted
+    /// let a = ctl.a_hat();
+    /// ctl.restart(); // keeps Â
+    /// assert_eq!(ctl.a_hat(), a);
+    /// assert!(ctl.step(&m, &r.evaluate(0.0), 1e-3)?.flags.first);
+    /// ctl.reset(); // back to Â(0)
+    /// assert_eq!(ctl.a_hat(), cfg.a_hat0);
+    /// # Ok::<(), tsmc_core::Error>(())
+    /// ```
     pub fn reset(&mut self) {
         self.estimate = Estimate::new(self.config.a_hat0);
         self.rate = SVector::<T, Q>::zeros();
