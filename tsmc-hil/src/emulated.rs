@@ -558,11 +558,7 @@ where
             self.transmit(true, sample.t, bytes);
             self.need_hello = false;
         }
-        let m = Message::Measurement(Measurement {
-            time_us: time_us(sample.t),
-            q: [sample.q[0] as f32, sample.q[1] as f32],
-            qd: [sample.qd[0] as f32, sample.qd[1] as f32],
-        });
+        let m = Message::Measurement(sample.to_wire());
         if let Some(slot) = self.sent_at.get_mut((sample.seq % 64) as usize) {
             *slot = (sample.seq, sample.t);
         }

@@ -24,6 +24,17 @@ pub struct Sample {
     pub qd: Vector2<f64>,
 }
 
+impl Sample {
+    /// The Measurement frame's body for this sample: time in whole µs, f32 values.
+    pub fn to_wire(&self) -> tsmc_proto::Measurement<2> {
+        tsmc_proto::Measurement {
+            time_us: time_us(self.t),
+            q: [self.q[0] as f32, self.q[1] as f32],
+            qd: [self.qd[0] as f32, self.qd[1] as f32],
+        }
+    }
+}
+
 /// What the controller reports besides the torque (the ideal link has it every period;
 /// a serial link only what its telemetry carries).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -13,10 +13,10 @@ use std::time::{Duration, Instant};
 
 use nalgebra::Vector2;
 use tsmc_core::{SumOfSines, TwoLink};
-use tsmc_proto::{encode, status, Decoder, Hello, Measurement, Message, Node, Outbox, MAX_FRAME};
+use tsmc_proto::{encode, status, Decoder, Hello, Message, Node, Outbox, MAX_FRAME};
 
 use crate::emulated::LinkStats;
-use crate::link::{time_us, Link, LinkError, Reply, Sample, Telemetry};
+use crate::link::{Link, LinkError, Reply, Sample, Telemetry};
 
 /// Opens a serial port (or pty) by path: 8N1, no flow control, reads time out after
 /// 10 ms. Built without `libudev`, so it needs no system library and cannot enumerate
@@ -135,11 +135,7 @@ impl<P: Read + Write> Link for SerialLink<P> {
         _next_t: f64,
         replies: &mut Vec<Reply>,
     ) -> Result<(), LinkError> {
-        let m = Message::Measurement(Measurement {
-            time_us: time_us(sample.t),
-            q: [sample.q[0] as f32, sample.q[1] as f32],
-            qd: [sample.qd[0] as f32, sample.qd[1] as f32],
-        });
+        let m = Message::Measurement(sample.to_wire());
         let sent = Instant::now();
         self.send(&frame(sample.seq, &m))?;
         let deadline = sent + self.timeout;
