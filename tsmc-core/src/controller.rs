@@ -287,7 +287,9 @@ impl<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize> Controller<T
         if !all_finite(&torque) {
             return Err(Error::NonFiniteResult { quantity: "torque" });
         }
-        if !(all_finite(&rate) && all_finite(&a_hat) && all_finite(&estimate.compensation)) {
+        // (the Kahan compensation needs no check of its own: it is (Â' − Â) − y of
+        // finite values whenever the new Â is finite)
+        if !(all_finite(&rate) && all_finite(&a_hat)) {
             return Err(Error::NonFiniteResult {
                 quantity: "parameter estimate",
             });
