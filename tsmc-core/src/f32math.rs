@@ -12,8 +12,9 @@
 //! | [`exp2`] | `−149 < x < 128` | 3 ulp |
 //! | [`pow`] | `x > 0`, `|y log2 x| < 126` | `(4 + 2|y log2 x|)` ulp |
 //!
-//! Outside `|x| ≤ 8192` [`sincos`] falls back to `libm::sincosf`, so it is never wrong,
-//! only slower. Polynomials: Cephes' single-precision minimax coefficients for `sin`
+//! Outside `|x| ≤ 8192` [`sincos`] reduces the argument in `f64` first (exact to 1e-10
+//! rad up to `|x| = 1e6`, the controller's input limit), so it is never far wrong, only
+//! slower; non-finite arguments give NaN (the controller rejects them before). Polynomials: Cephes' single-precision minimax coefficients for `sin`
 //! and `cos` on `[−π/4, π/4]`; the atanh series `ln m = 2(s + s³/3 + …)` for `log2`;
 //! a degree-7 Taylor polynomial of `2^f` on `[−½, ½]` for `exp2`.
 
@@ -54,8 +55,16 @@ fn cos_poly(r: f32) -> f32 {
 /// ```
 #[inline]
 pub fn sincos(x: f32) -> (f32, f32) {
-    if x.is_nan() || x.abs() > 8192.0 {
-        return libm::sincosf(x); // large or non-finite: the exact reduction of libm
+    if !x.is_finite() {
+        return (f32::NAN, f32::NAN);
+    }
+    if x.abs() > 8192.0 {
+        // rare (a joint angle of over 1300 turns): reduce in f64, exact to 1e-10 rad up
+        // to |x| = 1e6, then the fast path; no 6 KB `rem_pio2f` table in the firmware
+        let xd = f64::from(x);
+        let tau = core::f64::consts::TAU;
+        let r = (xd - tau * libm::floor(xd / tau)) as f32;
+        return sincos(if r >= 6.283_185 { 0.0 } else { r });
     }
     // k = nearest integer to x·2/π (|k| ≤ 5216: exact in f32)
     let kf = round_small(x * TWO_OVER_PI);
