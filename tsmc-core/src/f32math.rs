@@ -64,7 +64,7 @@ pub fn sincos(x: f32) -> (f32, f32) {
         let xd = f64::from(x);
         let tau = core::f64::consts::TAU;
         let r = (xd - tau * libm::floor(xd / tau)) as f32;
-        return sincos(if r >= 6.283_185 { 0.0 } else { r });
+        return sincos(if r >= core::f32::consts::TAU { 0.0 } else { r });
     }
     // k = nearest integer to x·2/π (|k| ≤ 5216: exact in f32)
     let kf = round_small(x * TWO_OVER_PI);
