@@ -65,9 +65,16 @@ impl<T: Real, const N: usize, const K: usize> SumOfSines<T, N, K> {
 
     /// Position, velocity and acceleration at time `t` (`N·K` `sincos` calls).
     pub fn evaluate(&self, t: T) -> ReferencePoint<T, N> {
-        let mut q = self.offset;
-        let mut qd = SVector::<T, N>::zeros();
-        let mut qdd = SVector::<T, N>::zeros();
+        self.sum(|w, ph| T::m_sincos(w * t + ph))
+    }
+
+    /// The sums in scalar `U`, with `sincos(ω, φ)` giving each term's sine and cosine;
+    /// coefficients are converted to `U` (exactly, when `U` is `T`).
+    fn sum<U: Real>(&self, mut sincos: impl FnMut(T, T) -> (U, U)) -> ReferencePoint<U, N> {
+        let to_u = |x: T| U::of(x.to_f64());
+        let mut q = self.offset.map(to_u);
+        let mut qd = SVector::<U, N>::zeros();
+        let mut qdd = SVector::<U, N>::zeros();
         let rows = self
             .amplitude
             .row_iter()
@@ -76,13 +83,36 @@ impl<T: Real, const N: usize, const K: usize> SumOfSines<T, N, K> {
         let outs = q.iter_mut().zip(qd.iter_mut()).zip(qdd.iter_mut());
         for (((q_i, qd_i), qdd_i), ((a_row, w_row), ph_row)) in outs.zip(rows) {
             for ((&a, &w), &ph) in a_row.iter().zip(w_row.iter()).zip(ph_row.iter()) {
-                let (s, c) = T::m_sincos(w * t + ph);
+                let (s, c) = sincos(w, ph);
+                let (a, w) = (to_u(a), to_u(w));
                 *q_i += a * s;
                 *qd_i += a * w * c;
                 *qdd_i -= a * w * w * s;
             }
         }
         ReferencePoint { q, qd, qdd }
+    }
+}
+
+impl<const N: usize, const K: usize> SumOfSines<f64, N, K> {
+    /// The reference in scalar `U` at time `t`: each argument `ω t + φ` is formed and
+    /// reduced to `[0, 2π)` in `f64` (a multiply, a `floor` and a subtract, cheap even in
+    /// software), and its sine and cosine taken in `U` — on an M4F with the FPU-only
+    /// [`crate::f32math`]. For `f32` the values are within about 2e-7 (relative to
+    /// each term's amplitude) of [`SumOfSines::evaluate`]'s.
+    ///
+    /// ```
+    /// use tsmc_core::SumOfSines;
+    /// let r = SumOfSines::<f64, 2, 2>::section4();
+    /// let (a, b) = (r.evaluate(40.0), r.evaluate_reduced::<f32>(40.0));
+    /// assert!((a.q[1] - f64::from(b.q[1])).abs() < 1e-6);
+    /// ```
+    pub fn evaluate_reduced<U: Real>(&self, t: f64) -> ReferencePoint<U, N> {
+        let tau = core::f64::consts::TAU;
+        self.sum(|w, ph| {
+            let arg = w * t + ph;
+            U::m_sincos(U::of(arg - tau * libm::floor(arg / tau)))
+        })
     }
 }
 

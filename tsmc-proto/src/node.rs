@@ -105,37 +105,12 @@ pub trait Reference<T: Real, const N: usize> {
     fn at(&self, time_us: u32) -> ReferencePoint<T, N>;
 }
 
-/// Each sine's argument `ω t + φ` is formed and reduced to `[0, 2π)` in `f64` (time in
-/// whole microseconds is exact there, and the reduction costs a multiply, a `floor` and
-/// a subtract even in software), then its sine and cosine are taken in `T` — on an M4F
-/// with the FPU-only [`tsmc_core::f32math`] instead of software `f64` sines. Host and
-/// node run this same code, so they see the same reference bits. For `f32` the values
-/// are within about 2e-7 (relative to each term's amplitude) of the `f64` ones.
+/// [`SumOfSines::evaluate_reduced`] at the sample time: arguments reduced in `f64`
+/// (time in whole microseconds is exact there), sines in `T`. Host and node run this
+/// same code, so they see the same reference bits.
 impl<T: Real, const N: usize, const K: usize> Reference<T, N> for SumOfSines<f64, N, K> {
     fn at(&self, time_us: u32) -> ReferencePoint<T, N> {
-        let t = f64::from(time_us) * 1e-6;
-        let tau = core::f64::consts::TAU;
-        let mut q = self.offset.map(T::of);
-        let mut qd = SVector::<T, N>::zeros();
-        let mut qdd = SVector::<T, N>::zeros();
-        let rows = self
-            .amplitude
-            .row_iter()
-            .zip(self.omega.row_iter())
-            .zip(self.phase.row_iter());
-        let outs = q.iter_mut().zip(qd.iter_mut()).zip(qdd.iter_mut());
-        for (((q_i, qd_i), qdd_i), ((a_row, w_row), ph_row)) in outs.zip(rows) {
-            for ((&a, &w), &ph) in a_row.iter().zip(w_row.iter()).zip(ph_row.iter()) {
-                let arg = w * t + ph;
-                let reduced = arg - tau * libm::floor(arg / tau);
-                let (s, c) = T::m_sincos(T::of(reduced));
-                let (a, w) = (T::of(a), T::of(w));
-                *q_i += a * s;
-                *qd_i += a * w * c;
-                *qdd_i -= a * w * w * s;
-            }
-        }
-        ReferencePoint { q, qd, qdd }
+        self.evaluate_reduced(f64::from(time_us) * 1e-6)
     }
 }
 
