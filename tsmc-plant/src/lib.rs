@@ -25,11 +25,15 @@
 #![deny(missing_docs)]
 
 mod arm;
+mod check;
 mod integrator;
+mod planar;
 mod plant;
 mod sensor;
 
 pub use arm::{Dynamics, Terms, TwoLinkArm};
+pub use check::check_model;
 pub use integrator::{rk4_step, Axpy};
+pub use planar::{Body, PlanarArm};
 pub use plant::{Disturbance, PayloadChange, Plant, PlantConfig, State, Work};
 pub use sensor::{Sensor, SensorConfig};
