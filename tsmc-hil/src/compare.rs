@@ -5,7 +5,7 @@ use serde::Serialize;
 
 use crate::link::LinkError;
 use crate::runner::{run_ideal, RunResult, Summary};
-use crate::scenario::{Law, Scenario};
+use crate::scenario::{Each, Law, Scenario};
 
 /// The switching gains tried for the no-adaptation baseline, in order.
 pub const RHO_LADDER: [f64; 10] = [0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0];
@@ -59,7 +59,7 @@ pub fn compare(
     let mut best: Option<RunResult> = None;
     for rho in RHO_LADDER {
         let mut s = with_law(Law::NoAdaptation);
-        s.controller.rho = [rho, rho];
+        s.controller.rho = Each::All(rho);
         let r = run_ideal(&s, progress)?;
         let rms = worst_rms(&r.summary);
         tries.push(RhoTry {
@@ -98,7 +98,7 @@ pub fn table(c: &Comparison) -> String {
     let _ = writeln!(o);
     let _ = write!(o, "{:<34}", "switching gain ρ");
     for s in &c.runs {
-        let _ = write!(o, " {:>15}", format!("{}", s.controller.rho[0]));
+        let _ = write!(o, " {:>15}", format!("{}", s.controller.rho.first()));
     }
     let _ = writeln!(o);
     type Metric = fn(&Summary, usize) -> String;

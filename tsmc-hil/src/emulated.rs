@@ -11,11 +11,11 @@
 
 use std::collections::VecDeque;
 
-use nalgebra::Vector2;
+use nalgebra::SVector;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-use tsmc_core::{ArmModel, Config, Real, SumOfSines, TwoLink};
+use tsmc_core::{ArmModel, Config, Real, SumOfSines};
 use tsmc_proto::{encode, status, Decoder, Hello, Measurement, Message, Node, Outbox, MAX_FRAME};
 
 use crate::link::{diagnostics_of, time_us, Link, LinkError, Reply, Sample, Telemetry};
@@ -176,15 +176,15 @@ struct Wire {
 }
 
 /// The emulated link with the node at its far end.
-pub struct EmulatedLink<T: Real> {
+pub struct EmulatedLink<T: Real, M, const N: usize, const Q: usize> {
     cfg: LinkConfig,
     period: f64,
-    hello: Hello<2, 7>,
-    node: Node<T, TwoLink<T>, SumOfSines<f64, 2, 2>, 2, 7>,
+    hello: Hello<N, Q>,
+    node: Node<T, M, SumOfSines<f64, N, 2>, N, Q>,
     rng: ChaCha8Rng,
     up: Wire,
     down: Wire,
-    host_rx: Decoder<2, 7>,
+    host_rx: Decoder<N, Q>,
     stats: LinkStats,
     /// Send time of the last 64 measurements, by `seq % 64` (a command older than that
     /// is long past its deadline).
@@ -195,12 +195,16 @@ pub struct EmulatedLink<T: Real> {
     need_hello: bool,
     hello_seq: u32,
     end: f64,
-    telemetry: Option<Telemetry>,
-    inside: Option<(u32, crate::link::Diagnostics)>,
+    telemetry: Option<Telemetry<N, Q>>,
+    inside: Option<(u32, crate::link::Diagnostics<N, Q>)>,
 }
 
 /// The `Hello` describing `config` for period `period`.
-pub fn hello_of<T: Real>(config: &Config<T, 2, 7>, period: f64, cfg: &LinkConfig) -> Hello<2, 7> {
+pub fn hello_of<T: Real, const N: usize, const Q: usize>(
+    config: &Config<T, N, Q>,
+    period: f64,
+    cfg: &LinkConfig,
+) -> Hello<N, Q> {
     tsmc_proto::node::hello_of(
         config,
         time_us(period),
@@ -216,7 +220,7 @@ fn chance(rng: &mut ChaCha8Rng, p: f64) -> bool {
 }
 
 /// Bytes of a frame on the wire.
-fn frame_bytes(seq: u32, msg: &Message<2, 7>) -> Vec<u8> {
+fn frame_bytes<const N: usize, const Q: usize>(seq: u32, msg: &Message<N, Q>) -> Vec<u8> {
     let mut buf = [0u8; MAX_FRAME];
     match encode(seq, msg, &mut buf) {
         Ok(n) => buf[..n].to_vec(),
@@ -224,21 +228,20 @@ fn frame_bytes(seq: u32, msg: &Message<2, 7>) -> Vec<u8> {
     }
 }
 
-impl<T: Real> EmulatedLink<T>
-where
-    TwoLink<T>: ArmModel<T, 2, 7>,
+impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize>
+    EmulatedLink<T, M, N, Q>
 {
-    /// A link around a new node; the handshake is done before `t = 0`.
+    /// A link around a new node for `model`; the handshake is done before `t = 0`.
     pub fn new(
-        config: &Config<T, 2, 7>,
-        g: f64,
-        reference: SumOfSines<f64, 2, 2>,
+        model: M,
+        config: &Config<T, N, Q>,
+        reference: SumOfSines<f64, N, 2>,
         period: f64,
         duration: f64,
         cfg: LinkConfig,
     ) -> Result<Self, LinkError> {
         let hello = hello_of(config, period, &cfg);
-        let node = Node::new(TwoLink { g: T::of(g) }, reference);
+        let node = Node::new(model, reference);
         let mut link = EmulatedLink {
             rng: ChaCha8Rng::seed_from_u64(cfg.seed),
             cfg,
@@ -285,7 +288,7 @@ where
     }
 
     /// The node.
-    pub fn node(&self) -> &Node<T, TwoLink<T>, SumOfSines<f64, 2, 2>, 2, 7> {
+    pub fn node(&self) -> &Node<T, M, SumOfSines<f64, N, 2>, N, Q> {
         &self.node
     }
 
@@ -297,16 +300,16 @@ where
         }
         let meas = frame_bytes(
             u32::MAX,
-            &Message::Measurement(Measurement {
+            &Message::<N, Q>::Measurement(Measurement {
                 time_us: u32::MAX,
-                q: [0.0; 2],
-                qd: [0.0; 2],
+                q: [0.0; N],
+                qd: [0.0; N],
             }),
         );
         let cmd = frame_bytes(
             u32::MAX,
-            &Message::Command(tsmc_proto::Command {
-                torque: [0.0; 2],
+            &Message::<N, Q>::Command(tsmc_proto::Command {
+                torque: [0.0; N],
                 status: 0,
             }),
         );
@@ -422,7 +425,7 @@ where
 
     /// Runs every event before `until`; commands for the current period go to
     /// `replies`.
-    fn run_until(&mut self, until: f64, deadline_seq: u32, replies: &mut Vec<Reply>) {
+    fn run_until(&mut self, until: f64, deadline_seq: u32, replies: &mut Vec<Reply<N, Q>>) {
         loop {
             let next_up = self.up.queue.front().map(|f| f.arrival);
             let next_down = self.down.queue.front().map(|f| f.arrival);
@@ -468,7 +471,7 @@ where
         at: f64,
         bytes: &[u8],
         current: u32,
-        replies: &mut Vec<Reply>,
+        replies: &mut Vec<Reply<N, Q>>,
     ) -> usize {
         let mut decoded = Vec::with_capacity(2);
         self.host_rx.feed_slice(bytes, |r| decoded.push(r));
@@ -500,7 +503,7 @@ where
                     replies.push(Reply {
                         seq: h.seq,
                         arrival: at,
-                        torque: Vector2::new(f64::from(c.torque[0]), f64::from(c.torque[1])),
+                        torque: SVector::<f64, N>::from(c.torque.map(f64::from)),
                         diagnostics,
                         telemetry: self.telemetry.take(),
                     });
@@ -536,15 +539,14 @@ where
     }
 }
 
-impl<T: Real> Link for EmulatedLink<T>
-where
-    TwoLink<T>: ArmModel<T, 2, 7>,
+impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize> Link<N, Q>
+    for EmulatedLink<T, M, N, Q>
 {
     fn exchange(
         &mut self,
-        sample: &Sample,
+        sample: &Sample<N>,
         next_t: f64,
-        replies: &mut Vec<Reply>,
+        replies: &mut Vec<Reply<N, Q>>,
     ) -> Result<(), LinkError> {
         self.period_index = u64::from(sample.seq) + 1;
         // the node's timer fires at the period's start
@@ -558,7 +560,7 @@ where
             self.transmit(true, sample.t, bytes);
             self.need_hello = false;
         }
-        let m = Message::Measurement(sample.to_wire());
+        let m = Message::<N, Q>::Measurement(sample.to_wire());
         if let Some(slot) = self.sent_at.get_mut((sample.seq % 64) as usize) {
             *slot = (sample.seq, sample.t);
         }
@@ -575,7 +577,7 @@ where
                 replies.push(Reply {
                     seq: sample.seq,
                     arrival: sample.t,
-                    torque: Vector2::zeros(),
+                    torque: SVector::zeros(),
                     diagnostics: None,
                     telemetry: None,
                 });

@@ -1,4 +1,5 @@
-//! The paper's Figures 2–4 from a trace, and the comparison overlays.
+//! The paper's Figures 2–4 from a trace (for any number of joints and parameters), and
+//! the comparison overlays.
 
 use std::path::{Path, PathBuf};
 
@@ -8,11 +9,11 @@ use crate::runner::Row;
 
 const MAX_POINTS: usize = 4000;
 
-fn joint<'a>(data: &'a [Vec<(f64, f64)>; 2], name: &str) -> Vec<Series<'a>> {
-    (0..2)
+fn joint<'a>(data: &'a [Vec<(f64, f64)>], name: &str) -> Vec<Series<'a>> {
+    (0..data.len())
         .map(|i| Series {
             label: format!("{name}{}", i + 1),
-            color: PALETTE[i],
+            color: PALETTE[i % PALETTE.len()],
             points: &data[i],
             dashed: false,
         })
@@ -21,12 +22,13 @@ fn joint<'a>(data: &'a [Vec<(f64, f64)>; 2], name: &str) -> Vec<Series<'a>> {
 
 fn per_joint<'a>(
     names: &[String],
-    data: &'a [[Vec<(f64, f64)>; 2]],
+    data: &'a [Vec<Vec<(f64, f64)>>],
     what: &str,
     unit: &str,
     log: bool,
 ) -> Vec<Panel<'a>> {
-    (0..2)
+    let joints = data.iter().map(Vec::len).min().unwrap_or(0);
+    (0..joints)
         .map(|j| Panel {
             title: format!("{what}, joint {}", j + 1),
             y_label: unit.into(),
@@ -37,7 +39,7 @@ fn per_joint<'a>(
                 .enumerate()
                 .map(|(k, (name, d))| Series {
                     label: name.clone(),
-                    color: PALETTE[k % 7],
+                    color: PALETTE[k % PALETTE.len()],
                     points: &d[j],
                     dashed: false,
                 })
@@ -48,7 +50,15 @@ fn per_joint<'a>(
 }
 
 fn column(rows: &[Row], f: impl Fn(&Row) -> f64) -> Vec<(f64, f64)> {
-    thin(rows.iter().map(|r| (r.t, f(r))).collect(), MAX_POINTS)
+    thin(rows.iter().map(|r| (r.t(), f(r))).collect(), MAX_POINTS)
+}
+
+/// One thinned series a joint of `part` (`Row::e`, `Row::tau`, …).
+fn joints(rows: &[Row], part: fn(&Row) -> &[f64]) -> Vec<Vec<(f64, f64)>> {
+    let n = rows.first().map_or(0, |r| part(r).len());
+    (0..n)
+        .map(|i| column(rows, |r| part(r).get(i).copied().unwrap_or(f64::NAN)))
+        .collect()
 }
 
 /// Writes `fig2_tracking_errors.png`, `fig3_torques.png`, `fig4_parameters.png` into
@@ -56,10 +66,10 @@ fn column(rows: &[Row], f: impl Fn(&Row) -> f64) -> Vec<(f64, f64)> {
 pub fn paper_figures(
     dir: &Path,
     rows: &[Row],
-    a_true: &[f64; 7],
+    a_true: &[f64],
 ) -> Result<Vec<PathBuf>, ReportError> {
-    let e = [column(rows, |r| r.e[0]), column(rows, |r| r.e[1])];
-    let tau = [column(rows, |r| r.tau[0]), column(rows, |r| r.tau[1])];
+    let e = joints(rows, Row::e);
+    let tau = joints(rows, Row::tau);
     let fig2 = dir.join("fig2_tracking_errors.png");
     draw(
         &fig2,
@@ -91,28 +101,26 @@ pub fn paper_figures(
             x_label: None,
         }],
     )?;
-    let est: Vec<Vec<(f64, f64)>> = (0..7).map(|i| column(rows, |r| r.a[i])).collect();
-    let truth: Vec<Vec<(f64, f64)>> = (0..7)
-        .map(|i| {
-            let (t0, t1) = (
-                rows.first().map_or(0.0, |r| r.t),
-                rows.last().map_or(1.0, |r| r.t),
-            );
-            vec![(t0, a_true[i]), (t1, a_true[i])]
-        })
-        .collect();
+    let est = joints(rows, Row::a);
+    let (t0, t1) = (
+        rows.first().map_or(0.0, |r| r.t()),
+        rows.last().map_or(1.0, |r| r.t()),
+    );
+    let truth: Vec<Vec<(f64, f64)>> = a_true.iter().map(|&a| vec![(t0, a), (t1, a)]).collect();
     let mut series = Vec::new();
-    for i in 0..7 {
+    for (i, (est, truth)) in est.iter().zip(&truth).enumerate() {
+        // past seven parameters the colours repeat; the line style tells truth apart
+        let color = PALETTE[i % PALETTE.len()];
         series.push(Series {
             label: format!("â{}", i + 1),
-            color: PALETTE[i],
-            points: &est[i],
+            color,
+            points: est,
             dashed: false,
         });
         series.push(Series {
             label: format!("a{} true", i + 1),
-            color: PALETTE[i],
-            points: &truth[i],
+            color,
+            points: truth,
             dashed: true,
         });
     }
@@ -133,14 +141,8 @@ pub fn paper_figures(
 /// Overlays of several runs: `compare_errors.png` (log |e| per joint) and
 /// `compare_torques.png`.
 pub fn compare_figures(dir: &Path, runs: &[(String, &[Row])]) -> Result<Vec<PathBuf>, ReportError> {
-    let e: Vec<[Vec<(f64, f64)>; 2]> = runs
-        .iter()
-        .map(|(_, r)| [column(r, |x| x.e[0]), column(r, |x| x.e[1])])
-        .collect();
-    let tau: Vec<[Vec<(f64, f64)>; 2]> = runs
-        .iter()
-        .map(|(_, r)| [column(r, |x| x.tau[0]), column(r, |x| x.tau[1])])
-        .collect();
+    let e: Vec<Vec<Vec<(f64, f64)>>> = runs.iter().map(|(_, r)| joints(r, Row::e)).collect();
+    let tau: Vec<Vec<Vec<(f64, f64)>>> = runs.iter().map(|(_, r)| joints(r, Row::tau)).collect();
     let names: Vec<String> = runs.iter().map(|(n, _)| n.clone()).collect();
     let fe = dir.join("compare_errors.png");
     draw(&fe, &per_joint(&names, &e, "tracking error", "e", true))?;

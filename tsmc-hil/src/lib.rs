@@ -8,6 +8,7 @@
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
 
+pub mod arm;
 pub mod compare;
 pub mod emulated;
 pub mod figures;

@@ -5,32 +5,32 @@
 //! put framing, a baud rate and faults in between. Each returns the commands that
 //! reach the plant, with the instant they arrive.
 
-use nalgebra::{SMatrix, SVector, Vector2};
+use nalgebra::{SMatrix, SVector};
 use tsmc_core::{
-    ArmModel, Config, Controller, Measurement, Output, Real, ReferencePoint, SumOfSines, TwoLink,
+    ArmModel, Config, Controller, Measurement, Output, Real, ReferencePoint, SumOfSines,
 };
 use tsmc_proto::node::Reference;
 
 /// What the plant side sends each period.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Sample {
+pub struct Sample<const N: usize> {
     /// Sequence number (the period index).
     pub seq: u32,
     /// Sample time (s).
     pub t: f64,
     /// Measured positions.
-    pub q: Vector2<f64>,
+    pub q: SVector<f64, N>,
     /// Measured velocities.
-    pub qd: Vector2<f64>,
+    pub qd: SVector<f64, N>,
 }
 
-impl Sample {
+impl<const N: usize> Sample<N> {
     /// The Measurement frame's body for this sample: time in whole µs, f32 values.
-    pub fn to_wire(&self) -> tsmc_proto::Measurement<2> {
+    pub fn to_wire(&self) -> tsmc_proto::Measurement<N> {
         tsmc_proto::Measurement {
             time_us: time_us(self.t),
-            q: [self.q[0] as f32, self.q[1] as f32],
-            qd: [self.qd[0] as f32, self.qd[1] as f32],
+            q: self.q.map(|x| x as f32).into(),
+            qd: self.qd.map(|x| x as f32).into(),
         }
     }
 }
@@ -38,46 +38,46 @@ impl Sample {
 /// What the controller reports besides the torque (the ideal link has it every period;
 /// a serial link only what its telemetry carries).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Diagnostics {
+pub struct Diagnostics<const N: usize, const Q: usize> {
     /// Sliding variable.
-    pub s: Vector2<f64>,
+    pub s: SVector<f64, N>,
     /// Filtered prediction error.
     pub e_f: f64,
     /// The estimate `Â` after the step.
-    pub a_hat: SVector<f64, 7>,
+    pub a_hat: SVector<f64, Q>,
     /// `Y Â`.
-    pub equivalent: Vector2<f64>,
+    pub equivalent: SVector<f64, N>,
     /// `Θ̈r`.
-    pub qdd_r: Vector2<f64>,
+    pub qdd_r: SVector<f64, N>,
     /// Filtered regressor `W`.
-    pub w: SVector<f64, 7>,
+    pub w: SVector<f64, Q>,
     /// Torque regressor `Y`.
-    pub regressor: SMatrix<f64, 2, 7>,
+    pub regressor: SMatrix<f64, N, Q>,
     /// The guard acted.
     pub guarded: bool,
 }
 
 /// A command as it reaches the plant.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Reply {
+pub struct Reply<const N: usize, const Q: usize> {
     /// The sample it answers.
     pub seq: u32,
     /// When it reaches the plant (s).
     pub arrival: f64,
     /// The torque.
-    pub torque: Vector2<f64>,
+    pub torque: SVector<f64, N>,
     /// Diagnostics, where the link carries them (the ideal link, every period).
-    pub diagnostics: Option<Diagnostics>,
+    pub diagnostics: Option<Diagnostics<N, Q>>,
     /// Telemetry, where a serial link carried it this period: `S`, `e_f`, `Â`.
-    pub telemetry: Option<Telemetry>,
+    pub telemetry: Option<Telemetry<N, Q>>,
 }
 
-impl From<&tsmc_proto::Telemetry<2, 7>> for Telemetry {
-    fn from(t: &tsmc_proto::Telemetry<2, 7>) -> Self {
+impl<const N: usize, const Q: usize> From<&tsmc_proto::Telemetry<N, Q>> for Telemetry<N, Q> {
+    fn from(t: &tsmc_proto::Telemetry<N, Q>) -> Self {
         Telemetry {
-            s: Vector2::new(f64::from(t.s[0]), f64::from(t.s[1])),
+            s: SVector::<f64, N>::from(t.s.map(f64::from)),
             e_f: f64::from(t.e_f),
-            a_hat: SVector::<f64, 7>::from(t.a_hat.map(f64::from)),
+            a_hat: SVector::<f64, Q>::from(t.a_hat.map(f64::from)),
         }
     }
 }
@@ -94,13 +94,13 @@ pub fn quantile<T: Copy + Default>(sorted: &[T], p: f64) -> T {
 
 /// The part of the diagnostics a serial link's telemetry frame carries.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Telemetry {
+pub struct Telemetry<const N: usize, const Q: usize> {
     /// Sliding variable.
-    pub s: Vector2<f64>,
+    pub s: SVector<f64, N>,
     /// Filtered prediction error.
     pub e_f: f64,
     /// `Â`.
-    pub a_hat: SVector<f64, 7>,
+    pub a_hat: SVector<f64, Q>,
 }
 
 /// An error that ends a run.
@@ -115,15 +115,16 @@ impl std::fmt::Display for LinkError {
 
 impl std::error::Error for LinkError {}
 
-/// The path measurement → controller → torque.
-pub trait Link {
+/// The path measurement → controller → torque, for an `N`-joint arm with `Q`
+/// parameters.
+pub trait Link<const N: usize, const Q: usize> {
     /// Sends `sample`; pushes onto `replies` every command that reaches the plant in
     /// `[sample.t, next_t)`, in order of arrival.
     fn exchange(
         &mut self,
-        sample: &Sample,
+        sample: &Sample<N>,
         next_t: f64,
-        replies: &mut Vec<Reply>,
+        replies: &mut Vec<Reply<N, Q>>,
     ) -> Result<(), LinkError>;
 
     /// A short name for reports.
@@ -137,26 +138,22 @@ pub trait Link {
 
 /// The controller stepped in place: the command arrives at the sample instant.
 #[derive(Debug, Clone)]
-pub struct IdealLink<T: Real> {
-    controller: Controller<T, TwoLink<T>, 2, 7>,
-    reference: SumOfSines<f64, 2, 2>,
+pub struct IdealLink<T: Real, M, const N: usize, const Q: usize> {
+    controller: Controller<T, M, N, Q>,
+    reference: SumOfSines<f64, N, 2>,
     last_us: Option<u32>,
     period_us: u32,
 }
 
-impl<T: Real> IdealLink<T>
-where
-    TwoLink<T>: ArmModel<T, 2, 7>,
-{
-    /// A link around a new controller.
+impl<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize> IdealLink<T, M, N, Q> {
+    /// A link around a new controller for `model`.
     pub fn new(
-        config: Config<T, 2, 7>,
-        g: f64,
-        reference: SumOfSines<f64, 2, 2>,
+        model: M,
+        config: Config<T, N, Q>,
+        reference: SumOfSines<f64, N, 2>,
         period: f64,
     ) -> Result<Self, LinkError> {
-        let controller = Controller::new(TwoLink { g: T::of(g) }, config)
-            .map_err(|e| LinkError(e.to_string()))?;
+        let controller = Controller::new(model, config).map_err(|e| LinkError(e.to_string()))?;
         Ok(IdealLink {
             controller,
             reference,
@@ -166,7 +163,7 @@ where
     }
 
     /// The controller.
-    pub fn controller(&self) -> &Controller<T, TwoLink<T>, 2, 7> {
+    pub fn controller(&self) -> &Controller<T, M, N, Q> {
         &self.controller
     }
 }
@@ -179,19 +176,16 @@ pub fn time_us(t: f64) -> u32 {
 /// Steps `controller` on a sample exactly as the node does (tsmc-proto): time in whole
 /// microseconds, `dt` from their difference, the reference evaluated by the node's
 /// [`Reference`] rule; converts the output to a reply arriving at `arrival`.
-pub fn step_controller<T: Real>(
-    controller: &mut Controller<T, TwoLink<T>, 2, 7>,
-    reference: &SumOfSines<f64, 2, 2>,
-    sample: &Sample,
+pub fn step_controller<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize>(
+    controller: &mut Controller<T, M, N, Q>,
+    reference: &SumOfSines<f64, N, 2>,
+    sample: &Sample<N>,
     dt_us: u32,
     arrival: f64,
-) -> Result<Reply, tsmc_core::Error>
-where
-    TwoLink<T>: ArmModel<T, 2, 7>,
-{
-    let rt: ReferencePoint<T, 2> = reference.at(time_us(sample.t));
-    let to_t = |v: &Vector2<f64>| v.map(T::of);
-    let to_f = |v: &Vector2<T>| v.map(|x| x.to_f64());
+) -> Result<Reply<N, Q>, tsmc_core::Error> {
+    let rt: ReferencePoint<T, N> = reference.at(time_us(sample.t));
+    let to_t = |v: &SVector<f64, N>| v.map(T::of);
+    let to_f = |v: &SVector<T, N>| v.map(|x| x.to_f64());
     let m = Measurement {
         q: to_t(&sample.q),
         qd: to_t(&sample.qd),
@@ -207,8 +201,11 @@ where
 }
 
 /// The diagnostics of a controller output, in `f64`.
-pub fn diagnostics_of<T: Real>(out: &Output<T, 2, 7>, a_hat: &SVector<T, 7>) -> Diagnostics {
-    let to_f = |v: &Vector2<T>| v.map(|x| x.to_f64());
+pub fn diagnostics_of<T: Real, const N: usize, const Q: usize>(
+    out: &Output<T, N, Q>,
+    a_hat: &SVector<T, Q>,
+) -> Diagnostics<N, Q> {
+    let to_f = |v: &SVector<T, N>| v.map(|x| x.to_f64());
     Diagnostics {
         s: to_f(&out.s),
         e_f: out.e_f.to_f64(),
@@ -221,15 +218,14 @@ pub fn diagnostics_of<T: Real>(out: &Output<T, 2, 7>, a_hat: &SVector<T, 7>) -> 
     }
 }
 
-impl<T: Real> Link for IdealLink<T>
-where
-    TwoLink<T>: ArmModel<T, 2, 7>,
+impl<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize> Link<N, Q>
+    for IdealLink<T, M, N, Q>
 {
     fn exchange(
         &mut self,
-        sample: &Sample,
+        sample: &Sample<N>,
         _next_t: f64,
-        replies: &mut Vec<Reply>,
+        replies: &mut Vec<Reply<N, Q>>,
     ) -> Result<(), LinkError> {
         let now = time_us(sample.t);
         let dt_us = self.last_us.map_or(self.period_us, |t0| now - t0);

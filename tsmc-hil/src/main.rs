@@ -124,7 +124,8 @@ enum Command {
 }
 
 impl Common {
-    fn overrides(&self) -> Vec<String> {
+    /// The overrides of the flags, for an arm of `joints` joints.
+    fn overrides(&self, joints: usize) -> Vec<String> {
         let mut o = self.set.clone();
         let mut push = |k: &str, v: Option<String>| {
             if let Some(v) = v {
@@ -145,13 +146,16 @@ impl Common {
         push("decimate", self.decimate.map(|x| x.to_string()));
         push(
             "controller.rho",
-            self.rho.map(|x| format!("[{x:?}, {x:?}]")),
+            self.rho.map(|x| format!("{x:?}")),
         );
         push("controller.gamma", self.gamma.map(|x| format!("{x:?}")));
         push(
             "plant.disturbance",
-            self.disturbance
-                .map(|a| format!("{{ amplitude = [{a:?}, {a:?}], omega = [2.0, 3.0] }}")),
+            // joint i (from 0) at 2 + i rad/s
+            self.disturbance.map(|a| {
+                let omega: Vec<String> = (0..joints).map(|i| format!("{:?}", 2.0 + i as f64)).collect();
+                format!("{{ amplitude = {a:?}, omega = [{}] }}", omega.join(", "))
+            }),
         );
         push("sensor.seed", self.seed.map(|x| x.to_string()));
         push("link.baud", self.baud.map(|x| x.to_string()));
@@ -182,24 +186,29 @@ fn write_run(dir: &Path, run: &RunResult, plots: bool) -> Result<(), Box<dyn std
     Ok(())
 }
 
+/// The two-link arm of a scenario, for the paths whose far end is the firmware (built
+/// for the model (28)).
+fn two_link(scenario: &Scenario) -> Result<tsmc_plant::TwoLinkArm, String> {
+    match &scenario.arm {
+        tsmc_hil::scenario::ArmSpec::TwoLink(a) => Ok(*a),
+        _ => Err("the firmware and `tsmc-hil node` run the two-link model of Section 4; \
+                  run other arms with --link ideal or --link uart"
+            .into()),
+    }
+}
+
 fn main_inner(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
     let c = &cli.common;
-    let scenario = Scenario::load(c.scenario.as_deref(), &c.overrides())?;
+    // the flags' overrides depend on the number of joints (the disturbance's frequencies)
+    let joints = Scenario::load(c.scenario.as_deref(), &c.set)?.arm.joints();
+    let scenario = Scenario::load(c.scenario.as_deref(), &c.overrides(joints))?;
     let bar = c.progress();
     match cli.command.unwrap_or(Command::Run) {
         Command::Run => {
             bar.set_message(format!("{} ({})", scenario.name, scenario.controller.law));
             if c.link == LinkKind::Uart {
                 // the warning before the run, from a link that is built only to check
-                let probe = tsmc_hil::emulated::EmulatedLink::<f32>::new(
-                    &scenario.config(),
-                    scenario.arm.g,
-                    scenario.reference(),
-                    scenario.period,
-                    scenario.duration,
-                    scenario.link.clone(),
-                )?;
-                if let Some(w) = probe.feasibility() {
+                if let Some(w) = tsmc_hil::runner::feasibility(&scenario)? {
                     eprintln!("{w}");
                 }
             }
@@ -207,6 +216,7 @@ fn main_inner(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 if scenario.precision != Precision::F32 {
                     return Err("the firmware runs f32: use --precision f32".into());
                 }
+                let arm = two_link(&scenario)?;
                 bar.set_message("building the firmware");
                 let elf = tsmc_hil::qemu::build_firmware()?;
                 let qemu = tsmc_hil::qemu::Qemu::start(&elf)?;
@@ -215,8 +225,11 @@ fn main_inner(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 // count, not with the plant's time, so its watchdog is parked
                 lc.watchdog_periods = u16::MAX;
                 lc.telemetry_every = 1;
-                let hello =
-                    tsmc_hil::emulated::hello_of(&scenario.config::<f32>(), scenario.period, &lc);
+                let hello = tsmc_hil::emulated::hello_of(
+                    &scenario.config::<f32, 2, 7>()?,
+                    scenario.period,
+                    &lc,
+                );
                 let stream = qemu.stream.try_clone().map_err(|e| e.to_string())?;
                 let mut link = tsmc_hil::serial::SerialLink::new(
                     stream,
@@ -225,7 +238,7 @@ fn main_inner(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 )?
                 .with_step_profile(tsmc_hil::qemu::INSTRUCTIONS_PER_TICK);
                 bar.set_message("processor in the loop");
-                let r = tsmc_hil::runner::run(&scenario, &mut link, &bar)?;
+                let r = tsmc_hil::runner::run(&scenario, arm, &mut link, &bar)?;
                 drop(qemu);
                 r
             } else if c.link == LinkKind::Serial {
@@ -233,9 +246,10 @@ fn main_inner(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 if scenario.precision != Precision::F32 {
                     return Err("the node on the port runs f32: use --precision f32".into());
                 }
+                let arm = two_link(&scenario)?;
                 let port = tsmc_hil::serial::open_port(path, c.baud.unwrap_or(921_600))?;
                 let hello = tsmc_hil::emulated::hello_of(
-                    &scenario.config::<f32>(),
+                    &scenario.config::<f32, 2, 7>()?,
                     scenario.period,
                     &scenario.link,
                 );
@@ -244,7 +258,7 @@ fn main_inner(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                     hello,
                     std::time::Duration::from_secs(2),
                 )?;
-                tsmc_hil::runner::run(&scenario, &mut link, &bar)?
+                tsmc_hil::runner::run(&scenario, arm, &mut link, &bar)?
             } else {
                 run_with(&scenario, c.link, &bar)?.0
             };
@@ -260,10 +274,11 @@ fn main_inner(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
         Command::Node { max_idle } => {
             let path = c.port.as_deref().ok_or("node needs --port PATH")?;
             let mut port = tsmc_hil::serial::open_port(path, c.baud.unwrap_or(921_600))?;
+            let g = two_link(&scenario)?.g;
             let stats = tsmc_hil::serial::serve(
                 &mut port,
-                scenario.reference(),
-                scenario.arm.g,
+                scenario.reference::<2>()?,
+                g,
                 std::time::Duration::from_secs_f64(max_idle),
             )?;
             eprintln!("node: {stats:?}");
@@ -292,7 +307,7 @@ fn main_inner(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             };
             let start = std::time::Instant::now();
             for law in &laws {
-                let mut o = c.overrides();
+                let mut o = c.overrides(joints);
                 o.push(format!("controller.law=\"{}\"", law.name()));
                 bar.set_message(format!("sweep ({law})"));
                 let rows = sweep(&text, &o, &axes, c.link, &bar);

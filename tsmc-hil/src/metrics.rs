@@ -1,6 +1,6 @@
 //! The numbers a reader needs to judge a run, accumulated while it runs.
 
-use nalgebra::{SMatrix, SVector, SymmetricEigen, Vector2};
+use nalgebra::{DMatrix, SMatrix, SVector, SymmetricEigen};
 use serde::Serialize;
 
 use crate::link::Diagnostics;
@@ -43,47 +43,47 @@ pub struct Excitation {
 
 /// Streaming accumulator of [`JointMetrics`] and [`Excitation`].
 #[derive(Debug, Clone)]
-pub struct Metrics {
+pub struct Metrics<const N: usize, const Q: usize> {
     period: f64,
-    rho: Vector2<f64>,
+    rho: SVector<f64, N>,
     samples: usize,
-    max_e1: Vector2<f64>,
-    sq_e5: Vector2<f64>,
+    max_e1: SVector<f64, N>,
+    sq_e5: SVector<f64, N>,
     n5: usize,
-    near_zero5: [usize; 2],
-    last_above_1e3: [Option<f64>; 2],
-    last_above_1e4: [Option<f64>; 2],
-    last_e: Vector2<f64>,
-    max_tau: Vector2<f64>,
-    tv_tau: Vector2<f64>,
-    prev_tau: Option<Vector2<f64>>,
-    sliding_ok: [usize; 2],
+    near_zero5: [usize; N],
+    last_above_1e3: [Option<f64>; N],
+    last_above_1e4: [Option<f64>; N],
+    last_e: SVector<f64, N>,
+    max_tau: SVector<f64, N>,
+    tv_tau: SVector<f64, N>,
+    prev_tau: Option<SVector<f64, N>>,
+    sliding_ok: [usize; N],
     diag_samples: usize,
     guarded: usize,
-    ww: SMatrix<f64, 7, 7>,
-    yy: SMatrix<f64, 7, 7>,
+    ww: SMatrix<f64, Q, Q>,
+    yy: SMatrix<f64, Q, Q>,
     max_abs_ef: f64,
     non_finite: usize,
 }
 
-impl Metrics {
+impl<const N: usize, const Q: usize> Metrics<N, Q> {
     /// An empty accumulator for a run at `period` with switching gains `rho`.
-    pub fn new(period: f64, rho: Vector2<f64>) -> Self {
+    pub fn new(period: f64, rho: SVector<f64, N>) -> Self {
         Metrics {
             period,
             rho,
             samples: 0,
-            max_e1: Vector2::zeros(),
-            sq_e5: Vector2::zeros(),
+            max_e1: SVector::zeros(),
+            sq_e5: SVector::zeros(),
             n5: 0,
-            near_zero5: [0; 2],
-            last_above_1e3: [None; 2],
-            last_above_1e4: [None; 2],
-            last_e: Vector2::zeros(),
-            max_tau: Vector2::zeros(),
-            tv_tau: Vector2::zeros(),
+            near_zero5: [0; N],
+            last_above_1e3: [None; N],
+            last_above_1e4: [None; N],
+            last_e: SVector::zeros(),
+            max_tau: SVector::zeros(),
+            tv_tau: SVector::zeros(),
             prev_tau: None,
-            sliding_ok: [0; 2],
+            sliding_ok: [0; N],
             diag_samples: 0,
             guarded: 0,
             ww: SMatrix::zeros(),
@@ -99,16 +99,16 @@ impl Metrics {
     pub fn observe(
         &mut self,
         t: f64,
-        e: &Vector2<f64>,
-        tau: &Vector2<f64>,
-        diag: Option<&Diagnostics>,
-        required: Option<&Vector2<f64>>,
+        e: &SVector<f64, N>,
+        tau: &SVector<f64, N>,
+        diag: Option<&Diagnostics<N, Q>>,
+        required: Option<&SVector<f64, N>>,
     ) {
         self.samples += 1;
         if !(e.iter().chain(tau.iter()).all(|x| x.is_finite())) {
             self.non_finite += 1;
         }
-        for i in 0..2 {
+        for i in 0..N {
             let a = e[i].abs();
             if t >= 1.0 {
                 self.max_e1[i] = self.max_e1[i].max(a);
@@ -124,7 +124,7 @@ impl Metrics {
         if t >= 5.0 {
             self.sq_e5 += e.component_mul(e);
             self.n5 += 1;
-            for i in 0..2 {
+            for i in 0..N {
                 if e[i].abs() < 1e-5 {
                     self.near_zero5[i] += 1;
                 }
@@ -146,7 +146,7 @@ impl Metrics {
                 self.diag_samples += 1;
                 // YÃ − D = YÂ − (YA + D) = equivalent − required
                 let mismatch = d.equivalent - req;
-                for i in 0..2 {
+                for i in 0..N {
                     if mismatch[i].abs() <= self.rho[i] {
                         self.sliding_ok[i] += 1;
                     }
@@ -176,14 +176,14 @@ impl Metrics {
     }
 
     /// The per-joint figures.
-    pub fn joints(&self) -> [JointMetrics; 2] {
+    pub fn joints(&self) -> Vec<JointMetrics> {
         let n = self.samples.max(1) as f64;
         let settle = |last: Option<f64>, i: usize, thr: f64| match last {
             None => Some(0.0),
             Some(_) if self.last_e[i].abs() >= thr => None,
             Some(t) => Some(t + self.period),
         };
-        [0, 1].map(|i| JointMetrics {
+        (0..N).map(|i| JointMetrics {
             max_abs_error_after_1s: self.max_e1[i],
             rms_error_after_5s: (self.sq_e5[i] / self.n5.max(1) as f64).sqrt(),
             near_zero_fraction_after_5s: self.near_zero5[i] as f64 / self.n5.max(1) as f64,
@@ -195,18 +195,22 @@ impl Metrics {
                 .then(|| self.sliding_ok[i] as f64 / self.diag_samples as f64),
             guard_fraction: (self.diag_samples > 0).then(|| self.guarded as f64 / n),
         })
+        .collect()
     }
 
     /// The excitation eigenvalues (empty where the link carried no regressors).
     pub fn excitation(&self) -> Excitation {
-        if self.ww == SMatrix::<f64, 7, 7>::zeros() && self.yy == SMatrix::<f64, 7, 7>::zeros() {
+        if self.ww == SMatrix::<f64, Q, Q>::zeros() && self.yy == SMatrix::<f64, Q, Q>::zeros() {
             return Excitation {
                 ww_eigenvalues: Vec::new(),
                 yy_eigenvalues: Vec::new(),
             };
         }
-        let eig = |m: &SMatrix<f64, 7, 7>| {
-            let mut v: Vec<f64> = SymmetricEigen::new(*m)
+        let eig = |m: &SMatrix<f64, Q, Q>| {
+            // dynamic size: a fixed-size eigen-decomposition would put nalgebra's
+            // dimension bounds on every generic caller; this runs once a run
+            let d = DMatrix::from_column_slice(Q, Q, m.as_slice());
+            let mut v: Vec<f64> = SymmetricEigen::new(d)
                 .eigenvalues
                 .iter()
                 .copied()
@@ -222,6 +226,6 @@ impl Metrics {
 }
 
 /// `‖Â − A‖₂`.
-pub fn parameter_error(a_hat: &SVector<f64, 7>, a: &SVector<f64, 7>) -> f64 {
+pub fn parameter_error<const Q: usize>(a_hat: &SVector<f64, Q>, a: &SVector<f64, Q>) -> f64 {
     (a_hat - a).norm()
 }

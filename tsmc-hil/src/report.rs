@@ -4,6 +4,7 @@ use std::fmt::Write as _;
 use std::fs;
 use std::path::Path;
 
+use crate::metrics::JointMetrics;
 use crate::runner::{Row, Summary};
 
 /// An output that could not be written.
@@ -25,10 +26,12 @@ fn io_err(path: &Path, e: impl std::fmt::Display) -> ReportError {
 /// Writes `rows` as CSV with a header row.
 pub fn write_trace(path: &Path, rows: &[Row]) -> Result<(), ReportError> {
     let mut w = csv::Writer::from_path(path).map_err(|e| io_err(path, e))?;
-    w.write_record(Row::HEADER).map_err(|e| io_err(path, e))?;
+    let (joints, parameters) = rows.first().map_or((0, 0), |r| (r.q().len(), r.a().len()));
+    w.write_record(Row::header(joints, parameters))
+        .map_err(|e| io_err(path, e))?;
     for row in rows {
         // `{}` of an f64 is the shortest text that reads back to the same value
-        w.write_record(row.values().map(|x| x.to_string()))
+        w.write_record(row.values().iter().map(|x| x.to_string()))
             .map_err(|e| io_err(path, e))?;
     }
     w.flush().map_err(|e| io_err(path, e))
@@ -61,72 +64,71 @@ pub fn table(s: &Summary) -> String {
         s.duration,
         s.period * 1e3
     );
-    let _ = writeln!(o, "{:<40} {:>14} {:>14}", "", "joint 1", "joint 2");
-    let j = &s.joints;
-    let rows: [(&str, String, String); 9] = [
-        (
-            "max |e|, t ≥ 1 s (rad)",
-            format!("{:.3e}", j[0].max_abs_error_after_1s),
-            format!("{:.3e}", j[1].max_abs_error_after_1s),
-        ),
-        (
-            "RMS e, t ≥ 5 s (rad)",
-            format!("{:.3e}", j[0].rms_error_after_5s),
-            format!("{:.3e}", j[1].rms_error_after_5s),
-        ),
-        (
-            "share of t ≥ 5 s with |e| < 1e-5",
-            format!("{:.1} %", 100.0 * j[0].near_zero_fraction_after_5s),
-            format!("{:.1} %", 100.0 * j[1].near_zero_fraction_after_5s),
-        ),
-        (
-            "|e| < 1e-3 for good after",
-            opt(j[0].settle_time_1e3),
-            opt(j[1].settle_time_1e3),
-        ),
-        (
-            "|e| < 1e-4 for good after",
-            opt(j[0].settle_time_1e4),
-            opt(j[1].settle_time_1e4),
-        ),
-        (
-            "max |τ| (N m)",
-            format!("{:.3}", j[0].max_abs_torque),
-            format!("{:.3}", j[1].max_abs_torque),
-        ),
-        (
-            "total variation of τ (N m)",
-            format!("{:.1}", j[0].torque_total_variation),
-            format!("{:.1}", j[1].torque_total_variation),
-        ),
-        (
-            "sliding condition |(YÃ−D)_i| ≤ ρ_i held",
-            pct(j[0].sliding_condition_fraction),
-            pct(j[1].sliding_condition_fraction),
-        ),
-        (
-            "singularity guard acted (any joint)",
-            pct(j[0].guard_fraction),
-            "".to_owned(),
-        ),
-    ];
-    for (name, a, b) in rows {
-        let _ = writeln!(o, "{name:<40} {a:>14} {b:>14}");
+    let _ = write!(o, "{:<40}", "");
+    for i in 1..=s.joints.len() {
+        let _ = write!(o, " {:>14}", format!("joint {i}"));
     }
+    let _ = writeln!(o);
+    type Cell = fn(&JointMetrics) -> String;
+    let rows: [(&str, Cell); 9] = [
+        ("max |e|, t ≥ 1 s (rad)", |j| {
+            format!("{:.3e}", j.max_abs_error_after_1s)
+        }),
+        ("RMS e, t ≥ 5 s (rad)", |j| {
+            format!("{:.3e}", j.rms_error_after_5s)
+        }),
+        ("share of t ≥ 5 s with |e| < 1e-5", |j| {
+            format!("{:.1} %", 100.0 * j.near_zero_fraction_after_5s)
+        }),
+        ("|e| < 1e-3 for good after", |j| opt(j.settle_time_1e3)),
+        ("|e| < 1e-4 for good after", |j| opt(j.settle_time_1e4)),
+        ("max |τ| (N m)", |j| format!("{:.3}", j.max_abs_torque)),
+        ("total variation of τ (N m)", |j| {
+            format!("{:.1}", j.torque_total_variation)
+        }),
+        ("sliding condition |(YÃ−D)_i| ≤ ρ_i held", |j| {
+            pct(j.sliding_condition_fraction)
+        }),
+        ("singularity guard acted (any joint)", |j| {
+            pct(j.guard_fraction)
+        }),
+    ];
+    for (k, (name, cell)) in rows.iter().enumerate() {
+        let _ = write!(o, "{name:<40}");
+        for (i, j) in s.joints.iter().enumerate() {
+            // the guard share is one figure for the arm: shown once
+            let text = if k + 1 == rows.len() && i > 0 {
+                String::new()
+            } else {
+                cell(j)
+            };
+            let _ = write!(o, " {text:>14}");
+        }
+        let _ = writeln!(o);
+    }
+    let printed = s.printed_parameters.map(|p| p.to_vec());
     let _ = writeln!(
         o,
         "{:<6} {:>9} {:>9} {:>9} {:>9}",
-        "param", "true A", "printed", "Â(0)", "Â(end)"
+        "param",
+        "true A",
+        if printed.is_some() { "printed" } else { "" },
+        "Â(0)",
+        "Â(end)"
     );
-    for i in 0..7 {
+    for i in 0..s.true_parameters.len() {
+        let at = |v: &[f64]| v.get(i).copied().unwrap_or(f64::NAN);
+        let p = printed
+            .as_ref()
+            .map_or(String::new(), |p| format!("{:.4}", at(p)));
         let _ = writeln!(
             o,
-            "a{:<5} {:>9.4} {:>9.4} {:>9.4} {:>9.4}",
+            "a{:<5} {:>9.4} {:>9} {:>9.4} {:>9.4}",
             i + 1,
-            s.true_parameters[i],
-            s.printed_parameters[i],
-            s.a_hat_initial[i],
-            s.a_hat_final[i]
+            at(&s.true_parameters),
+            p,
+            at(&s.a_hat_initial),
+            at(&s.a_hat_final)
         );
     }
     let _ = writeln!(

@@ -3,69 +3,99 @@
 use std::time::Instant;
 
 use indicatif::ProgressBar;
-use nalgebra::{SVector, Vector2};
+use nalgebra::SVector;
 use serde::Serialize;
-use tsmc_plant::{Plant, TwoLinkArm};
+use tsmc_core::Real;
+use tsmc_plant::Plant;
 
+use crate::arm::{Arm, Visit};
 use crate::link::{IdealLink, Link, LinkError, Reply, Sample};
 use crate::metrics::{parameter_error, Excitation, JointMetrics, Metrics};
-use crate::scenario::{ControllerSpec, Law, Precision, Scenario};
+use crate::scenario::{ArmSpec, ControllerSpec, Law, Precision, Scenario};
 
 /// The parameter vector as printed in the paper's (31), for comparison only (correction
 /// 5: the run uses the one computed from the physical parameters).
 pub const PRINTED_PARAMETERS: [f64; 7] = [2.00, 0.25, 0.38, 2.1, 0.33, 0.1, 0.1];
 
-/// One row of `trace.csv`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// One row of `trace.csv`: time, then per joint the true positions and velocities,
+/// desired positions and velocities, tracking error `Θ − Θd` (true state), torque
+/// applied over the period after this sample, sliding variable (NaN where the link
+/// carried no diagnostics); then `e_f` and the estimates `Â`.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Row {
-    /// Time (s).
-    pub t: f64,
-    /// True positions.
-    pub q: [f64; 2],
-    /// True velocities.
-    pub qd: [f64; 2],
-    /// Desired positions.
-    pub q_des: [f64; 2],
-    /// Desired velocities.
-    pub qd_des: [f64; 2],
-    /// Tracking error `Θ − Θd` (true state).
-    pub e: [f64; 2],
-    /// Torque applied over the period after this sample.
-    pub tau: [f64; 2],
-    /// Sliding variable (NaN where the link carried no diagnostics).
-    pub s: [f64; 2],
-    /// Filtered prediction error.
-    pub ef: f64,
-    /// Estimates `Â`.
-    pub a: [f64; 7],
+    joints: usize,
+    values: Vec<f64>,
 }
 
-impl Row {
-    /// Column names of `trace.csv`.
-    pub const HEADER: [&'static str; 23] = [
-        "t", "q1", "q2", "qd1", "qd2", "q_des1", "q_des2", "qd_des1", "qd_des2", "e1", "e2",
-        "tau1", "tau2", "s1", "s2", "ef", "a1", "a2", "a3", "a4", "a5", "a6", "a7",
-    ];
+/// The per-joint column groups of a [`Row`], in order.
+const GROUPS: [&str; 7] = ["q", "qd", "q_des", "qd_des", "e", "tau", "s"];
 
-    /// The row's values in [`Row::HEADER`] order.
-    pub fn values(&self) -> [f64; 23] {
-        let mut v = [0.0; 23];
-        let parts: [&[f64]; 10] = [
-            &[self.t],
-            &self.q,
-            &self.qd,
-            &self.q_des,
-            &self.qd_des,
-            &self.e,
-            &self.tau,
-            &self.s,
-            &[self.ef],
-            &self.a,
-        ];
-        for (slot, x) in v.iter_mut().zip(parts.iter().flat_map(|p| p.iter())) {
-            *slot = *x;
+impl Row {
+    /// Column names of `trace.csv` for an arm of `joints` joints and `parameters`
+    /// parameters: `t, q1…, qd1…, q_des1…, qd_des1…, e1…, tau1…, s1…, ef, a1…`.
+    pub fn header(joints: usize, parameters: usize) -> Vec<String> {
+        let mut h = vec!["t".to_owned()];
+        for g in GROUPS {
+            h.extend((1..=joints).map(|i| format!("{g}{i}")));
         }
-        v
+        h.push("ef".to_owned());
+        h.extend((1..=parameters).map(|i| format!("a{i}")));
+        h
+    }
+
+    fn group(&self, k: usize) -> &[f64] {
+        let start = 1 + k * self.joints;
+        self.values.get(start..start + self.joints).unwrap_or(&[])
+    }
+
+    /// Time (s).
+    pub fn t(&self) -> f64 {
+        self.values.first().copied().unwrap_or(f64::NAN)
+    }
+    /// True positions.
+    pub fn q(&self) -> &[f64] {
+        self.group(0)
+    }
+    /// True velocities.
+    pub fn qd(&self) -> &[f64] {
+        self.group(1)
+    }
+    /// Desired positions.
+    pub fn q_des(&self) -> &[f64] {
+        self.group(2)
+    }
+    /// Desired velocities.
+    pub fn qd_des(&self) -> &[f64] {
+        self.group(3)
+    }
+    /// Tracking error `Θ − Θd` (true state).
+    pub fn e(&self) -> &[f64] {
+        self.group(4)
+    }
+    /// Torque applied over the period after this sample.
+    pub fn tau(&self) -> &[f64] {
+        self.group(5)
+    }
+    /// Sliding variable (NaN where the link carried no diagnostics).
+    pub fn s(&self) -> &[f64] {
+        self.group(6)
+    }
+    /// Filtered prediction error.
+    pub fn ef(&self) -> f64 {
+        self.values
+            .get(1 + GROUPS.len() * self.joints)
+            .copied()
+            .unwrap_or(f64::NAN)
+    }
+    /// Estimates `Â`.
+    pub fn a(&self) -> &[f64] {
+        self.values
+            .get(2 + GROUPS.len() * self.joints..)
+            .unwrap_or(&[])
+    }
+    /// The row's values in [`Row::header`] order.
+    pub fn values(&self) -> &[f64] {
+        &self.values
     }
 }
 
@@ -86,24 +116,27 @@ pub struct Summary {
     pub period: f64,
     /// Control periods run.
     pub steps: usize,
+    /// Joints.
+    pub joints_count: usize,
     /// The true `A`, computed from the physical parameters (correction 5).
-    pub true_parameters: [f64; 7],
-    /// `A` as printed in (31), not used.
-    pub printed_parameters: [f64; 7],
+    pub true_parameters: Vec<f64>,
+    /// `A` as printed in (31), not used (the two-link arm only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub printed_parameters: Option<[f64; 7]>,
     /// `Â(0)`.
-    pub a_hat_initial: [f64; 7],
+    pub a_hat_initial: Vec<f64>,
     /// `Â` at the end.
-    pub a_hat_final: [f64; 7],
+    pub a_hat_final: Vec<f64>,
     /// Smallest value each estimate took over the run.
-    pub a_hat_min: [f64; 7],
+    pub a_hat_min: Vec<f64>,
     /// Largest value each estimate took over the run.
-    pub a_hat_max: [f64; 7],
+    pub a_hat_max: Vec<f64>,
     /// `‖Â(0) − A‖`.
     pub parameter_error_initial: f64,
     /// `‖Â(T) − A‖`.
     pub parameter_error_final: f64,
     /// Per joint.
-    pub joints: [JointMetrics; 2],
+    pub joints: Vec<JointMetrics>,
     /// Excitation.
     pub excitation: Excitation,
     /// `max |e_f|`.
@@ -130,24 +163,33 @@ pub struct RunResult {
     pub summary: Summary,
 }
 
-/// Runs `scenario` through `link`, ticking `progress` as it goes.
-pub fn run(
+/// A scenario value that [`Scenario::parse`] validated.
+fn checked<X>(r: Result<X, crate::scenario::ScenarioError>) -> Result<X, LinkError> {
+    r.map_err(|e| LinkError(e.to_string()))
+}
+
+/// Runs `scenario` on `arm` (`N` joints, `Q` parameters) through `link`, ticking
+/// `progress` as it goes.
+pub fn run<A: Arm<N, Q>, const N: usize, const Q: usize>(
     scenario: &Scenario,
-    link: &mut dyn Link,
+    arm: A,
+    link: &mut dyn Link<N, Q>,
     progress: &ProgressBar,
 ) -> Result<RunResult, LinkError> {
     let start = Instant::now();
     let steps = scenario.steps();
     let period = scenario.period;
-    let reference = scenario.reference();
-    let a_true = scenario.true_parameters();
-    let mut plant: Plant<TwoLinkArm, 2> = Plant::new(scenario.plant_config());
-    let mut metrics = Metrics::new(period, Vector2::from(scenario.controller.rho));
+    let reference = checked(scenario.reference::<N>())?;
+    let a_true = arm.parameters();
+    let mut plant: Plant<A, N> = Plant::new(checked(scenario.plant_config(arm))?);
+    let rho = checked(scenario.controller.rho.vector::<N>("controller.rho"))?;
+    let mut metrics = Metrics::<N, Q>::new(period, rho);
     let mut rows = Vec::with_capacity(steps / scenario.decimate as usize + 1);
-    let mut replies: Vec<Reply> = Vec::with_capacity(4);
-    let mut a_hat = SVector::<f64, 7>::from(scenario.controller.a_hat0);
+    let mut replies: Vec<Reply<N, Q>> = Vec::with_capacity(4);
+    let a_hat0 = checked(scenario.config::<f64, N, Q>())?.a_hat0;
+    let mut a_hat = a_hat0;
     let (mut a_min, mut a_max) = (a_hat, a_hat);
-    let mut s = Vector2::repeat(f64::NAN);
+    let mut s = SVector::<f64, N>::repeat(f64::NAN);
     let mut ef = f64::NAN;
     let tick = (steps / 200).max(1);
     progress.set_length(steps as u64);
@@ -194,18 +236,14 @@ pub fn run(
         let tau = replies.last().map_or(plant.torque(), |r| r.torque);
         metrics.observe(t, &e, &tau, diagnostics.as_ref(), required.as_ref());
         if k % scenario.decimate as usize == 0 {
-            rows.push(Row {
-                t,
-                q: truth.q.into(),
-                qd: truth.qd.into(),
-                q_des: r.q.into(),
-                qd_des: r.qd.into(),
-                e: e.into(),
-                tau: tau.into(),
-                s: s.into(),
-                ef,
-                a: a_hat.into(),
-            });
+            let mut values = Vec::with_capacity(2 + 7 * N + Q);
+            values.push(t);
+            for v in [&truth.q, &truth.qd, &r.q, &r.qd, &e, &tau, &s] {
+                values.extend(v.iter());
+            }
+            values.push(ef);
+            values.extend(a_hat.iter());
+            rows.push(Row { joints: N, values });
         }
         // Apply each command at the instant it arrives, then run to the next sample.
         for reply in &replies {
@@ -219,7 +257,7 @@ pub fn run(
     }
     progress.set_position(steps as u64);
     let wall = start.elapsed().as_secs_f64();
-    let a_hat0 = SVector::<f64, 7>::from(scenario.controller.a_hat0);
+    let as_vec = |v: &SVector<f64, Q>| v.iter().copied().collect::<Vec<f64>>();
     let summary = Summary {
         scenario: scenario.name.clone(),
         law: scenario.controller.law,
@@ -228,12 +266,13 @@ pub fn run(
         duration: steps as f64 * period,
         period,
         steps,
-        true_parameters: a_true.into(),
-        printed_parameters: PRINTED_PARAMETERS,
-        a_hat_initial: a_hat0.into(),
-        a_hat_final: a_hat.into(),
-        a_hat_min: a_min.into(),
-        a_hat_max: a_max.into(),
+        joints_count: N,
+        true_parameters: as_vec(&a_true),
+        printed_parameters: matches!(scenario.arm, ArmSpec::TwoLink(_)).then_some(PRINTED_PARAMETERS),
+        a_hat_initial: as_vec(&a_hat0),
+        a_hat_final: as_vec(&a_hat),
+        a_hat_min: as_vec(&a_min),
+        a_hat_max: as_vec(&a_max),
         parameter_error_initial: parameter_error(&a_hat0, &a_true),
         parameter_error_final: parameter_error(&a_hat, &a_true),
         joints: metrics.joints(),
@@ -267,49 +306,77 @@ pub fn run_with(
     kind: LinkKind,
     progress: &ProgressBar,
 ) -> Result<(RunResult, Option<String>), LinkError> {
+    struct Go<'a>(LinkKind, &'a ProgressBar);
+    impl Visit for Go<'_> {
+        type Out = Result<(RunResult, Option<String>), LinkError>;
+        fn visit<A: Arm<N, Q>, const N: usize, const Q: usize>(
+            self,
+            s: &Scenario,
+            arm: A,
+        ) -> Self::Out {
+            match s.precision {
+                Precision::F32 => run_on::<f32, A, N, Q>(s, arm, self.0, self.1),
+                Precision::F64 => run_on::<f64, A, N, Q>(s, arm, self.0, self.1),
+            }
+        }
+    }
+    checked(crate::arm::visit(scenario, Go(kind, progress)))?
+}
+
+/// Runs `scenario` on `arm` through `kind` of link, the controller in `T`.
+fn run_on<T: Real, A: Arm<N, Q>, const N: usize, const Q: usize>(
+    scenario: &Scenario,
+    arm: A,
+    kind: LinkKind,
+    progress: &ProgressBar,
+) -> Result<(RunResult, Option<String>), LinkError> {
     use crate::emulated::EmulatedLink;
+    let config = checked(scenario.config::<T, N, Q>())?;
+    let reference = checked(scenario.reference::<N>())?;
+    let model = arm.model::<T>();
     match kind {
-        LinkKind::Ideal => Ok((run_ideal(scenario, progress)?, None)),
+        LinkKind::Ideal => {
+            let mut l = IdealLink::new(model, config, reference, scenario.period)?;
+            Ok((run(scenario, arm, &mut l, progress)?, None))
+        }
         LinkKind::Serial => Err(LinkError(
             "the serial link needs a port: use --port PATH".into(),
         )),
         LinkKind::Uart => {
-            let (g, r, p, d) = (
-                scenario.arm.g,
-                scenario.reference(),
-                scenario.period,
-                scenario.duration,
-            );
-            let lc = scenario.link.clone();
-            match scenario.precision {
-                Precision::F32 => {
-                    let mut l = EmulatedLink::<f32>::new(&scenario.config(), g, r, p, d, lc)?;
-                    let warn = l.feasibility();
-                    Ok((run(scenario, &mut l, progress)?, warn))
-                }
-                Precision::F64 => {
-                    let mut l = EmulatedLink::<f64>::new(&scenario.config(), g, r, p, d, lc)?;
-                    let warn = l.feasibility();
-                    Ok((run(scenario, &mut l, progress)?, warn))
-                }
-            }
+            let (p, d, lc) = (scenario.period, scenario.duration, scenario.link.clone());
+            let mut l = EmulatedLink::new(model, &config, reference, p, d, lc)?;
+            let warn = l.feasibility();
+            Ok((run(scenario, arm, &mut l, progress)?, warn))
         }
     }
 }
 
+/// Why the scenario's emulated link cannot carry a round trip in one period, if it
+/// cannot (see [`crate::emulated::EmulatedLink::feasibility`]).
+pub fn feasibility(scenario: &Scenario) -> Result<Option<String>, LinkError> {
+    struct Probe;
+    impl Visit for Probe {
+        type Out = Result<Option<String>, LinkError>;
+        fn visit<A: Arm<N, Q>, const N: usize, const Q: usize>(
+            self,
+            s: &Scenario,
+            arm: A,
+        ) -> Self::Out {
+            let link = crate::emulated::EmulatedLink::new(
+                arm.model::<f32>(),
+                &checked(s.config::<f32, N, Q>())?,
+                checked(s.reference::<N>())?,
+                s.period,
+                s.duration,
+                s.link.clone(),
+            )?;
+            Ok(link.feasibility())
+        }
+    }
+    checked(crate::arm::visit(scenario, Probe))?
+}
+
 /// Runs `scenario` through the ideal link in its configured precision.
 pub fn run_ideal(scenario: &Scenario, progress: &ProgressBar) -> Result<RunResult, LinkError> {
-    let (g, r, p) = (scenario.arm.g, scenario.reference(), scenario.period);
-    match scenario.precision {
-        Precision::F32 => run(
-            scenario,
-            &mut IdealLink::<f32>::new(scenario.config(), g, r, p)?,
-            progress,
-        ),
-        Precision::F64 => run(
-            scenario,
-            &mut IdealLink::<f64>::new(scenario.config(), g, r, p)?,
-            progress,
-        ),
-    }
+    run_with(scenario, LinkKind::Ideal, progress).map(|(r, _)| r)
 }

@@ -3,13 +3,65 @@
 use std::fmt;
 use std::path::Path;
 
-use nalgebra::{SMatrix, SVector, Vector2};
+use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 use tsmc_core::{Config, Gains, OddRatio, Options, ParamBox, Real, SumOfSines};
-use tsmc_plant::{Disturbance, PayloadChange, PlantConfig, SensorConfig, TwoLinkArm};
+use tsmc_plant::{Body, Disturbance, PayloadChange, PlantConfig, SensorConfig, TwoLinkArm};
 
 /// The paper's Section 4 scenario, shipped in the repository and built into the binary.
 pub const SECTION4: &str = include_str!("../../scenarios/section4.toml");
+
+/// The shipped three-link scenario (planar model, emulated link).
+pub const THREE_LINK: &str = include_str!("../../scenarios/three_link.toml");
+
+/// A per-joint (or per-parameter) value: one number for all, or one each.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Each {
+    /// The same value everywhere.
+    All(f64),
+    /// One value each.
+    List(Vec<f64>),
+}
+
+impl Each {
+    /// The values as a vector of `N`, or an error naming `field`.
+    pub fn vector<const N: usize>(&self, field: &str) -> Result<SVector<f64, N>, ScenarioError> {
+        match self {
+            Each::All(x) => Ok(SVector::repeat(*x)),
+            Each::List(v) if v.len() == N => Ok(SVector::from_column_slice(v)),
+            Each::List(v) => Err(ScenarioError(format!(
+                "scenario field `{field}`: {N} entries expected, {} given",
+                v.len()
+            ))),
+        }
+    }
+
+    /// The first value (for reports).
+    pub fn first(&self) -> f64 {
+        match self {
+            Each::All(x) => *x,
+            Each::List(v) => v.first().copied().unwrap_or(f64::NAN),
+        }
+    }
+}
+
+impl From<Vec<f64>> for Each {
+    fn from(v: Vec<f64>) -> Self {
+        Each::List(v)
+    }
+}
+
+/// `rows` as `N` rows of two (one row a joint), or an error naming `field`.
+fn pairs<const N: usize>(field: &str, rows: &[[f64; 2]]) -> Result<SMatrix<f64, N, 2>, ScenarioError> {
+    if rows.len() != N {
+        return Err(ScenarioError(format!(
+            "scenario field `{field}`: {N} rows expected (one a joint), {} given",
+            rows.len()
+        )));
+    }
+    Ok(SMatrix::from_fn(|i, j| rows.get(i).map_or(0.0, |r| r[j])))
+}
 
 /// The scalar type the controller runs in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
@@ -69,13 +121,13 @@ pub struct ControllerSpec {
     /// Which law.
     pub law: Law,
     /// `Λ` diagonal.
-    pub lambda: [f64; 2],
+    pub lambda: Each,
     /// `K` diagonal.
-    pub k: [f64; 2],
+    pub k: Each,
     /// `P` diagonal (switching gain).
-    pub rho: [f64; 2],
-    /// `Γ` diagonal.
-    pub adaptation: [f64; 7],
+    pub rho: Each,
+    /// `Γ` diagonal (one a parameter).
+    pub adaptation: Each,
     /// `γ`.
     pub gamma: f64,
     /// `λf`.
@@ -84,22 +136,22 @@ pub struct ControllerSpec {
     pub p: [u32; 2],
     /// `r` as `[z1, z2]`.
     pub r: [u32; 2],
-    /// `Â(0)`.
-    pub a_hat0: [f64; 7],
+    /// `Â(0)`, one a parameter.
+    pub a_hat0: Vec<f64>,
     /// Guard floor on `|e|` (rad).
     pub error_floor: f64,
     /// Boundary-layer widths (option; absent: `sgn`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub boundary_layer: Option<[f64; 2]>,
+    pub boundary_layer: Option<Each>,
     /// Projection box lower bounds (option; both bounds or neither).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub projection_lower: Option<[f64; 7]>,
+    pub projection_lower: Option<Each>,
     /// Projection box upper bounds.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub projection_upper: Option<[f64; 7]>,
+    pub projection_upper: Option<Each>,
     /// Controller torque limit (option).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub torque_limit: Option<[f64; 2]>,
+    pub torque_limit: Option<Each>,
 }
 
 /// Initial state.
@@ -107,9 +159,9 @@ pub struct ControllerSpec {
 #[serde(deny_unknown_fields)]
 pub struct Initial {
     /// `Θ(0)`.
-    pub q: [f64; 2],
+    pub q: Each,
     /// `Θ̇(0)`.
-    pub qd: [f64; 2],
+    pub qd: Each,
 }
 
 /// Reference: a sum of two sines a joint.
@@ -117,13 +169,13 @@ pub struct Initial {
 #[serde(deny_unknown_fields)]
 pub struct ReferenceSpec {
     /// Offsets.
-    pub offset: [f64; 2],
-    /// Amplitudes, one row a joint.
-    pub amplitude: [[f64; 2]; 2],
+    pub offset: Each,
+    /// Amplitudes, one row of two a joint.
+    pub amplitude: Vec<[f64; 2]>,
     /// Angular frequencies (rad/s).
-    pub omega: [[f64; 2]; 2],
+    pub omega: Vec<[f64; 2]>,
     /// Phases (rad).
-    pub phase: [[f64; 2]; 2],
+    pub phase: Vec<[f64; 2]>,
 }
 
 /// A sinusoidal disturbance torque.
@@ -131,12 +183,12 @@ pub struct ReferenceSpec {
 #[serde(deny_unknown_fields)]
 pub struct DisturbanceSpec {
     /// Amplitudes (N m).
-    pub amplitude: [f64; 2],
+    pub amplitude: Each,
     /// Angular frequencies (rad/s).
-    pub omega: [f64; 2],
+    pub omega: Each,
     /// Phases (rad).
-    #[serde(default)]
-    pub phase: [f64; 2],
+    #[serde(default = "zero")]
+    pub phase: Each,
 }
 
 /// Plant section: everything off unless given.
@@ -149,8 +201,8 @@ pub struct PlantSpec {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub disturbance: Option<DisturbanceSpec>,
     /// Coulomb friction levels (N m).
-    #[serde(default)]
-    pub coulomb: [f64; 2],
+    #[serde(default = "zero")]
+    pub coulomb: Each,
     /// Coulomb smoothing velocity (rad/s).
     #[serde(default = "default_coulomb_velocity")]
     pub coulomb_velocity: f64,
@@ -159,11 +211,62 @@ pub struct PlantSpec {
     pub payload: Option<PayloadChange>,
     /// Actuator torque limits.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub torque_limit: Option<[f64; 2]>,
+    pub torque_limit: Option<Each>,
 }
 
 fn default_coulomb_velocity() -> f64 {
     1e-2
+}
+
+fn zero() -> Each {
+    Each::All(0.0)
+}
+
+/// A planar chain of links (the controller uses [`tsmc_core::Planar`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanarSpec {
+    /// Gravity (m/s²), along the base's −y.
+    pub g: f64,
+    /// The links from the base out.
+    pub links: Vec<Body>,
+}
+
+/// The arm: which dynamics the plant simulates and which model the controller uses.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "model", rename_all = "kebab-case")]
+pub enum ArmSpec {
+    /// The arm of Section 4; the controller uses the model (28), seven parameters.
+    TwoLink(TwoLinkArm),
+    /// A planar chain of 1 to 6 links; the controller uses the planar model, `3N`
+    /// parameters.
+    Planar(PlanarSpec),
+}
+
+impl ArmSpec {
+    /// Number of joints.
+    pub fn joints(&self) -> usize {
+        match self {
+            ArmSpec::TwoLink(_) => 2,
+            ArmSpec::Planar(p) => p.links.len(),
+        }
+    }
+
+    /// Number of parameters the controller estimates.
+    pub fn parameters(&self) -> usize {
+        match self {
+            ArmSpec::TwoLink(_) => 7,
+            ArmSpec::Planar(p) => 3 * p.links.len(),
+        }
+    }
+
+    /// Gravity.
+    pub fn g(&self) -> f64 {
+        match self {
+            ArmSpec::TwoLink(a) => a.g,
+            ArmSpec::Planar(p) => p.g,
+        }
+    }
 }
 
 /// One experiment.
@@ -186,7 +289,7 @@ pub struct Scenario {
     /// Controller.
     pub controller: ControllerSpec,
     /// Arm (physical parameters, shared by plant and the true `A`).
-    pub arm: TwoLinkArm,
+    pub arm: ArmSpec,
     /// Initial state.
     pub initial: Initial,
     /// Reference.
@@ -297,11 +400,24 @@ impl Scenario {
             );
         }
         self.check_ratios()?;
-        // the controller's own validation names the core field
-        self.config::<f64>()
-            .validate()
-            .map_err(|e| ScenarioError(format!("scenario controller: {e}")))?;
-        Ok(())
+        // every per-joint field has the arm's length, and the controller's own
+        // validation names the core field
+        struct Check;
+        impl crate::arm::Visit for Check {
+            type Out = Result<(), ScenarioError>;
+            fn visit<A: crate::arm::Arm<N, Q>, const N: usize, const Q: usize>(
+                self,
+                s: &Scenario,
+                arm: A,
+            ) -> Self::Out {
+                s.reference::<N>()?;
+                s.plant_config::<A, N>(arm)?;
+                s.config::<f64, N, Q>()?
+                    .validate()
+                    .map_err(|e| ScenarioError(format!("scenario controller: {e}")))
+            }
+        }
+        crate::arm::visit(self, Check)?
     }
 
     /// Number of control periods.
@@ -309,37 +425,21 @@ impl Scenario {
         (self.duration / self.period).round() as usize
     }
 
-    /// The true parameter vector of the arm (correction 5: computed, not the printed one).
-    pub fn true_parameters(&self) -> SVector<f64, 7> {
-        let a = self.arm;
-        tsmc_core::TwoLinkParams {
-            m1: a.m1,
-            m2: a.m2,
-            l1: a.l1,
-            l2: a.l2,
-            lc1: a.lc1,
-            lc2: a.lc2,
-            i1: a.i1,
-            i2: a.i2,
-            v1: a.v1,
-            v2: a.v2,
-            g: a.g,
-        }
-        .parameters()
-    }
-
-    /// The controller configuration in scalar type `T`, with the law applied.
-    pub fn config<T: Real>(&self) -> Config<T, 2, 7> {
+    /// The controller configuration in scalar type `T` for `N` joints and `Q`
+    /// parameters, with the law applied; an error names a field of the wrong length.
+    pub fn config<T: Real, const N: usize, const Q: usize>(
+        &self,
+    ) -> Result<Config<T, N, Q>, ScenarioError> {
         let c = &self.controller;
-        let v2 = |a: [f64; 2]| SVector::<T, 2>::from(a.map(T::of));
-        let v7 = |a: [f64; 7]| SVector::<T, 7>::from(a.map(T::of));
+        let vn = |e: &Each, f: &str| e.vector::<N>(f).map(|v| v.map(T::of));
+        let vq = |e: &Each, f: &str| e.vector::<Q>(f).map(|v| v.map(T::of));
         let ratio = |z: [u32; 2]| OddRatio::new(z[0], z[1]);
-        // An invalid ratio is reported by validate() through this fallback's field check.
+        // An invalid ratio is reported by validate() through check_ratios.
         let (mut p, mut r) = (
             ratio(c.p).unwrap_or(OddRatio::ONE),
             ratio(c.r).unwrap_or(OddRatio::ONE),
         );
-        let mut adaptation = v7(c.adaptation);
+        let mut adaptation = vq(&c.adaptation, "controller.adaptation")?;
         let mut gamma = T::of(c.gamma);
         match c.law {
             Law::Paper => {}
@@ -349,15 +449,16 @@ impl Scenario {
             }
             Law::TrackingOnly => gamma = T::zero(),
             Law::NoAdaptation => {
-                adaptation = SVector::<T, 7>::zeros();
+                adaptation = SVector::<T, Q>::zeros();
                 gamma = T::zero();
             }
         }
-        Config {
+        let a_hat0 = Each::List(c.a_hat0.clone());
+        Ok(Config {
             gains: Gains {
-                lambda: v2(c.lambda),
-                k: v2(c.k),
-                rho: v2(c.rho),
+                lambda: vn(&c.lambda, "controller.lambda")?,
+                k: vn(&c.k, "controller.k")?,
+                rho: vn(&c.rho, "controller.rho")?,
                 adaptation,
                 gamma,
                 lambda_f: T::of(c.lambda_f),
@@ -365,20 +466,28 @@ impl Scenario {
                 r,
             },
             options: Options {
-                boundary_layer: c.boundary_layer.map(v2),
-                projection: match (c.projection_lower, c.projection_upper) {
+                boundary_layer: c
+                    .boundary_layer
+                    .as_ref()
+                    .map(|b| vn(b, "controller.boundary_layer"))
+                    .transpose()?,
+                projection: match (&c.projection_lower, &c.projection_upper) {
                     (Some(l), Some(u)) => Some(ParamBox {
-                        lower: v7(l),
-                        upper: v7(u),
+                        lower: vq(l, "controller.projection_lower")?,
+                        upper: vq(u, "controller.projection_upper")?,
                     }),
                     _ => None,
                 },
-                torque_limit: c.torque_limit.map(v2),
+                torque_limit: c
+                    .torque_limit
+                    .as_ref()
+                    .map(|t| vn(t, "controller.torque_limit"))
+                    .transpose()?,
                 error_floor: T::of(c.error_floor),
                 ..Options::paper()
             },
-            a_hat0: v7(c.a_hat0),
-        }
+            a_hat0: vq(&a_hat0, "controller.a_hat0")?,
+        })
     }
 
     /// Checks the exponents of the scenario (the fallback above hides a bad one).
@@ -393,37 +502,46 @@ impl Scenario {
         Ok(())
     }
 
-    /// The reference trajectory.
-    pub fn reference(&self) -> SumOfSines<f64, 2, 2> {
+    /// The reference trajectory for `N` joints.
+    pub fn reference<const N: usize>(&self) -> Result<SumOfSines<f64, N, 2>, ScenarioError> {
         let r = &self.reference;
-        let m = |a: [[f64; 2]; 2]| SMatrix::<f64, 2, 2>::new(a[0][0], a[0][1], a[1][0], a[1][1]);
-        SumOfSines {
-            offset: Vector2::from(r.offset),
-            amplitude: m(r.amplitude),
-            omega: m(r.omega),
-            phase: m(r.phase),
-        }
+        Ok(SumOfSines {
+            offset: r.offset.vector::<N>("reference.offset")?,
+            amplitude: pairs::<N>("reference.amplitude", &r.amplitude)?,
+            omega: pairs::<N>("reference.omega", &r.omega)?,
+            phase: pairs::<N>("reference.phase", &r.phase)?,
+        })
     }
 
-    /// The plant configuration.
-    pub fn plant_config(&self) -> PlantConfig<TwoLinkArm, 2> {
+    /// The plant configuration around `arm`.
+    pub fn plant_config<A, const N: usize>(
+        &self,
+        arm: A,
+    ) -> Result<PlantConfig<A, N>, ScenarioError> {
         let p = &self.plant;
-        PlantConfig {
-            arm: self.arm,
-            q0: Vector2::from(self.initial.q),
-            qd0: Vector2::from(self.initial.qd),
+        Ok(PlantConfig {
+            arm,
+            q0: self.initial.q.vector::<N>("initial.q")?,
+            qd0: self.initial.qd.vector::<N>("initial.qd")?,
             max_substep: p.max_substep,
-            disturbance: p.disturbance.as_ref().map(|d| Disturbance {
-                amplitude: Vector2::from(d.amplitude),
-                omega: Vector2::from(d.omega),
-                phase: Vector2::from(d.phase),
-            }),
-            coulomb: Vector2::from(p.coulomb),
+            disturbance: match &p.disturbance {
+                None => None,
+                Some(d) => Some(Disturbance {
+                    amplitude: d.amplitude.vector::<N>("plant.disturbance.amplitude")?,
+                    omega: d.omega.vector::<N>("plant.disturbance.omega")?,
+                    phase: d.phase.vector::<N>("plant.disturbance.phase")?,
+                }),
+            },
+            coulomb: p.coulomb.vector::<N>("plant.coulomb")?,
             coulomb_velocity: p.coulomb_velocity,
             payload: p.payload,
-            torque_limit: p.torque_limit.map(Vector2::from),
+            torque_limit: p
+                .torque_limit
+                .as_ref()
+                .map(|t| t.vector::<N>("plant.torque_limit"))
+                .transpose()?,
             sensor: self.sensor,
-        }
+        })
     }
 }
 
@@ -435,8 +553,13 @@ mod tests {
     fn shipped_scenario_parses() {
         let s = Scenario::parse(SECTION4, &[]).unwrap();
         assert_eq!(s.steps(), 60_000);
-        assert_eq!(s.config::<f64>(), Config::<f64, 2, 7>::paper());
-        assert_eq!(s.reference(), SumOfSines::<f64, 2, 2>::section4());
+        assert_eq!(s.config::<f64, 2, 7>(), Ok(Config::<f64, 2, 7>::paper()));
+        assert_eq!(s.reference::<2>(), Ok(SumOfSines::<f64, 2, 2>::section4()));
+        let t = Scenario::parse(THREE_LINK, &[]).unwrap();
+        assert_eq!((t.arm.joints(), t.arm.parameters()), (3, 9));
+        // a per-joint field of the wrong length names the field
+        let e = Scenario::parse(THREE_LINK, &["controller.lambda=[1.0, 2.0]".into()]).unwrap_err();
+        assert!(e.0.contains("`controller.lambda`: 3 entries expected, 2 given"), "{e}");
     }
 
     #[test]
@@ -452,7 +575,7 @@ mod tests {
         .unwrap();
         assert_eq!(
             (s.duration, s.controller.law, s.controller.rho),
-            (2.0, Law::Linear, [0.2, 0.3])
+            (2.0, Law::Linear, Each::List(vec![0.2, 0.3]))
         );
         let e = Scenario::parse(SECTION4, &["controller.lambda=[1.0, -1.0]".into()]).unwrap_err();
         assert!(e.0.contains("gains.lambda[1]"), "{e}");

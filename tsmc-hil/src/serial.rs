@@ -11,7 +11,7 @@
 use std::io::{ErrorKind, Read, Write};
 use std::time::{Duration, Instant};
 
-use nalgebra::Vector2;
+use nalgebra::SVector;
 use tsmc_core::{SumOfSines, TwoLink};
 use tsmc_proto::{encode, status, Decoder, Hello, Message, Node, Outbox, MAX_FRAME};
 
@@ -29,29 +29,29 @@ pub fn open_port(path: &str, baud: u32) -> Result<Box<dyn serialport::SerialPort
 }
 
 /// The host side of a real serial link.
-pub struct SerialLink<P: Read + Write> {
+pub struct SerialLink<P: Read + Write, const N: usize = 2, const Q: usize = 7> {
     port: P,
-    decoder: Decoder<2, 7>,
+    decoder: Decoder<N, Q>,
     timeout: Duration,
     stats: LinkStats,
     latencies: Vec<f64>,
-    telemetry: Option<Telemetry>,
+    telemetry: Option<Telemetry<N, Q>>,
     started: Instant,
     step_ticks: Vec<u32>,
     stack_bytes: u32,
     ticks_to_instructions: Option<u32>,
 }
 
-fn frame(seq: u32, m: &Message<2, 7>) -> Vec<u8> {
+fn frame<const N: usize, const Q: usize>(seq: u32, m: &Message<N, Q>) -> Vec<u8> {
     let mut buf = [0u8; MAX_FRAME];
     encode(seq, m, &mut buf)
         .map(|n| buf[..n].to_vec())
         .unwrap_or_default()
 }
 
-impl<P: Read + Write> SerialLink<P> {
+impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
     /// Handshakes over `port`; `timeout` bounds every wait for an answer.
-    pub fn new(port: P, hello: Hello<2, 7>, timeout: Duration) -> Result<Self, LinkError> {
+    pub fn new(port: P, hello: Hello<N, Q>, timeout: Duration) -> Result<Self, LinkError> {
         let mut link = SerialLink {
             port,
             decoder: Decoder::new(),
@@ -99,11 +99,14 @@ impl<P: Read + Write> SerialLink<P> {
     }
 
     /// The next decoded message (`None` at the deadline); counts bad frames.
-    fn next_message(&mut self, deadline: Instant) -> Result<Option<Message<2, 7>>, LinkError> {
+    fn next_message(&mut self, deadline: Instant) -> Result<Option<Message<N, Q>>, LinkError> {
         Ok(self.next_frame(deadline)?.map(|(_, m)| m))
     }
 
-    fn next_frame(&mut self, deadline: Instant) -> Result<Option<(u32, Message<2, 7>)>, LinkError> {
+    fn next_frame(
+        &mut self,
+        deadline: Instant,
+    ) -> Result<Option<(u32, Message<N, Q>)>, LinkError> {
         let mut byte = [0u8; 1];
         while Instant::now() < deadline {
             match self.port.read(&mut byte) {
@@ -128,14 +131,14 @@ impl<P: Read + Write> SerialLink<P> {
     }
 }
 
-impl<P: Read + Write> Link for SerialLink<P> {
+impl<P: Read + Write, const N: usize, const Q: usize> Link<N, Q> for SerialLink<P, N, Q> {
     fn exchange(
         &mut self,
-        sample: &Sample,
+        sample: &Sample<N>,
         _next_t: f64,
-        replies: &mut Vec<Reply>,
+        replies: &mut Vec<Reply<N, Q>>,
     ) -> Result<(), LinkError> {
-        let m = Message::Measurement(sample.to_wire());
+        let m = Message::<N, Q>::Measurement(sample.to_wire());
         let sent = Instant::now();
         self.send(&frame(sample.seq, &m))?;
         let deadline = sent + self.timeout;
@@ -149,7 +152,7 @@ impl<P: Read + Write> Link for SerialLink<P> {
                     replies.push(Reply {
                         seq,
                         arrival: sample.t,
-                        torque: Vector2::new(f64::from(c.torque[0]), f64::from(c.torque[1])),
+                        torque: SVector::<f64, N>::from(c.torque.map(f64::from)),
                         diagnostics: None,
                         telemetry: self.telemetry.take(),
                     });
