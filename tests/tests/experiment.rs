@@ -71,7 +71,7 @@ fn baselines_ordered_as_claimed() {
             "joint {j}"
         );
         assert!(
-            none.controller.rho[0] > paper.controller.rho[0],
+            none.controller.rho.first() > paper.controller.rho.first(),
             "no-adaptation gain not raised"
         );
         let ratio = tracking.joints[j].rms_error_after_5s / p.rms_error_after_5s;
@@ -109,12 +109,12 @@ fn outputs_parse() {
     for col in want.split(',') {
         assert!(header.iter().any(|h| h == col), "missing column {col}");
     }
-    assert_eq!(header, Row::HEADER);
+    assert_eq!(header, Row::header(2, 7));
     let rows: Vec<csv::StringRecord> = rdr.records().map(Result::unwrap).collect();
     assert_eq!(rows.len(), 200);
     // values read back exactly
     let t1: f64 = rows[1][0].parse().unwrap();
-    assert_eq!(t1, run.rows[1].t);
+    assert_eq!(t1, run.rows[1].t());
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
             .unwrap();

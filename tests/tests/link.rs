@@ -1,9 +1,11 @@
 //! The emulated serial link: it adds only what it models.
 
 use indicatif::ProgressBar;
+use tsmc_hil::arm::Arm;
 use tsmc_hil::emulated::{EmulatedLink, LinkConfig};
 use tsmc_hil::runner::{run, run_with, LinkKind};
-use tsmc_hil::scenario::Scenario;
+use tsmc_hil::scenario::{Each, Scenario};
+use tsmc_plant::TwoLinkArm;
 
 fn short(duration: f64) -> Scenario {
     let mut s = Scenario::section4();
@@ -25,8 +27,8 @@ fn assert_zero_delay_bit_exact(mut s: Scenario) -> tsmc_hil::runner::RunResult {
     assert!(warn.is_none());
     assert_eq!(ideal.rows.len(), uart.rows.len());
     for (a, b) in ideal.rows.iter().zip(&uart.rows) {
-        assert_eq!(a.tau, b.tau, "torques differ at t = {}", a.t);
-        assert_eq!(a.q, b.q);
+        assert_eq!(a.tau(), b.tau(), "torques differ at t = {}", a.t());
+        assert_eq!(a.q(), b.q());
     }
     ideal
 }
@@ -88,17 +90,18 @@ fn outage_trips_watchdog_and_recovers() {
     let mut s = short(10.0);
     s.link.outage_start = 3.0;
     s.link.outage_length = 0.1;
-    let cfg = s.config::<f32>();
-    let mut link = EmulatedLink::<f32>::new(
+    let arm = TwoLinkArm::section4();
+    let cfg = s.config::<f32, 2, 7>().unwrap();
+    let mut link = EmulatedLink::new(
+        arm.model::<f32>(),
         &cfg,
-        s.arm.g,
-        s.reference(),
+        s.reference::<2>().unwrap(),
         s.period,
         s.duration,
         s.link.clone(),
     )
     .unwrap();
-    let r = run(&s, &mut link, &ProgressBar::hidden()).unwrap();
+    let r = run(&s, arm, &mut link, &ProgressBar::hidden()).unwrap();
     let l = r.summary.link_stats.unwrap();
     assert_eq!(l.watchdog_trips, 1);
     assert_eq!(l.handshakes, 2);
@@ -111,8 +114,8 @@ fn outage_trips_watchdog_and_recovers() {
     let tail: f64 = r
         .rows
         .iter()
-        .filter(|x| x.t > 9.0)
-        .map(|x| x.e[0].abs().max(x.e[1].abs()))
+        .filter(|x| x.t() > 9.0)
+        .map(|x| x.e()[0].abs().max(x.e()[1].abs()))
         .fold(0.0, f64::max);
     assert!(tail < 2e-3, "tail error {tail}");
 }
@@ -143,7 +146,10 @@ fn injected_faults_are_counted_and_survived() {
     }
     // same seed, same run
     let (again, _) = run_with(&s, LinkKind::Uart, &ProgressBar::hidden()).unwrap();
-    assert_eq!(again.rows.last().unwrap().tau, r.rows.last().unwrap().tau);
+    assert_eq!(
+        again.rows.last().unwrap().tau(),
+        r.rows.last().unwrap().tau()
+    );
 }
 
 /// The sweep: a grid runs in parallel, the same inputs give the same rows, and the
@@ -175,10 +181,10 @@ fn sweep_is_deterministic_and_applies_the_axes() {
 #[test]
 fn options_cross_the_handshake() {
     let mut s = short(5.0);
-    s.controller.projection_lower = Some([0.0; 7]);
-    s.controller.projection_upper = Some([4.0, 0.6, 0.8, 4.0, 0.8, 0.3, 0.3]);
-    s.controller.torque_limit = Some([25.0, 8.0]);
-    s.controller.boundary_layer = Some([1e-3, 1e-3]);
+    s.controller.projection_lower = Some(Each::All(0.0));
+    s.controller.projection_upper = Some(vec![4.0, 0.6, 0.8, 4.0, 0.8, 0.3, 0.3].into());
+    s.controller.torque_limit = Some(vec![25.0, 8.0].into());
+    s.controller.boundary_layer = Some(Each::All(1e-3));
     let ideal = assert_zero_delay_bit_exact(s);
     // the limit acted (the reaching phase asks for ~29 N m on joint 1)
     assert!(ideal.summary.joints[0].max_abs_torque <= 25.0 + 1e-6);
@@ -197,8 +203,18 @@ fn soak_minute_stays_in_the_box() {
     let s = Scenario::parse(&text, &["duration=60".into()]).unwrap();
     let (r, _) = run_with(&s, LinkKind::Uart, &ProgressBar::hidden()).unwrap();
     let (lo, hi) = (
-        s.controller.projection_lower.unwrap(),
-        s.controller.projection_upper.unwrap(),
+        s.controller
+            .projection_lower
+            .as_ref()
+            .unwrap()
+            .vector::<7>("lower")
+            .unwrap(),
+        s.controller
+            .projection_upper
+            .as_ref()
+            .unwrap()
+            .vector::<7>("upper")
+            .unwrap(),
     );
     for i in 0..7 {
         assert!(

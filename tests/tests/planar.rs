@@ -222,3 +222,65 @@ fn f32_agrees_with_f64() {
     let q = SVector::<f64, 4>::new(0.1, 2.0, -1.0, 0.5);
     assert!(plant.mass_matrix(&q).cholesky().is_some());
 }
+
+/// The shipped three-link scenario tracks in closed loop through the emulated serial
+/// link (the node's code, framing, a 921,600-baud UART): 10 s, the paper's law.
+#[test]
+fn three_links_track_through_the_emulated_link() {
+    use indicatif::ProgressBar;
+    use tsmc_hil::runner::{run_with, LinkKind};
+    use tsmc_hil::scenario::{Scenario, THREE_LINK};
+    let s = Scenario::parse(THREE_LINK, &["duration=10".into()]).unwrap();
+    let (r, warning) = run_with(&s, LinkKind::Uart, &ProgressBar::hidden()).unwrap();
+    assert_eq!(warning, None);
+    let l = r.summary.link_stats.clone().unwrap();
+    assert_eq!(
+        (l.deadline_misses, l.periods_without_command),
+        (0, 0),
+        "{l:?}"
+    );
+    assert_eq!(r.summary.non_finite_samples, 0);
+    assert_eq!(r.summary.joints.len(), 3);
+    assert_eq!(r.summary.true_parameters.len(), 9);
+    for (i, j) in r.summary.joints.iter().enumerate() {
+        // Measured: max |e| after 1 s 6.6e-3 / 2.4e-3 / 4.8e-3 rad, RMS after 5 s
+        // 1.3e-5 / 5.5e-5 / 6.7e-5 rad, all three below 1e-3 rad for good by 1.9 s.
+        // The bounds are the sweep's tracking bound (0.05 rad) for the transient and
+        // 1e-3 rad (20× the measured) for the RMS; without adaptation joint 1 stays
+        // 0.4 rad off (RMS), so both would catch a controller that does not adapt.
+        assert!(j.max_abs_error_after_1s < 0.05, "joint {}: {j:?}", i + 1);
+        assert!(j.rms_error_after_5s < 1e-3, "joint {}: {j:?}", i + 1);
+        assert!(
+            j.settle_time_1e3.is_some_and(|t| t < 5.0),
+            "joint {}: {j:?}",
+            i + 1
+        );
+    }
+}
+
+/// Through a zero-delay emulated link the node (tsmc-proto, generic over the arm)
+/// steps the planar controller exactly as the ideal link does: bit-for-bit equal
+/// torques over 2 s.
+#[test]
+fn three_links_zero_delay_link_is_the_ideal_link() {
+    use indicatif::ProgressBar;
+    use tsmc_hil::runner::{run_with, LinkKind};
+    use tsmc_hil::scenario::{Scenario, THREE_LINK};
+    let over = |extra: &[&str]| {
+        let mut o: Vec<String> = vec!["duration=2".into()];
+        o.extend(extra.iter().map(|x| x.to_string()));
+        Scenario::parse(THREE_LINK, &o).unwrap()
+    };
+    let ideal = run_with(&over(&[]), LinkKind::Ideal, &ProgressBar::hidden())
+        .unwrap()
+        .0;
+    let zero = over(&["link.baud=0", "link.latency=0", "link.compute=0"]);
+    let uart = run_with(&zero, LinkKind::Uart, &ProgressBar::hidden())
+        .unwrap()
+        .0;
+    assert_eq!(ideal.rows.len(), uart.rows.len());
+    for (a, b) in ideal.rows.iter().zip(&uart.rows) {
+        assert_eq!(a.tau(), b.tau(), "t = {}", a.t());
+        assert_eq!(a.q(), b.q());
+    }
+}

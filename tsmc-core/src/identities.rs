@@ -210,8 +210,7 @@ pub fn check<M: ArmModel<f64, N, Q>, const N: usize, const Q: usize>(
     let energy = |q: &SVector<f64, N>, qd: &SVector<f64, N>| model.energy_regressor(q, qd).dot(a);
 
     // power: dE/dt along (Θ̇, Θ̈) against the model's own torque and friction power
-    let e_rate = (energy(&(q + qd * h), &(qd + qdd * h))
-        - energy(&(q - qd * h), &(qd - qdd * h)))
+    let e_rate = (energy(&(q + qd * h), &(qd + qdd * h)) - energy(&(q - qd * h), &(qd - qdd * h)))
         / (2.0 * h);
     let tau = torque(model, a, q, qd, qd, qdd);
     let loss = model.dissipation_regressor(q, qd).dot(a);
@@ -221,8 +220,8 @@ pub fn check<M: ArmModel<f64, N, Q>, const N: usize, const Q: usize>(
     // M and C read off Y; Ṁ by central differences along Θ̇
     let m = mass_matrix(model, q, a);
     let c = coriolis(model, a, q, qd);
-    let m_dot = (mass_matrix(model, &(q + qd * h), a) - mass_matrix(model, &(q - qd * h), a))
-        / (2.0 * h);
+    let m_dot =
+        (mass_matrix(model, &(q + qd * h), a) - mass_matrix(model, &(q - qd * h), a)) / (2.0 * h);
     let n = m_dot - c * 2.0;
     let skew = (n + n.transpose()).amax() / scale(&[&m_dot, &c, &c]);
     let symmetric = (m - m.transpose()).amax() / scale(&[&m]);

@@ -81,13 +81,19 @@ impl<T: Real, const N: usize> PlanarParams<T, N> {
     /// The parameter vector `A = [J₁ … J_N, μ₁ … μ_N, v₁ … v_N]`; `Q` must be `3N`
     /// (checked when compiled).
     pub fn parameters<const Q: usize>(&self) -> SVector<T, Q> {
-        const { assert!(Q == 3 * N, "a planar chain of N links has Q = 3N parameters") };
+        const {
+            assert!(
+                Q == 3 * N,
+                "a planar chain of N links has Q = 3N parameters"
+            )
+        };
         let mut a = SVector::<T, Q>::zeros();
         // mass beyond link i, accumulated from the tip inwards
         let mut beyond = T::zero();
         let mut cols = [(T::zero(), T::zero(), T::zero()); N];
         for (link, c) in self.links.iter().zip(cols.iter_mut()).rev() {
-            let j = link.inertia + link.mass * link.com * link.com + beyond * link.length * link.length;
+            let j =
+                link.inertia + link.mass * link.com * link.com + beyond * link.length * link.length;
             let mu = link.mass * link.com + beyond * link.length;
             *c = (j, mu, link.friction);
             beyond += link.mass;
@@ -376,17 +382,32 @@ impl<T: Real, const N: usize, const Q: usize> ArmModel<T, N, Q> for Planar<T, N>
         qd_r: &SVector<T, N>,
         qdd_r: &SVector<T, N>,
     ) -> SMatrix<T, N, Q> {
-        const { assert!(Q == 3 * N, "a planar chain of N links has Q = 3N parameters") };
+        const {
+            assert!(
+                Q == 3 * N,
+                "a planar chain of N links has Q = 3N parameters"
+            )
+        };
         self.y_with(&Chain::new(q, qd), qd, qd_r, qdd_r)
     }
 
     fn energy_regressor(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> SVector<T, Q> {
-        const { assert!(Q == 3 * N, "a planar chain of N links has Q = 3N parameters") };
+        const {
+            assert!(
+                Q == 3 * N,
+                "a planar chain of N links has Q = 3N parameters"
+            )
+        };
         self.h_with(&Chain::new(q, qd))
     }
 
     fn dissipation_regressor(&self, _q: &SVector<T, N>, qd: &SVector<T, N>) -> SVector<T, Q> {
-        const { assert!(Q == 3 * N, "a planar chain of N links has Q = 3N parameters") };
+        const {
+            assert!(
+                Q == 3 * N,
+                "a planar chain of N links has Q = 3N parameters"
+            )
+        };
         Self::phi_of(qd)
     }
 
@@ -397,7 +418,12 @@ impl<T: Real, const N: usize, const Q: usize> ArmModel<T, N, Q> for Planar<T, N>
         qd_r: &SVector<T, N>,
         qdd_r: &SVector<T, N>,
     ) -> Regressors<T, N, Q> {
-        const { assert!(Q == 3 * N, "a planar chain of N links has Q = 3N parameters") };
+        const {
+            assert!(
+                Q == 3 * N,
+                "a planar chain of N links has Q = 3N parameters"
+            )
+        };
         let ch = Chain::new(q, qd);
         Regressors {
             y: self.y_with(&ch, qd, qd_r, qdd_r),
@@ -466,7 +492,10 @@ mod tests {
         let r: Regressors<f64, 1, 3> = arm.regressors(&v(0.4), &v(-1.5), &v(2.0), &v(3.0));
         let c = 0.4_f64.cos();
         assert_eq!(r.y, SMatrix::<f64, 1, 3>::new(3.0, 9.81 * c, -1.5));
-        assert_eq!(r.h, SVector::<f64, 3>::new(0.5 * 2.25, 9.81 * 0.4_f64.sin(), 0.0));
+        assert_eq!(
+            r.h,
+            SVector::<f64, 3>::new(0.5 * 2.25, 9.81 * 0.4_f64.sin(), 0.0)
+        );
         assert_eq!(r.phi, SVector::<f64, 3>::new(0.0, 0.0, 2.25));
     }
 }

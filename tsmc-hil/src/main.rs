@@ -144,16 +144,15 @@ impl Common {
             self.law.map(|l| format!("\"{}\"", l.name())),
         );
         push("decimate", self.decimate.map(|x| x.to_string()));
-        push(
-            "controller.rho",
-            self.rho.map(|x| format!("{x:?}")),
-        );
+        push("controller.rho", self.rho.map(|x| format!("{x:?}")));
         push("controller.gamma", self.gamma.map(|x| format!("{x:?}")));
         push(
             "plant.disturbance",
             // joint i (from 0) at 2 + i rad/s
             self.disturbance.map(|a| {
-                let omega: Vec<String> = (0..joints).map(|i| format!("{:?}", 2.0 + i as f64)).collect();
+                let omega: Vec<String> = (0..joints)
+                    .map(|i| format!("{:?}", 2.0 + i as f64))
+                    .collect();
                 format!("{{ amplitude = {a:?}, omega = [{}] }}", omega.join(", "))
             }),
         );
@@ -191,9 +190,11 @@ fn write_run(dir: &Path, run: &RunResult, plots: bool) -> Result<(), Box<dyn std
 fn two_link(scenario: &Scenario) -> Result<tsmc_plant::TwoLinkArm, String> {
     match &scenario.arm {
         tsmc_hil::scenario::ArmSpec::TwoLink(a) => Ok(*a),
-        _ => Err("the firmware and `tsmc-hil node` run the two-link model of Section 4; \
+        _ => Err(
+            "the firmware and `tsmc-hil node` run the two-link model of Section 4; \
                   run other arms with --link ideal or --link uart"
-            .into()),
+                .into(),
+        ),
     }
 }
 

@@ -183,19 +183,20 @@ impl<const N: usize, const Q: usize> Metrics<N, Q> {
             Some(_) if self.last_e[i].abs() >= thr => None,
             Some(t) => Some(t + self.period),
         };
-        (0..N).map(|i| JointMetrics {
-            max_abs_error_after_1s: self.max_e1[i],
-            rms_error_after_5s: (self.sq_e5[i] / self.n5.max(1) as f64).sqrt(),
-            near_zero_fraction_after_5s: self.near_zero5[i] as f64 / self.n5.max(1) as f64,
-            settle_time_1e3: settle(self.last_above_1e3[i], i, 1e-3),
-            settle_time_1e4: settle(self.last_above_1e4[i], i, 1e-4),
-            max_abs_torque: self.max_tau[i],
-            torque_total_variation: self.tv_tau[i],
-            sliding_condition_fraction: (self.diag_samples > 0)
-                .then(|| self.sliding_ok[i] as f64 / self.diag_samples as f64),
-            guard_fraction: (self.diag_samples > 0).then(|| self.guarded as f64 / n),
-        })
-        .collect()
+        (0..N)
+            .map(|i| JointMetrics {
+                max_abs_error_after_1s: self.max_e1[i],
+                rms_error_after_5s: (self.sq_e5[i] / self.n5.max(1) as f64).sqrt(),
+                near_zero_fraction_after_5s: self.near_zero5[i] as f64 / self.n5.max(1) as f64,
+                settle_time_1e3: settle(self.last_above_1e3[i], i, 1e-3),
+                settle_time_1e4: settle(self.last_above_1e4[i], i, 1e-4),
+                max_abs_torque: self.max_tau[i],
+                torque_total_variation: self.tv_tau[i],
+                sliding_condition_fraction: (self.diag_samples > 0)
+                    .then(|| self.sliding_ok[i] as f64 / self.diag_samples as f64),
+                guard_fraction: (self.diag_samples > 0).then(|| self.guarded as f64 / n),
+            })
+            .collect()
     }
 
     /// The excitation eigenvalues (empty where the link carried no regressors).
@@ -210,11 +211,7 @@ impl<const N: usize, const Q: usize> Metrics<N, Q> {
             // dynamic size: a fixed-size eigen-decomposition would put nalgebra's
             // dimension bounds on every generic caller; this runs once a run
             let d = DMatrix::from_column_slice(Q, Q, m.as_slice());
-            let mut v: Vec<f64> = SymmetricEigen::new(d)
-                .eigenvalues
-                .iter()
-                .copied()
-                .collect();
+            let mut v: Vec<f64> = SymmetricEigen::new(d).eigenvalues.iter().copied().collect();
             v.sort_by(f64::total_cmp);
             v
         };

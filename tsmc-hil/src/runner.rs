@@ -268,7 +268,8 @@ pub fn run<A: Arm<N, Q>, const N: usize, const Q: usize>(
         steps,
         joints_count: N,
         true_parameters: as_vec(&a_true),
-        printed_parameters: matches!(scenario.arm, ArmSpec::TwoLink(_)).then_some(PRINTED_PARAMETERS),
+        printed_parameters: matches!(scenario.arm, ArmSpec::TwoLink(_))
+            .then_some(PRINTED_PARAMETERS),
         a_hat_initial: as_vec(&a_hat0),
         a_hat_final: as_vec(&a_hat),
         a_hat_min: as_vec(&a_min),

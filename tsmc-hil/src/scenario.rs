@@ -53,7 +53,10 @@ impl From<Vec<f64>> for Each {
 }
 
 /// `rows` as `N` rows of two (one row a joint), or an error naming `field`.
-fn pairs<const N: usize>(field: &str, rows: &[[f64; 2]]) -> Result<SMatrix<f64, N, 2>, ScenarioError> {
+fn pairs<const N: usize>(
+    field: &str,
+    rows: &[[f64; 2]],
+) -> Result<SMatrix<f64, N, 2>, ScenarioError> {
     if rows.len() != N {
         return Err(ScenarioError(format!(
             "scenario field `{field}`: {N} rows expected (one a joint), {} given",
@@ -559,7 +562,10 @@ mod tests {
         assert_eq!((t.arm.joints(), t.arm.parameters()), (3, 9));
         // a per-joint field of the wrong length names the field
         let e = Scenario::parse(THREE_LINK, &["controller.lambda=[1.0, 2.0]".into()]).unwrap_err();
-        assert!(e.0.contains("`controller.lambda`: 3 entries expected, 2 given"), "{e}");
+        assert!(
+            e.0.contains("`controller.lambda`: 3 entries expected, 2 given"),
+            "{e}"
+        );
     }
 
     #[test]

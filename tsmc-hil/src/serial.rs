@@ -103,10 +103,7 @@ impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
         Ok(self.next_frame(deadline)?.map(|(_, m)| m))
     }
 
-    fn next_frame(
-        &mut self,
-        deadline: Instant,
-    ) -> Result<Option<(u32, Message<N, Q>)>, LinkError> {
+    fn next_frame(&mut self, deadline: Instant) -> Result<Option<(u32, Message<N, Q>)>, LinkError> {
         let mut byte = [0u8; 1];
         while Instant::now() < deadline {
             match self.port.read(&mut byte) {

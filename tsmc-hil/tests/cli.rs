@@ -32,6 +32,60 @@ fn run_writes_files_and_prints_the_table() {
     }
 }
 
+/// The shipped three-link scenario from the command line: a table with three joint
+/// columns, nine parameters, a trace with the matching header.
+#[test]
+fn three_link_scenario_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = bin()
+        .args(["--scenario"])
+        .arg(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../scenarios/three_link.toml"
+        ))
+        .args(["--duration", "2", "--decimate", "10", "--quiet", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("joint 3") && text.contains("a9 "), "{text}");
+    assert!(text.contains("link emulated-uart"), "{text}");
+    let trace = std::fs::read_to_string(dir.path().join("trace.csv")).unwrap();
+    let header = trace.lines().next().unwrap();
+    assert!(header.starts_with("t,q1,q2,q3,qd1"), "{header}");
+    assert!(
+        header.ends_with("ef,a1,a2,a3,a4,a5,a6,a7,a8,a9"),
+        "{header}"
+    );
+    for f in ["fig2_tracking_errors.png", "fig4_parameters.png"] {
+        assert!(dir.path().join(f).exists(), "{f} missing");
+    }
+    // the firmware paths are the two-link model's: a clear refusal
+    let out = bin()
+        .args(["--scenario"])
+        .arg(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../scenarios/three_link.toml"
+        ))
+        .args([
+            "--link",
+            "serial",
+            "--port",
+            "/dev/null",
+            "--quiet",
+            "--no-plots",
+        ])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("two-link model"));
+}
+
 #[test]
 fn bad_override_names_the_field() {
     let out = bin()

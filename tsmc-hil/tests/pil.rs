@@ -11,6 +11,7 @@ use tsmc_hil::qemu::{build_firmware, Qemu, INSTRUCTIONS_PER_TICK};
 use tsmc_hil::runner::{run, run_with, LinkKind};
 use tsmc_hil::scenario::Scenario;
 use tsmc_hil::serial::SerialLink;
+use tsmc_plant::TwoLinkArm;
 
 /// A 3 s run of the paper's scenario through the firmware: it tracks, reports its step
 /// time, and — fed the same measurements — returns exactly the torques of the host's
@@ -27,12 +28,22 @@ fn firmware_in_the_loop_tracks_and_matches_the_host() {
     let mut lc = scenario.link.clone();
     lc.watchdog_periods = u16::MAX;
     lc.telemetry_every = 1;
-    let hello = hello_of(&scenario.config::<f32>(), scenario.period, &lc);
+    let hello = hello_of(
+        &scenario.config::<f32, 2, 7>().unwrap(),
+        scenario.period,
+        &lc,
+    );
     let stream = qemu.stream.try_clone().unwrap();
     let mut link = SerialLink::new(stream, hello, Duration::from_secs(10))
         .expect("handshake with the firmware")
         .with_step_profile(INSTRUCTIONS_PER_TICK);
-    let pil = run(&scenario, &mut link, &ProgressBar::hidden()).expect("PIL run");
+    let pil = run(
+        &scenario,
+        TwoLinkArm::section4(),
+        &mut link,
+        &ProgressBar::hidden(),
+    )
+    .expect("PIL run");
     drop(qemu);
     let l = pil.summary.link_stats.clone().unwrap();
     assert_eq!(l.periods_without_command, 0, "{l:?}");
@@ -46,6 +57,11 @@ fn firmware_in_the_loop_tracks_and_matches_the_host() {
     }
     let (sil, _) = run_with(&scenario, LinkKind::Ideal, &ProgressBar::hidden()).unwrap();
     for (a, b) in sil.rows.iter().zip(&pil.rows) {
-        assert_eq!(a.tau, b.tau, "SIL and PIL torques differ at t = {}", a.t);
+        assert_eq!(
+            a.tau(),
+            b.tau(),
+            "SIL and PIL torques differ at t = {}",
+            a.t()
+        );
     }
 }

@@ -9,6 +9,7 @@ use tsmc_hil::emulated::hello_of;
 use tsmc_hil::runner::run;
 use tsmc_hil::scenario::Scenario;
 use tsmc_hil::serial::SerialLink;
+use tsmc_plant::TwoLinkArm;
 
 #[test]
 fn two_processes_over_a_pty() {
@@ -23,11 +24,21 @@ fn two_processes_over_a_pty() {
     let mut scenario = Scenario::section4();
     scenario.duration = 2.0;
     scenario.decimate = 10;
-    let hello = hello_of(&scenario.config::<f32>(), scenario.period, &scenario.link);
+    let hello = hello_of(
+        &scenario.config::<f32, 2, 7>().unwrap(),
+        scenario.period,
+        &scenario.link,
+    );
     // give the child a moment to open the port, then handshake (retried inside)
     std::thread::sleep(Duration::from_millis(300));
     let mut link = SerialLink::new(master, hello, Duration::from_secs(5)).expect("handshake");
-    let r = run(&scenario, &mut link, &ProgressBar::hidden()).expect("run");
+    let r = run(
+        &scenario,
+        TwoLinkArm::section4(),
+        &mut link,
+        &ProgressBar::hidden(),
+    )
+    .expect("run");
     drop(link);
     let out = child.wait_with_output().expect("node exit");
     assert!(
@@ -40,7 +51,7 @@ fn two_processes_over_a_pty() {
     assert_eq!(l.host_decode_errors, 0);
     assert_eq!(r.summary.non_finite_samples, 0);
     // the first 2 s: past the reaching phase, below the Section 4 run's 1 s level
-    let e_end = r.rows.last().unwrap().e;
+    let e_end = r.rows.last().unwrap().e();
     assert!(e_end[0].abs() < 5e-3 && e_end[1].abs() < 5e-3, "{e_end:?}");
 }
 
@@ -55,7 +66,12 @@ fn command_line_host_over_a_pty() {
     let _keep = slave;
     let server = std::thread::spawn(move || {
         let s = Scenario::section4();
-        tsmc_hil::serial::serve(&mut master, s.reference(), s.arm.g, Duration::from_secs(3))
+        tsmc_hil::serial::serve(
+            &mut master,
+            s.reference::<2>().unwrap(),
+            s.arm.g(),
+            Duration::from_secs(3),
+        )
     });
     let dir = tempfile::tempdir().unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_tsmc-hil"))

@@ -41,11 +41,7 @@ where
 {
     let mut r = check(model, a, state);
     let State {
-        q,
-        qd,
-        qd_r,
-        qdd_r,
-        ..
+        q, qd, qd_r, qdd_r, ..
     } = state;
     let terms = arm.terms(q, qd);
     let (mq, cq, f) = (terms.m * qdd_r, terms.c * qd_r, arm.friction(qd));

@@ -168,7 +168,8 @@ impl<const N: usize> Dynamics<N> for PlanarArm<N> {
             let m = last.mass + mass;
             let com = (last.mass * last.com + mass * last.length) / m;
             // parallel-axis theorem about the new centre of mass
-            last.inertia += last.mass * (com - last.com).powi(2) + mass * (last.length - com).powi(2);
+            last.inertia +=
+                last.mass * (com - last.com).powi(2) + mass * (last.length - com).powi(2);
             last.mass = m;
             last.com = com;
         }
