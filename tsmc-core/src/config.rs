@@ -162,6 +162,37 @@ impl<T: Real> Config<T, 2, 7> {
     }
 }
 
+impl<T: Real, const N: usize, const Q: usize> Config<T, N, Q> {
+    /// The gains of Section 4 on every joint and every parameter (`Λ = 10 I`,
+    /// `K = 1.5 I`, `P = 0.1 I`, `Γ = 0.5 I`, `γ = 0.1`, `λf = 10`, `p = 13/15`,
+    /// `r = 9/11`), every option off, starting from `a_hat0`: a first configuration for
+    /// an arm of your own (see the guide in `docs/BRING_YOUR_OWN_ARM.md` for tuning).
+    ///
+    /// ```
+    /// use tsmc_core::Config;
+    /// let cfg = Config::<f64, 3, 9>::with_paper_gains(nalgebra::SVector::repeat(0.1));
+    /// assert!(cfg.validate().is_ok());
+    /// assert_eq!(Config::<f64, 2, 7>::with_paper_gains(Config::paper().a_hat0), Config::paper());
+    /// ```
+    pub fn with_paper_gains(a_hat0: SVector<T, Q>) -> Self {
+        let c = T::of;
+        Config {
+            gains: Gains {
+                lambda: SVector::repeat(c(10.0)),
+                k: SVector::repeat(c(1.5)),
+                rho: SVector::repeat(c(0.1)),
+                adaptation: SVector::repeat(c(0.5)),
+                gamma: c(0.1),
+                lambda_f: c(10.0),
+                p: P_SECTION4,
+                r: R_SECTION4,
+            },
+            options: Options::paper(),
+            a_hat0,
+        }
+    }
+}
+
 fn check_each<T: Real, const D: usize>(
     v: &SVector<T, D>,
     field: &'static str,

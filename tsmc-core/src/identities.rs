@@ -139,8 +139,8 @@ impl Residuals {
     pub fn within(&self, tolerance: f64) -> Result<(), Failure> {
         for (identity, r) in self.named() {
             if let Some(residual) = r {
-                // `!(≤)` so that NaN fails
-                if !(residual <= tolerance) {
+                // NaN fails too
+                if residual.is_nan() || residual > tolerance {
                     return Err(Failure {
                         identity,
                         residual,

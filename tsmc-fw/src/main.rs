@@ -19,7 +19,28 @@ mod uart;
 
 use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m_rt::entry;
-use tsmc_core::{SumOfSines, TwoLink, TwoLinkParams};
+use tsmc_core::{SumOfSines, TwoLinkParams};
+
+/// The controller's arm model: the two-link model (28) of Section 4, seven parameters;
+/// with the `planar` feature the generic planar model of the same arm, six (for
+/// comparing the two on the target: `cargo build --release --features planar`).
+#[cfg(not(feature = "planar"))]
+type Model = tsmc_core::TwoLink<f32>;
+#[cfg(not(feature = "planar"))]
+const Q: usize = 7;
+#[cfg(feature = "planar")]
+type Model = tsmc_core::Planar<f32, 2>;
+#[cfg(feature = "planar")]
+const Q: usize = 6;
+
+#[cfg(not(feature = "planar"))]
+fn model() -> Model {
+    TwoLinkParams::<f32>::section4().model()
+}
+#[cfg(feature = "planar")]
+fn model() -> Model {
+    tsmc_core::PlanarParams::from_two_link(&TwoLinkParams::<f32>::section4()).model()
+}
 use tsmc_proto::{encode, status, Command, Message, Node, Outbox, MAX_FRAME};
 
 use uart::{Uart, UART0};
@@ -104,10 +125,8 @@ fn main() -> ! {
     let uart = Uart::new(UART0);
     let mut frames: u32 = 0;
     let mut clock = Clock { last: 0, total: 0 };
-    let mut node: Node<f32, TwoLink<f32>, SumOfSines<f64, 2, 2>, 2, 7> = Node::new(
-        TwoLinkParams::<f32>::section4().model(),
-        SumOfSines::section4(),
-    );
+    let mut node: Node<f32, Model, SumOfSines<f64, 2, 2>, 2, Q> =
+        Node::new(model(), SumOfSines::section4());
     let mut out = Outbox::new();
     let mut rx = [0u8; 64];
     let mut next_tick: Option<u32> = None;
@@ -160,7 +179,7 @@ fn main() -> ! {
 fn panic(_: &core::panic::PanicInfo) -> ! {
     let uart = Uart::new(UART0);
     let mut buf = [0u8; MAX_FRAME];
-    let safe = Message::<2, 7>::Command(Command {
+    let safe = Message::<2, Q>::Command(Command {
         torque: [0.0; 2],
         status: status::WATCHDOG | status::REJECTED,
     });

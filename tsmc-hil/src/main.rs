@@ -214,34 +214,7 @@ fn main_inner(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 }
             }
             let run = if c.controller == ControllerKind::Qemu {
-                if scenario.precision != Precision::F32 {
-                    return Err("the firmware runs f32: use --precision f32".into());
-                }
-                let arm = two_link(&scenario)?;
-                bar.set_message("building the firmware");
-                let elf = tsmc_hil::qemu::build_firmware()?;
-                let qemu = tsmc_hil::qemu::Qemu::start(&elf)?;
-                let mut lc = scenario.link.clone();
-                // lock step: the firmware's virtual clock runs with its instruction
-                // count, not with the plant's time, so its watchdog is parked
-                lc.watchdog_periods = u16::MAX;
-                lc.telemetry_every = 1;
-                let hello = tsmc_hil::emulated::hello_of(
-                    &scenario.config::<f32, 2, 7>()?,
-                    scenario.period,
-                    &lc,
-                );
-                let stream = qemu.stream.try_clone().map_err(|e| e.to_string())?;
-                let mut link = tsmc_hil::serial::SerialLink::new(
-                    stream,
-                    hello,
-                    std::time::Duration::from_secs(10),
-                )?
-                .with_step_profile(tsmc_hil::qemu::INSTRUCTIONS_PER_TICK);
-                bar.set_message("processor in the loop");
-                let r = tsmc_hil::runner::run(&scenario, arm, &mut link, &bar)?;
-                drop(qemu);
-                r
+                tsmc_hil::qemu::run_pil(&scenario, &bar)?
             } else if c.link == LinkKind::Serial {
                 let path = c.port.as_deref().ok_or("--link serial needs --port PATH")?;
                 if scenario.precision != Precision::F32 {

@@ -12,7 +12,14 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
+use tsmc_core::SumOfSines;
+use tsmc_plant::{Body, PlanarArm};
+
+use crate::arm::Arm;
 use crate::link::LinkError;
+use crate::runner::RunResult;
+use crate::scenario::{ArmSpec, Precision, Scenario};
+use crate::serial::SerialLink;
 
 /// Instructions a SysTick tick under `-icount shift=0` (25 MHz SysTick, 1 ns an
 /// instruction).
@@ -26,15 +33,38 @@ pub fn repo_root() -> PathBuf {
         .unwrap_or_default()
 }
 
+/// Which controller model the firmware is built with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Firmware {
+    /// The two-link model (28) of Section 4 (seven parameters): the default build.
+    TwoLink,
+    /// The generic planar model of the same arm (six parameters): `--features planar`,
+    /// built into `tsmc-fw/target/planar` so that both builds can coexist.
+    Planar,
+}
+
 /// The firmware ELF, built with `cargo build --release` in `tsmc-fw/` (cargo reads
 /// `tsmc-fw/.cargo/config.toml` from the current directory, so it runs there).
 pub fn build_firmware() -> Result<PathBuf, LinkError> {
+    build(Firmware::TwoLink)
+}
+
+/// The firmware ELF for `which` model.
+pub fn build(which: Firmware) -> Result<PathBuf, LinkError> {
     let dir = repo_root().join("tsmc-fw");
-    let status = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()))
-        .args(["build", "--release", "--quiet"])
+    let mut cmd = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
+    cmd.args(["build", "--release", "--quiet"])
         .current_dir(&dir)
         .env_remove("CARGO_TARGET_DIR")
-        .env_remove("RUSTFLAGS")
+        .env_remove("RUSTFLAGS");
+    let target = match which {
+        Firmware::TwoLink => dir.join("target"),
+        Firmware::Planar => {
+            cmd.args(["--features", "planar", "--target-dir", "target/planar"]);
+            dir.join("target/planar")
+        }
+    };
+    let status = cmd
         .status()
         .map_err(|e| LinkError(format!("cargo build in {}: {e}", dir.display())))?;
     if !status.success() {
@@ -43,7 +73,69 @@ pub fn build_firmware() -> Result<PathBuf, LinkError> {
             dir.display()
         )));
     }
-    Ok(dir.join("target/thumbv7em-none-eabihf/release/tsmc-fw"))
+    Ok(target.join("thumbv7em-none-eabihf/release/tsmc-fw"))
+}
+
+/// Runs `scenario` with its controller in the firmware under QEMU, in lock step: the
+/// two-link arm on the default build, a planar two-link arm on the `planar` build. The
+/// firmware is built for Section 4's reference trajectory and `f32`; other scenarios
+/// are refused with the reason.
+pub fn run_pil(
+    scenario: &Scenario,
+    progress: &indicatif::ProgressBar,
+) -> Result<RunResult, LinkError> {
+    if scenario.precision != Precision::F32 {
+        return Err(LinkError(
+            "the firmware runs f32: use --precision f32".into(),
+        ));
+    }
+    if scenario.reference::<2>().ok() != Some(SumOfSines::section4()) {
+        return Err(LinkError(
+            "the firmware is built for Section 4's two-joint reference trajectory".into(),
+        ));
+    }
+    match &scenario.arm {
+        ArmSpec::TwoLink(a) => lock_step::<_, 7>(scenario, *a, Firmware::TwoLink, progress),
+        ArmSpec::Planar(p) => {
+            let links: [Body; 2] = p
+                .links
+                .clone()
+                .try_into()
+                .map_err(|_| LinkError("the planar firmware is built for two links".into()))?;
+            let arm = PlanarArm { links, g: p.g };
+            lock_step::<_, 6>(scenario, arm, Firmware::Planar, progress)
+        }
+    }
+}
+
+fn lock_step<A: Arm<2, Q>, const Q: usize>(
+    scenario: &Scenario,
+    arm: A,
+    which: Firmware,
+    progress: &indicatif::ProgressBar,
+) -> Result<RunResult, LinkError> {
+    progress.set_message("building the firmware");
+    let elf = build(which)?;
+    let qemu = Qemu::start(&elf)?;
+    let mut lc = scenario.link.clone();
+    // lock step: the firmware's virtual clock runs with its instruction count, not with
+    // the plant's time, so its watchdog is parked
+    lc.watchdog_periods = u16::MAX;
+    lc.telemetry_every = 1;
+    let config = scenario
+        .config::<f32, 2, Q>()
+        .map_err(|e| LinkError(e.to_string()))?;
+    let hello = crate::emulated::hello_of(&config, scenario.period, &lc);
+    let stream = qemu
+        .stream
+        .try_clone()
+        .map_err(|e| LinkError(e.to_string()))?;
+    let mut link = SerialLink::<_, 2, Q>::new(stream, hello, Duration::from_secs(10))?
+        .with_step_profile(INSTRUCTIONS_PER_TICK);
+    progress.set_message("processor in the loop");
+    let r = crate::runner::run(scenario, arm, &mut link, progress)?;
+    drop(qemu);
+    Ok(r)
 }
 
 /// `qemu-system-arm`: `$TSMC_QEMU`, else `.tools/qemu-system-arm` (made by

@@ -3,48 +3,20 @@
 //! `cargo test --workspace` does not install; they are `#[ignore]`d there and `.ci/run`
 //! runs them by name after installing both. Without QEMU they fail, never pass silently.
 
-use std::time::Duration;
-
 use indicatif::ProgressBar;
-use tsmc_hil::emulated::hello_of;
-use tsmc_hil::qemu::{build_firmware, Qemu, INSTRUCTIONS_PER_TICK};
-use tsmc_hil::runner::{run, run_with, LinkKind};
+use tsmc_hil::qemu::run_pil;
+use tsmc_hil::runner::{run_with, LinkKind, RunResult};
 use tsmc_hil::scenario::Scenario;
-use tsmc_hil::serial::SerialLink;
-use tsmc_plant::TwoLinkArm;
 
-/// A 3 s run of the paper's scenario through the firmware: it tracks, reports its step
-/// time, and — fed the same measurements — returns exactly the torques of the host's
-/// f32 node (the same Rust code and the same `libm` on both sides, IEEE arithmetic on
-/// both FPUs, no fused multiply-add contraction), so the lock-step trace equals the
-/// ideal link's bit for bit.
-#[test]
-#[ignore = "needs QEMU and the thumbv7em target: run by .ci/run after scripts/install-qemu.sh"]
-fn firmware_in_the_loop_tracks_and_matches_the_host() {
-    let mut scenario = Scenario::section4();
+/// Runs `scenario` (3 s) through the firmware and through the host's ideal link and
+/// checks: it tracks, the firmware reports its step time, and — fed the same
+/// measurements — it returns exactly the torques of the host's f32 controller (the same
+/// Rust code and the same math on both sides, IEEE arithmetic on both FPUs, no fused
+/// multiply-add contraction), so the lock-step trace equals the ideal link's bit for
+/// bit.
+fn pil_matches_sil(mut scenario: Scenario) -> RunResult {
     scenario.duration = 3.0;
-    let elf = build_firmware().expect("firmware build");
-    let qemu = Qemu::start(&elf).expect("QEMU");
-    let mut lc = scenario.link.clone();
-    lc.watchdog_periods = u16::MAX;
-    lc.telemetry_every = 1;
-    let hello = hello_of(
-        &scenario.config::<f32, 2, 7>().unwrap(),
-        scenario.period,
-        &lc,
-    );
-    let stream = qemu.stream.try_clone().unwrap();
-    let mut link = SerialLink::new(stream, hello, Duration::from_secs(10))
-        .expect("handshake with the firmware")
-        .with_step_profile(INSTRUCTIONS_PER_TICK);
-    let pil = run(
-        &scenario,
-        TwoLinkArm::section4(),
-        &mut link,
-        &ProgressBar::hidden(),
-    )
-    .expect("PIL run");
-    drop(qemu);
+    let pil = run_pil(&scenario, &ProgressBar::hidden()).expect("PIL run");
     let l = pil.summary.link_stats.clone().unwrap();
     assert_eq!(l.periods_without_command, 0, "{l:?}");
     let p = l.firmware_profile.unwrap();
@@ -53,9 +25,10 @@ fn firmware_in_the_loop_tracks_and_matches_the_host() {
     // a real count: between the cheapest possible step and a runaway
     assert!(p.median > 500 && p.max < 100_000, "{p:?}");
     for j in &pil.summary.joints {
-        assert!(j.max_abs_error_after_1s < 0.02, "{j:?}");
+        assert!(j.max_abs_error_after_1s < 0.05, "{j:?}");
     }
     let (sil, _) = run_with(&scenario, LinkKind::Ideal, &ProgressBar::hidden()).unwrap();
+    assert_eq!(sil.rows.len(), pil.rows.len());
     for (a, b) in sil.rows.iter().zip(&pil.rows) {
         assert_eq!(
             a.tau(),
@@ -64,4 +37,29 @@ fn firmware_in_the_loop_tracks_and_matches_the_host() {
             a.t()
         );
     }
+    pil
+}
+
+/// The paper's scenario with the two-link model (28).
+#[test]
+#[ignore = "needs QEMU and the thumbv7em target: run by .ci/run after scripts/install-qemu.sh"]
+fn firmware_in_the_loop_tracks_and_matches_the_host() {
+    let pil = pil_matches_sil(Scenario::section4());
+    for j in &pil.summary.joints {
+        assert!(j.max_abs_error_after_1s < 0.02, "{j:?}");
+    }
+}
+
+/// The same arm and experiment with the generic planar model, on the `planar` build of
+/// the firmware: the generic code path runs on the target and matches the host too.
+#[test]
+#[ignore = "needs QEMU and the thumbv7em target: run by .ci/run after scripts/install-qemu.sh"]
+fn planar_firmware_in_the_loop_matches_the_host() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../scenarios/section4_planar.toml"
+    ))
+    .unwrap();
+    let pil = pil_matches_sil(Scenario::parse(&text, &[]).unwrap());
+    assert_eq!(pil.summary.true_parameters.len(), 6);
 }
