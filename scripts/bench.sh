@@ -7,7 +7,7 @@ cd "$(dirname "$0")/.."
 out=out/bench.md
 mkdir -p out
 log=$(mktemp)
-cargo bench -q -p tsmc-core -p tsmc-proto -p tsmc-hil --bench step --bench math --bench codec --bench closed_loop -- --warm-up-time 1 --measurement-time 3 2>/dev/null | tee "$log" >/dev/null
+cargo bench -q -p tsmc-core -p tsmc-proto -p tsmc-hil --bench step --bench math --bench planar --bench codec --bench closed_loop -- --warm-up-time 1 --measurement-time 3 2>/dev/null | tee "$log" >/dev/null
 cargo build --release -q -p tsmc-hil
 bin=target/release/tsmc-hil
 {
@@ -28,6 +28,8 @@ bin=target/release/tsmc-hil
   if [ -x .tools/qemu-system-arm ] || command -v qemu-system-arm >/dev/null; then
     fw=$("$bin" --controller qemu --duration 2 --quiet --no-plots --out out/bench-pil | grep -o 'min/median/p99/max [0-9/]* instructions')
     echo "| firmware step under QEMU (f32, N = 2) | ${fw} |"
+    fwp=$("$bin" --scenario scenarios/section4_planar.toml --controller qemu --duration 2 --quiet --no-plots --out out/bench-pil-planar | grep -o 'min/median/p99/max [0-9/]* instructions')
+    echo "| firmware step under QEMU, planar model of the same arm (f32, N = 2, Q = 6) | ${fwp} |"
   else
     echo "| firmware step under QEMU | not measured: run scripts/install-qemu.sh |"
   fi

@@ -74,7 +74,7 @@ pub mod f32math;
 mod filter;
 pub mod identities;
 mod model;
-mod planar;
+pub mod planar;
 mod power;
 mod reference;
 mod scalar;

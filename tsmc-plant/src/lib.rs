@@ -24,6 +24,11 @@
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
 
+/// The bring-your-own-arm guide's examples, run as doctests so that they stay true.
+#[cfg(doctest)]
+#[doc = include_str!("../../docs/BRING_YOUR_OWN_ARM.md")]
+pub struct GuideDoctests;
+
 mod arm;
 mod check;
 mod integrator;
