@@ -7,7 +7,7 @@ cd "$(dirname "$0")/.."
 out=out/bench.md
 mkdir -p out
 log=$(mktemp)
-cargo bench -q -p tsmc-core -p tsmc-proto -p tsmc-hil --bench step --bench math --bench planar --bench codec --bench closed_loop -- --warm-up-time 1 --measurement-time 3 2>/dev/null | tee "$log" >/dev/null
+cargo bench -q -p tsmc-core -p tsmc-proto -p tsmc-hil --bench step --bench math --bench codec --bench closed_loop -- --warm-up-time 1 --measurement-time 3 2>/dev/null | tee "$log" >/dev/null
 cargo build --release -q -p tsmc-hil
 bin=target/release/tsmc-hil
 {

@@ -265,9 +265,15 @@ mod tests {
         }
     }
 
-    /// The printed `H` (kinetic terms twice the energy, correction 2) fails `power`.
-    struct PrintedH(TwoLink<f64>);
-    impl ArmModel<f64, 2, 7> for PrintedH {
+    /// The section 4 model with one of two printing-style errors: the printed `H`
+    /// (kinetic terms twice the energy, correction 2), or the `s2 θ̇1 θ̇r1` Coriolis term
+    /// of `y23` with the wrong sign.
+    struct Altered {
+        model: TwoLink<f64>,
+        doubled_h: bool,
+        flipped_coriolis: bool,
+    }
+    impl ArmModel<f64, 2, 7> for Altered {
         fn torque_regressor(
             &self,
             q: &SVector<f64, 2>,
@@ -275,12 +281,18 @@ mod tests {
             qd_r: &SVector<f64, 2>,
             qdd_r: &SVector<f64, 2>,
         ) -> SMatrix<f64, 2, 7> {
-            self.0.torque_regressor(q, qd, qd_r, qdd_r)
+            let mut y = self.model.torque_regressor(q, qd, qd_r, qdd_r);
+            if self.flipped_coriolis {
+                y[(1, 2)] -= 2.0 * q.y.sin() * qd.x * qd_r.x;
+            }
+            y
         }
         fn energy_regressor(&self, q: &SVector<f64, 2>, qd: &SVector<f64, 2>) -> SVector<f64, 7> {
-            let mut h = self.0.energy_regressor(q, qd);
-            for x in h.iter_mut().take(3) {
-                *x *= 2.0;
+            let mut h = self.model.energy_regressor(q, qd);
+            if self.doubled_h {
+                for x in h.iter_mut().take(3) {
+                    *x *= 2.0;
+                }
             }
             h
         }
@@ -289,34 +301,7 @@ mod tests {
             q: &SVector<f64, 2>,
             qd: &SVector<f64, 2>,
         ) -> SVector<f64, 7> {
-            self.0.dissipation_regressor(q, qd)
-        }
-    }
-
-    /// A Coriolis entry with the wrong sign fails `skew` (and `power`).
-    struct WrongCoriolis(TwoLink<f64>);
-    impl ArmModel<f64, 2, 7> for WrongCoriolis {
-        fn torque_regressor(
-            &self,
-            q: &SVector<f64, 2>,
-            qd: &SVector<f64, 2>,
-            qd_r: &SVector<f64, 2>,
-            qdd_r: &SVector<f64, 2>,
-        ) -> SMatrix<f64, 2, 7> {
-            let mut y = self.0.torque_regressor(q, qd, qd_r, qdd_r);
-            // flip the sign of the s2 θ̇1 θ̇r1 term of y23
-            y[(1, 2)] -= 2.0 * q.y.sin() * qd.x * qd_r.x;
-            y
-        }
-        fn energy_regressor(&self, q: &SVector<f64, 2>, qd: &SVector<f64, 2>) -> SVector<f64, 7> {
-            self.0.energy_regressor(q, qd)
-        }
-        fn dissipation_regressor(
-            &self,
-            q: &SVector<f64, 2>,
-            qd: &SVector<f64, 2>,
-        ) -> SVector<f64, 7> {
-            self.0.dissipation_regressor(q, qd)
+            self.model.dissipation_regressor(q, qd)
         }
     }
 
@@ -355,9 +340,14 @@ mod tests {
     fn wrong_models_fail_the_identity_they_break() {
         let p = TwoLinkParams::<f64>::section4();
         let a = p.parameters();
-        let r = check(&PrintedH(p.model()), &a, &state());
+        let altered = |doubled_h, flipped_coriolis| Altered {
+            model: p.model(),
+            doubled_h,
+            flipped_coriolis,
+        };
+        let r = check(&altered(true, false), &a, &state());
         assert_eq!(r.within(TOLERANCE).map_err(|f| f.identity), Err("power"));
-        let r = check(&WrongCoriolis(p.model()), &a, &state());
+        let r = check(&altered(false, true), &a, &state());
         assert!(r.skew > 1e-3, "{r:?}");
         assert!(r.within(TOLERANCE).is_err());
     }
