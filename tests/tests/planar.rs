@@ -284,3 +284,83 @@ fn three_links_zero_delay_link_is_the_ideal_link() {
         assert_eq!(a.q(), b.q());
     }
 }
+
+/// A scenario for a planar chain of `n` identical links, every option on (the largest
+/// Hello), per-joint fields given once for all joints.
+fn chain_scenario(n: usize) -> String {
+    let link = "{ mass = 1.0, length = 0.3, com = 0.15, inertia = 0.01, friction = 0.1 }";
+    let rows = |row: &str| vec![row; n].join(", ");
+    let mut a0 = vec!["0.3"; n];
+    a0.extend(vec!["0.5"; n]);
+    a0.extend(vec!["0.0"; n]);
+    format!(
+        r#"name = "chain{n}"
+duration = 1.0
+period = 1e-3
+precision = "f32"
+decimate = 10
+[controller]
+law = "paper"
+lambda = 10.0
+k = 1.5
+rho = 0.1
+adaptation = 0.5
+gamma = 0.1
+lambda_f = 10.0
+p = [13, 15]
+r = [9, 11]
+a_hat0 = [{a0}]
+error_floor = 1e-6
+boundary_layer = 1e-3
+projection_lower = 0.0
+projection_upper = 5.0
+torque_limit = 200.0
+[arm]
+model = "planar"
+g = 9.81
+links = [{links}]
+[initial]
+q = 0.2
+qd = 0.0
+[reference]
+offset = 0.2
+amplitude = [{amp}]
+omega = [{omega}]
+phase = [{phase}]
+[plant]
+max_substep = 1e-3
+"#,
+        a0 = a0.join(", "),
+        links = rows(link),
+        amp = rows("[0.1, 0.1]"),
+        omega = rows("[0.7, 0.1]"),
+        phase = rows("[0.0, 0.0]"),
+    )
+}
+
+/// Every chain the scenarios describe (1 to 6 links) handshakes over the emulated link
+/// with every option on — the largest Hello (445 bytes at six links) fits the frame
+/// limit — and runs a second of closed loop with nothing non-finite; a seventh link is
+/// refused with the field named.
+#[test]
+fn every_chain_size_handshakes_and_runs() {
+    use indicatif::ProgressBar;
+    use tsmc_hil::runner::{feasibility, run_with, LinkKind};
+    use tsmc_hil::scenario::Scenario;
+    for n in 1..=6 {
+        // at 6 links the frames need more than 921,600 baud at 1 kHz: give it 4 Mbaud
+        let s = Scenario::parse(&chain_scenario(n), &["link.baud=4000000".into()])
+            .unwrap_or_else(|e| panic!("{n} links: {e}"));
+        assert_eq!(feasibility(&s), Ok(None), "{n} links");
+        let (r, _) = run_with(&s, LinkKind::Uart, &ProgressBar::hidden()).unwrap();
+        assert_eq!(r.summary.non_finite_samples, 0, "{n} links");
+        assert_eq!(r.summary.joints.len(), n);
+        let l = r.summary.link_stats.unwrap();
+        assert_eq!(l.deadline_misses, 0, "{n} links: {l:?}");
+    }
+    let e = Scenario::parse(&chain_scenario(7), &[]).unwrap_err();
+    assert!(
+        e.0.contains("`arm.links`: 1 to 6 links supported, 7 given"),
+        "{e}"
+    );
+}

@@ -264,6 +264,11 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize>
         };
         let mut out = Outbox::new();
         let bytes = frame_bytes(0, &Message::Hello(hello));
+        if bytes.is_empty() {
+            return Err(LinkError(format!(
+                "the Hello for {N} joints and {Q} parameters does not fit a {MAX_FRAME}-byte frame"
+            )));
+        }
         link.stats.frames_up += 1;
         link.stats.bytes_up += bytes.len() as u64;
         link.stats.handshakes += 1;

@@ -64,7 +64,13 @@ impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
             stack_bytes: 0,
             ticks_to_instructions: None,
         };
-        link.send(&frame(0, &Message::Hello(hello)))?;
+        let bytes = frame(0, &Message::Hello(hello));
+        if bytes.is_empty() {
+            return Err(LinkError(format!(
+                "the Hello for {N} joints and {Q} parameters does not fit a {MAX_FRAME}-byte frame"
+            )));
+        }
+        link.send(&bytes)?;
         link.stats.handshakes += 1;
         let deadline = Instant::now() + timeout;
         loop {

@@ -26,8 +26,12 @@ use crate::message::{
 /// The CRC of every frame.
 pub const CRC32: Crc<u32> = Crc::<u32>::new(&CRC_32_ISO_HDLC);
 
-/// Largest encoded frame, delimiter included (a `Hello` for N = 2, Q = 7 is 185 bytes).
-pub const MAX_FRAME: usize = 256;
+/// Largest encoded frame, delimiter included. The largest frame is the `Hello`, whose
+/// arrays are always sent whole (`5N + 4Q` f32s): 185 bytes for the two-link arm
+/// (N = 2, Q = 7) and 445 for a six-link planar chain (N = 6, Q = 18, the largest the
+/// host's scenarios describe) at the longest sequence number; both are pinned by
+/// `tests/frames.rs`.
+pub const MAX_FRAME: usize = 512;
 
 /// The header of a frame.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -123,6 +123,34 @@ fn wire_sizes_for_two_joints() {
     const { assert!(185 <= MAX_FRAME) };
 }
 
+/// The Hello of the largest arm the host describes (a six-link planar chain, Q = 18,
+/// every option on, the longest sequence number) fits a frame: 445 bytes.
+#[test]
+fn largest_hello_fits() {
+    use nalgebra::SVector;
+    use tsmc_core::{Config, ParamBox};
+    let mut cfg = Config::<f32, 6, 18>::with_paper_gains(SVector::repeat(0.25));
+    cfg.options.boundary_layer = Some(SVector::repeat(1e-3));
+    cfg.options.torque_limit = Some(SVector::repeat(100.0));
+    cfg.options.projection = Some(ParamBox {
+        lower: SVector::zeros(),
+        upper: SVector::repeat(5.0),
+    });
+    let h = tsmc_proto::node::hello_of(&cfg, 1000, 10, 10);
+    let mut buf = [0u8; MAX_FRAME];
+    let n = encode(u32::MAX, &Message::<6, 18>::Hello(h), &mut buf).unwrap();
+    assert_eq!(n, 445);
+    // and it reads back to the same configuration
+    let mut got = Vec::new();
+    Decoder::<6, 18>::new().feed_slice(&buf[..n], |r| got.push(r));
+    match got.as_slice() {
+        [Ok((_, Message::Hello(back)))] => {
+            assert_eq!(tsmc_proto::node::config_of::<f32, 6, 18>(back), Some(cfg))
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
 #[test]
 fn malformed_inputs_are_errors() {
     let good = frame(3, &M::Heartbeat);
