@@ -2,7 +2,7 @@
 //! around the plant, in either scalar type, and conversions.
 #![forbid(unsafe_code)]
 
-use nalgebra::{SVector, Vector2};
+use nalgebra::SVector;
 use tsmc_core::{ArmModel, Config, Controller, Measurement, Output, Real, SumOfSines, TwoLink};
 use tsmc_plant::{Dynamics, Plant, PlantConfig, TwoLinkArm};
 
@@ -16,39 +16,39 @@ pub fn to_f64<T: Real, const N: usize>(v: &SVector<T, N>) -> SVector<f64, N> {
     v.map(|x| x.to_f64())
 }
 
-/// One sample of a closed-loop run.
+/// One sample of a closed-loop run of an `N`-joint arm with `Q` parameters.
 #[derive(Debug, Clone, Copy)]
-pub struct Sample<T: Real> {
+pub struct SampleOf<T: Real, const N: usize, const Q: usize> {
     /// Sample time.
     pub t: f64,
     /// True positions.
-    pub q: Vector2<f64>,
+    pub q: SVector<f64, N>,
     /// True velocities.
-    pub qd: Vector2<f64>,
+    pub qd: SVector<f64, N>,
     /// The controller's output.
-    pub out: Output<T, 2, 7>,
+    pub out: Output<T, N, Q>,
     /// `Â` after the step.
-    pub a_hat: SVector<f64, 7>,
+    pub a_hat: SVector<f64, Q>,
     /// The mass matrix at the sample.
-    pub m: nalgebra::Matrix2<f64>,
+    pub m: nalgebra::SMatrix<f64, N, N>,
 }
 
-/// Runs the controller (scalar `T`) around the Section 4 plant with period `dt` for
-/// `steps` samples, the reference evaluated in `f64` and rounded to `T`; calls `f` with
-/// each sample.
-pub fn run<T: Real>(
-    config: Config<T, 2, 7>,
-    plant_config: PlantConfig<TwoLinkArm, 2>,
-    reference: &SumOfSines<f64, 2, 2>,
+/// Runs a controller (scalar `T`, `model`) around the plant of `plant_config` with
+/// period `dt` for `steps` samples, the reference evaluated in `f64` and rounded to
+/// `T`; calls `f` with each sample.
+pub fn run_arm<T, M, D, const N: usize, const Q: usize, const K: usize>(
+    model: M,
+    config: Config<T, N, Q>,
+    plant_config: PlantConfig<D, N>,
+    reference: &SumOfSines<f64, N, K>,
     dt: f64,
     steps: usize,
-    mut f: impl FnMut(&Sample<T>),
+    mut f: impl FnMut(&SampleOf<T, N, Q>),
 ) where
-    TwoLink<T>: ArmModel<T, 2, 7>,
+    T: Real,
+    M: ArmModel<T, N, Q>,
+    D: Dynamics<N> + Clone,
 {
-    let model = TwoLink {
-        g: T::of(plant_config.arm.g),
-    };
     let mut ctl = Controller::new(model, config).expect("valid config");
     let mut plant = Plant::new(plant_config);
     for k in 0..steps {
@@ -68,7 +68,7 @@ pub fn run<T: Real>(
         let out = ctl.step(&m, &r_t, T::of(dt)).expect("step");
         plant.set_torque(to_f64(&out.torque));
         let st = plant.state();
-        f(&Sample {
+        f(&SampleOf {
             t,
             q: st.q,
             qd: st.qd,
@@ -77,4 +77,26 @@ pub fn run<T: Real>(
             m: plant.arm().mass_matrix(&st.q),
         });
     }
+}
+
+/// One sample of a closed-loop run of the Section 4 arm.
+pub type Sample<T> = SampleOf<T, 2, 7>;
+
+/// Runs the controller (scalar `T`) around the Section 4 plant with period `dt` for
+/// `steps` samples, the reference evaluated in `f64` and rounded to `T`; calls `f` with
+/// each sample.
+pub fn run<T: Real>(
+    config: Config<T, 2, 7>,
+    plant_config: PlantConfig<TwoLinkArm, 2>,
+    reference: &SumOfSines<f64, 2, 2>,
+    dt: f64,
+    steps: usize,
+    f: impl FnMut(&Sample<T>),
+) where
+    TwoLink<T>: ArmModel<T, 2, 7>,
+{
+    let model = TwoLink {
+        g: T::of(plant_config.arm.g),
+    };
+    run_arm(model, config, plant_config, reference, dt, steps, f);
 }

@@ -364,3 +364,62 @@ fn every_chain_size_handshakes_and_runs() {
         "{e}"
     );
 }
+
+/// Theorem 1's reaching-time bound (21) for the three-link arm, in the case it can be
+/// evaluated (correction 10): exact parameters, no adaptation, `V = ½SᵀMS`,
+/// `α_m = k_min (2/m̄)^η`. `m̄` and `m_min` are the extreme eigenvalues of `M` over a
+/// 120 × 120 grid of (θ2, θ3) (`M` does not depend on θ1); a grid maximum is at most the
+/// true one, so the bound computed from it is, if anything, tighter. The surface is
+/// "reached" when `|S|` enters the band the sampled switching term leaves it in,
+/// `ρ dt / m_min` per component.
+#[test]
+fn three_links_reach_the_surface_within_the_bound() {
+    use nalgebra::SymmetricEigen;
+    use tsmc_core::{reaching_time_bound, OddRatio};
+    use tsmc_hil::scenario::{ArmSpec, Scenario, THREE_LINK};
+    let s = Scenario::parse(THREE_LINK, &[]).unwrap();
+    let ArmSpec::Planar(spec) = &s.arm else {
+        panic!("three-link scenario is planar")
+    };
+    let bodies: [Body; 3] = spec.links.clone().try_into().unwrap();
+    let plant_arm = PlanarArm {
+        links: bodies,
+        g: spec.g,
+    };
+    let params = PlanarParams::<f64, 3> {
+        links: links(&bodies),
+        g: spec.g,
+    };
+    let a = params.parameters::<9>();
+    let (mut m_bar, mut m_min) = (0.0_f64, f64::INFINITY);
+    for i in 0..120 {
+        for j in 0..120 {
+            let step = std::f64::consts::TAU / 120.0;
+            let q = SVector::<f64, 3>::new(0.0, i as f64 * step, j as f64 * step);
+            let eig = SymmetricEigen::new(plant_arm.mass_matrix(&q)).eigenvalues;
+            m_bar = m_bar.max(eig.max());
+            m_min = m_min.min(eig.min());
+        }
+    }
+    let mut cfg = tsmc_core::Config::<f64, 3, 9>::with_paper_gains(a);
+    cfg.gains.adaptation = SVector::zeros();
+    let dt = 1e-3;
+    let band = 0.1 * dt / m_min;
+    let reference = s.reference::<3>().unwrap();
+    let mut pc = s.plant_config(plant_arm).unwrap();
+    pc.q0 = reference.evaluate(0.0).q + SVector::<f64, 3>::new(0.1, -0.1, 0.1);
+    let (mut v0, mut reached) = (None, None);
+    tsmc_tests::run_arm(params.model(), cfg, pc, &reference, dt, 20_000, |x| {
+        let ss = x.out.s;
+        v0.get_or_insert(0.5 * ss.dot(&(x.m * ss)));
+        if reached.is_none() && ss.amax() <= band {
+            reached = Some(x.t);
+        }
+    });
+    let bound = reaching_time_bound(v0.unwrap(), 1.5, m_bar, OddRatio::new(9, 11).unwrap());
+    let (bound, reached) = (bound.unwrap(), reached.expect("never reached the surface"));
+    eprintln!("m̄ = {m_bar:.3}, m_min = {m_min:.4}: reached at {reached} s, bound {bound} s");
+    assert!(reached <= bound, "reached at {reached}, bound {bound}");
+    // the bound is not vacuous: the same order as the time taken
+    assert!(bound < 20.0 * reached, "bound {bound} vs {reached}");
+}
