@@ -423,3 +423,39 @@ fn three_links_reach_the_surface_within_the_bound() {
     // the bound is not vacuous: the same order as the time taken
     assert!(bound < 20.0 * reached, "bound {bound} vs {reached}");
 }
+
+/// The sweep and the law comparison take any number of joints: one CSV column and one
+/// table row a joint (a single link, the case where two-joint code would index past
+/// the end).
+#[test]
+fn sweep_and_compare_take_any_number_of_joints() {
+    use indicatif::ProgressBar;
+    use tsmc_hil::compare::{compare, table};
+    use tsmc_hil::runner::LinkKind;
+    use tsmc_hil::scenario::Scenario;
+    use tsmc_hil::sweep::{sweep, write_csv, Axis};
+    let text = chain_scenario(1);
+    let axes = [Axis::parse("controller.rho=0.1:0.2:2").unwrap()];
+    let rows = sweep(&text, &[], &axes, LinkKind::Ideal, &ProgressBar::hidden());
+    assert_eq!(rows.len(), 2);
+    for r in &rows {
+        assert_eq!(r.error, None);
+        assert_eq!((r.rms_error.len(), r.max_error.len()), (1, 1));
+        assert!(r.tracked, "{r:?}");
+    }
+    let dir = tempfile::tempdir().unwrap();
+    write_csv(&dir.path().join("sweep.csv"), &axes, &rows).unwrap();
+    let csv = std::fs::read_to_string(dir.path().join("sweep.csv")).unwrap();
+    assert!(
+        csv.starts_with("controller.rho,rms_e1,max_e1,chattering1,deadline_misses"),
+        "{csv}"
+    );
+    let s = Scenario::parse(&chain_scenario(3), &["duration=1".into()]).unwrap();
+    let (c, runs) = compare(&s, &ProgressBar::hidden()).unwrap();
+    assert_eq!(runs.len(), 4);
+    let t = table(&c);
+    assert!(
+        t.contains("RMS e, t ≥ 5 s [j3]") && !t.contains("[j4]"),
+        "{t}"
+    );
+}

@@ -13,7 +13,7 @@ pub const RHO_LADDER: [f64; 10] = [0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.
 /// One try of the no-adaptation baseline's switching gain.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct RhoTry {
-    /// `ρ` on both joints.
+    /// `ρ` on every joint.
     pub rho: f64,
     /// The worse joint's RMS error over `t ≥ 5 s`.
     pub rms_error: f64,
@@ -132,9 +132,17 @@ pub fn table(c: &Comparison) -> String {
             format!("{:.3}", s.parameter_error_final)
         }),
     ];
-    for (name, f) in metrics {
-        for j in 0..2 {
-            let _ = write!(o, "{:<34}", format!("{name} [j{}]", j + 1));
+    let joints = c.runs.iter().map(|s| s.joints.len()).min().unwrap_or(0);
+    for (k, (name, f)) in metrics.iter().enumerate() {
+        // the parameter error is one figure for the arm
+        let rows = if k + 1 == metrics.len() { 1 } else { joints };
+        for j in 0..rows {
+            let label = if rows == 1 && k + 1 == metrics.len() {
+                (*name).to_owned()
+            } else {
+                format!("{name} [j{}]", j + 1)
+            };
+            let _ = write!(o, "{label:<34}");
             for s in &c.runs {
                 let _ = write!(o, " {:>15}", f(s, j));
             }

@@ -308,13 +308,17 @@ fn main_inner(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                         .iter()
                         .map(|x| tsmc_hil::sweep::short(*x))
                         .collect();
+                    let joints = |x: &[f64]| {
+                        x.iter()
+                            .map(|e| format!("{e:.2e}"))
+                            .collect::<Vec<_>>()
+                            .join("/")
+                    };
                     println!(
-                        "  {:<24} rms {:.2e}/{:.2e}  max {:.2e}/{:.2e}  misses {:>6}  dropped {:>6}  corrupted {:>6}  rejected {:>6}  trips {:>3}  {}",
+                        "  {:<24} rms {}  max {}  misses {:>6}  dropped {:>6}  corrupted {:>6}  rejected {:>6}  trips {:>3}  {}",
                         v.join(", "),
-                        r.rms_error[0],
-                        r.rms_error[1],
-                        r.max_error[0],
-                        r.max_error[1],
+                        joints(&r.rms_error),
+                        joints(&r.max_error),
                         r.deadline_misses,
                         r.dropped,
                         r.corrupted,

@@ -77,11 +77,11 @@ pub struct SweepRow {
     /// The axis values of this run, in axis order.
     pub values: Vec<f64>,
     /// RMS error over t ≥ 5 s, per joint (rad).
-    pub rms_error: [f64; 2],
+    pub rms_error: Vec<f64>,
     /// Max |e| over t ≥ 1 s, per joint (rad).
-    pub max_error: [f64; 2],
+    pub max_error: Vec<f64>,
     /// Total variation of τ, per joint (N m).
-    pub chattering: [f64; 2],
+    pub chattering: Vec<f64>,
     /// Commands that missed their deadline.
     pub deadline_misses: u64,
     /// Frames dropped by injection.
@@ -105,21 +105,14 @@ pub struct SweepRow {
 impl SweepRow {
     fn of(values: Vec<f64>, s: &Summary) -> SweepRow {
         let l = s.link_stats.clone().unwrap_or_default();
-        let max_error = [
-            s.joints[0].max_abs_error_after_1s,
-            s.joints[1].max_abs_error_after_1s,
-        ];
+        let per_joint = |f: fn(&crate::metrics::JointMetrics) -> f64| -> Vec<f64> {
+            s.joints.iter().map(f).collect()
+        };
+        let max_error = per_joint(|j| j.max_abs_error_after_1s);
         SweepRow {
             values,
-            rms_error: [
-                s.joints[0].rms_error_after_5s,
-                s.joints[1].rms_error_after_5s,
-            ],
-            max_error,
-            chattering: [
-                s.joints[0].torque_total_variation,
-                s.joints[1].torque_total_variation,
-            ],
+            rms_error: per_joint(|j| j.rms_error_after_5s),
+            chattering: per_joint(|j| j.torque_total_variation),
             deadline_misses: l.deadline_misses,
             dropped: l.dropped,
             corrupted: l.corrupted,
@@ -131,6 +124,7 @@ impl SweepRow {
                 .iter()
                 .all(|e| e.is_finite() && *e < TRACKING_BOUND)
                 && s.non_finite_samples == 0,
+            max_error,
             error: None,
         }
     }
@@ -138,9 +132,9 @@ impl SweepRow {
     fn failed(values: Vec<f64>, why: String) -> SweepRow {
         SweepRow {
             values,
-            rms_error: [f64::NAN; 2],
-            max_error: [f64::NAN; 2],
-            chattering: [f64::NAN; 2],
+            rms_error: Vec::new(),
+            max_error: Vec::new(),
+            chattering: Vec::new(),
             deadline_misses: 0,
             dropped: 0,
             corrupted: 0,
@@ -214,13 +208,12 @@ pub fn write_csv(path: &Path, axes: &[Axis], rows: &[SweepRow]) -> Result<(), Re
     let err = |e: csv::Error| ReportError(format!("{}: {e}", path.display()));
     let mut w = csv::Writer::from_path(path).map_err(err)?;
     let mut header: Vec<String> = axes.iter().map(|a| a.key.clone()).collect();
+    // one column a joint, for the most joints any row has (a failed run has none)
+    let joints = rows.iter().map(|r| r.rms_error.len()).max().unwrap_or(0);
+    for name in ["rms_e", "max_e", "chattering"] {
+        header.extend((1..=joints).map(|i| format!("{name}{i}")));
+    }
     for h in [
-        "rms_e1",
-        "rms_e2",
-        "max_e1",
-        "max_e2",
-        "chattering1",
-        "chattering2",
         "deadline_misses",
         "dropped",
         "corrupted",
@@ -236,8 +229,8 @@ pub fn write_csv(path: &Path, axes: &[Axis], rows: &[SweepRow]) -> Result<(), Re
     w.write_record(&header).map_err(err)?;
     for r in rows {
         let mut rec: Vec<String> = r.values.iter().map(|v| v.to_string()).collect();
-        for x in r.rms_error.iter().chain(&r.max_error).chain(&r.chattering) {
-            rec.push(x.to_string());
+        for v in [&r.rms_error, &r.max_error, &r.chattering] {
+            rec.extend((0..joints).map(|i| v.get(i).copied().unwrap_or(f64::NAN).to_string()));
         }
         for x in [
             r.deadline_misses,
@@ -269,22 +262,32 @@ pub fn short(v: f64) -> String {
     }
 }
 
+/// The largest of per-joint values (NaN when there are none, or any is NaN).
+pub fn worst(v: &[f64]) -> f64 {
+    if v.is_empty() || v.iter().any(|x| x.is_nan()) {
+        return f64::NAN;
+    }
+    v.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+}
+
 type Metric = (&'static str, fn(&SweepRow) -> f64, bool);
 
 const METRICS: [Metric; 4] = [
     (
         "RMS error, worse joint (rad)",
-        |r| r.rms_error[0].max(r.rms_error[1]),
+        |r| worst(&r.rms_error),
         true,
     ),
-    (
-        "max |e|, worse joint (rad)",
-        |r| r.max_error[0].max(r.max_error[1]),
-        true,
-    ),
+    ("max |e|, worse joint (rad)", |r| worst(&r.max_error), true),
     (
         "chattering index, Σ|Δτ| (N m)",
-        |r| r.chattering[0] + r.chattering[1],
+        |r| {
+            if r.chattering.is_empty() {
+                f64::NAN
+            } else {
+                r.chattering.iter().sum()
+            }
+        },
         true,
     ),
     ("deadline misses", |r| r.deadline_misses as f64, false),
