@@ -459,3 +459,65 @@ fn sweep_and_compare_take_any_number_of_joints() {
         "{t}"
     );
 }
+
+/// Cross-size consistency of the algorithm: a massless, inertia-free, frictionless
+/// link added at the tip changes nothing — the first N − 1 joint torques `Y·A` equal
+/// the (N − 1)-link model's, the new joint's torque is zero, and so is its share of the
+/// energy — at random arms and states, for N − 1 = 1, 2, 3.
+fn massless_tip<const M: usize, const QM: usize, const N: usize, const QN: usize>(seed: u64) {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    for _ in 0..200 {
+        let short = random_arm::<M>(&mut rng);
+        let tip = Body {
+            mass: 0.0,
+            length: rng.random_range(0.1..1.0),
+            com: 0.05,
+            inertia: 0.0,
+            friction: 0.0,
+        };
+        let long: [Body; N] = std::array::from_fn(|i| if i < M { short[i] } else { tip });
+        let g = 9.81;
+        let p_short = PlanarParams::<f64, M> {
+            links: links(&short),
+            g,
+        };
+        let p_long = PlanarParams::<f64, N> {
+            links: links(&long),
+            g,
+        };
+        let s = random_state::<N>(&mut rng);
+        let cut = |v: &SVector<f64, N>| SVector::<f64, M>::from_fn(|i, _| v[i]);
+        let y_long: nalgebra::SMatrix<f64, N, QN> = p_long
+            .model()
+            .torque_regressor(&s.q, &s.qd, &s.qd_r, &s.qdd_r);
+        let y_short: nalgebra::SMatrix<f64, M, QM> = p_short.model().torque_regressor(
+            &cut(&s.q),
+            &cut(&s.qd),
+            &cut(&s.qd_r),
+            &cut(&s.qdd_r),
+        );
+        let (t_long, t_short) = (
+            y_long * p_long.parameters::<QN>(),
+            y_short * p_short.parameters::<QM>(),
+        );
+        // the same sums with zero terms added: a few ulps of torques up to ~100 N m
+        for i in 0..M {
+            assert!(
+                (t_long[i] - t_short[i]).abs() < 1e-11,
+                "joint {i}: {t_long} vs {t_short}"
+            );
+        }
+        assert!(t_long[M].abs() < 1e-12, "tip torque {}", t_long[M]);
+        let h_long: SVector<f64, QN> = p_long.model().energy_regressor(&s.q, &s.qd);
+        let h_short: SVector<f64, QM> = p_short.model().energy_regressor(&cut(&s.q), &cut(&s.qd));
+        let e = h_long.dot(&p_long.parameters::<QN>()) - h_short.dot(&p_short.parameters::<QM>());
+        assert!(e.abs() < 1e-11, "energy differs by {e}");
+    }
+}
+
+#[test]
+fn a_massless_tip_link_changes_nothing() {
+    massless_tip::<1, 3, 2, 6>(11);
+    massless_tip::<2, 6, 3, 9>(12);
+    massless_tip::<3, 9, 4, 12>(13);
+}

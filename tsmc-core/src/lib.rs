@@ -23,6 +23,11 @@
 //! ([`TwoLinkParams::parameters`]), the `W` filter starts at `−H(0)` ([`Controller`]),
 //! `Θ̈r` has a documented guard ([`Options::error_floor`]).
 //!
+//! Arms: [`TwoLink`] is the paper's model (28); [`Planar`] is any planar chain of `N`
+//! revolute joints, `Q = 3N` parameters, by one algorithm ([`planar`]); another arm
+//! implements [`ArmModel`] and is checked with [`identities`] (the repository's
+//! `docs/BRING_YOUR_OWN_ARM.md` walks through it).
+//!
 //! ```
 //! use tsmc_core::{Config, Controller, Measurement, SumOfSines, TwoLinkParams};
 //!

@@ -6,6 +6,11 @@
 //! controller's regressor so that the two can be checked against each other.
 //!
 //! - [`TwoLinkArm`]: `M`, `C`, `G`, `F`, energy ([`Dynamics`]).
+//! - [`PlanarArm`]: the same for a planar chain of `N` links ([`Body`] each), from the
+//!   link Jacobians.
+//! - [`check_model`]: a controller model's regressors against an arm's dynamics, the
+//!   identity checks of `tsmc_core::identities` plus `YA = MΘ̈r + CΘ̇r + G + F`,
+//!   `HᵀA = E`, `ΦᵀA = FᵀΘ̇` (the guide `docs/BRING_YOUR_OWN_ARM.md` shows how).
 //! - [`Plant`]: the arm in time: RK4 with substeps between control samples, a torque
 //!   held (zero-order hold) and changed exactly at the instant it arrives, the work
 //!   done by the motors, friction and disturbance integrated alongside for energy
