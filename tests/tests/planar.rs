@@ -521,3 +521,111 @@ fn a_massless_tip_link_changes_nothing() {
     massless_tip::<2, 6, 3, 9>(12);
     massless_tip::<3, 9, 4, 12>(13);
 }
+
+/// An arm of one's own through the library (the guide's section 5): a frictionless
+/// pendulum with its own plant (`Dynamics`), its own two-parameter model
+/// (`A = [J, m l]`, not the planar model's three) and the `Arm` that ties them, run by
+/// `runner::run` through the ideal link; it tracks.
+#[test]
+fn an_arm_of_ones_own_runs_through_the_library() {
+    use indicatif::ProgressBar;
+    use nalgebra::SMatrix;
+    use tsmc_hil::arm::Arm;
+    use tsmc_hil::link::IdealLink;
+    use tsmc_hil::runner::run;
+    use tsmc_hil::scenario::{Each, Scenario};
+    use tsmc_plant::Terms;
+
+    #[derive(Clone)]
+    struct Pendulum {
+        j: f64,
+        ml: f64,
+    }
+    const G: f64 = 9.81;
+    impl Dynamics<1> for Pendulum {
+        fn mass_matrix(&self, _q: &SVector<f64, 1>) -> SMatrix<f64, 1, 1> {
+            SMatrix::<f64, 1, 1>::new(self.j)
+        }
+        fn coriolis(&self, _q: &SVector<f64, 1>, _qd: &SVector<f64, 1>) -> SMatrix<f64, 1, 1> {
+            SMatrix::zeros()
+        }
+        fn gravity(&self, q: &SVector<f64, 1>) -> SVector<f64, 1> {
+            SVector::<f64, 1>::new(self.ml * G * q.x.cos())
+        }
+        fn friction(&self, _qd: &SVector<f64, 1>) -> SVector<f64, 1> {
+            SVector::zeros()
+        }
+        fn potential(&self, q: &SVector<f64, 1>) -> f64 {
+            self.ml * G * q.x.sin()
+        }
+        fn terms(&self, q: &SVector<f64, 1>, qd: &SVector<f64, 1>) -> Terms<1> {
+            Terms {
+                m: self.mass_matrix(q),
+                c: self.coriolis(q, qd),
+                g: self.gravity(q),
+            }
+        }
+        fn with_tip_payload(&self, _mass: f64) -> Self {
+            self.clone()
+        }
+    }
+    #[derive(Clone)]
+    struct Model;
+    impl<T: Real> ArmModel<T, 1, 2> for Model {
+        fn torque_regressor(
+            &self,
+            q: &SVector<T, 1>,
+            _qd: &SVector<T, 1>,
+            _qd_r: &SVector<T, 1>,
+            qdd_r: &SVector<T, 1>,
+        ) -> SMatrix<T, 1, 2> {
+            SMatrix::<T, 1, 2>::new(qdd_r.x, T::of(G) * T::m_sincos(q.x).1)
+        }
+        fn energy_regressor(&self, q: &SVector<T, 1>, qd: &SVector<T, 1>) -> SVector<T, 2> {
+            SVector::<T, 2>::new(T::of(0.5) * qd.x * qd.x, T::of(G) * T::m_sincos(q.x).0)
+        }
+        fn dissipation_regressor(&self, _q: &SVector<T, 1>, _qd: &SVector<T, 1>) -> SVector<T, 2> {
+            SVector::zeros()
+        }
+    }
+    impl Arm<1, 2> for Pendulum {
+        type Model<T: Real> = Model;
+        fn model<T: Real>(&self) -> Model {
+            Model
+        }
+        fn parameters(&self) -> SVector<f64, 2> {
+            SVector::<f64, 2>::new(self.j, self.ml)
+        }
+    }
+
+    let arm = Pendulum { j: 0.3, ml: 0.4 };
+    // the model passes the identity checks against its plant first
+    let st = State {
+        q: SVector::<f64, 1>::new(0.4),
+        qd: SVector::<f64, 1>::new(-1.0),
+        qdd: SVector::<f64, 1>::new(2.0),
+        qd_r: SVector::<f64, 1>::new(0.5),
+        qdd_r: SVector::<f64, 1>::new(-3.0),
+    };
+    let r = check_model(&Model, &arm.parameters(), &arm, &st);
+    assert_eq!(r.within(TOLERANCE), Ok(()), "{r:?}");
+    // any one-joint scenario for the common fields, then the controller's two parameters
+    let mut s = Scenario::parse(&chain_scenario(1), &["duration=10".into()]).unwrap();
+    s.controller.a_hat0 = vec![0.2, 0.3];
+    s.controller.adaptation = Each::All(0.5);
+    s.controller.projection_lower = None;
+    s.controller.projection_upper = None;
+    let mut link = IdealLink::new(
+        Model,
+        s.config::<f32, 1, 2>().unwrap(),
+        s.reference::<1>().unwrap(),
+        s.period,
+    )
+    .unwrap();
+    let out = run(&s, arm, &mut link, &ProgressBar::hidden()).unwrap();
+    assert_eq!(out.summary.true_parameters, vec![0.3, 0.4]);
+    assert_eq!(out.summary.non_finite_samples, 0);
+    let j = &out.summary.joints[0];
+    // tracks to well inside the sweep's 0.05 rad bound after the first second
+    assert!(j.max_abs_error_after_1s < 0.01, "{j:?}");
+}
