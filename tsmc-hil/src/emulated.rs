@@ -153,6 +153,11 @@ pub struct StepProfile {
     pub p99: u32,
     /// Maximum.
     pub max: u32,
+    /// Mean. Each step's count is whole ticks, and where a step starts within a tick
+    /// varies from step to step, so the mean resolves what the quantiles cannot: a
+    /// change smaller than one tick (the median of one binary moved by a tick between
+    /// runs).
+    pub mean: f64,
     /// How the count was made.
     pub unit: &'static str,
     /// The firmware's stack high-water mark (bytes), by stack painting.

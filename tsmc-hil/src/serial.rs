@@ -201,6 +201,8 @@ impl<P: Read + Write, const N: usize, const Q: usize> Link<N, Q> for SerialLink<
                 median: q(0.5),
                 p99: q(0.99),
                 max: t.last().copied().unwrap_or(0) * f,
+                mean: t.iter().map(|&x| f64::from(x)).sum::<f64>() / t.len().max(1) as f64
+                    * f64::from(f),
                 unit: "instructions (SysTick ticks x 40 under -icount shift=0)",
                 stack_bytes: self.stack_bytes,
             });
