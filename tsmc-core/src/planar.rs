@@ -171,6 +171,20 @@ pub fn two_link_map<T: Real>(l1: T) -> SMatrix<T, 7, 6> {
 /// The regressors of a planar chain of `N` revolute joints, `Q = 3N` parameters (see
 /// the [module documentation](self) for the parameterisation and the algorithm).
 ///
+/// It implements `ArmModel<T, N, Q>` for every `Q` and refuses at compile time any but
+/// `3N`; inside a [`Controller`](crate::Controller) the configuration fixes `Q`, in a
+/// direct call name it (`<Planar<f64, 3> as ArmModel<f64, 3, 9>>::…`, or a typed
+/// binding as below).
+///
+/// ```compile_fail
+/// use nalgebra::{SMatrix, SVector};
+/// use tsmc_core::{ArmModel, Planar};
+/// let arm = Planar { lengths: [1.0_f64, 0.8, 0.5], g: 9.81 };
+/// let z = SVector::<f64, 3>::zeros();
+/// // eight parameters for three links: refused when compiled
+/// let y: SMatrix<f64, 3, 8> = arm.torque_regressor(&z, &z, &z, &z);
+/// ```
+///
 /// ```
 /// use nalgebra::SVector;
 /// use tsmc_core::{ArmModel, Planar};
