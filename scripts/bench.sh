@@ -26,9 +26,9 @@ bin=target/release/tsmc-hil
   sw=$("$bin" sweep --quiet --no-plots --out out/bench-sweep --set sensor.position_noise=1e-6 --vary sensor.seed=1:100:100 | grep -o 'wall [0-9.]* s')
   echo "| sweep of 100 runs of the 60 s paper scenario (seeds 1–100, 1 µrad noise), all cores | ${sw} |"
   if [ -x .tools/qemu-system-arm ] || command -v qemu-system-arm >/dev/null; then
-    fw=$("$bin" --controller qemu --duration 2 --quiet --no-plots --out out/bench-pil | grep -o 'min/median/p99/max [0-9/]* instructions')
+    fw=$("$bin" --controller qemu --duration 2 --quiet --no-plots --out out/bench-pil | grep -o 'min/median/p99/max [0-9/]* instructions, mean [0-9]*')
     echo "| firmware step under QEMU (f32, N = 2) | ${fw} |"
-    fwp=$("$bin" --scenario scenarios/section4_planar.toml --controller qemu --duration 2 --quiet --no-plots --out out/bench-pil-planar | grep -o 'min/median/p99/max [0-9/]* instructions')
+    fwp=$("$bin" --scenario scenarios/section4_planar.toml --controller qemu --duration 2 --quiet --no-plots --out out/bench-pil-planar | grep -o 'min/median/p99/max [0-9/]* instructions, mean [0-9]*')
     echo "| firmware step under QEMU, planar model of the same arm (f32, N = 2, Q = 6) | ${fwp} |"
   else
     echo "| firmware step under QEMU | not measured: run scripts/install-qemu.sh |"
