@@ -24,7 +24,10 @@ fn pil_matches_sil(mut scenario: Scenario) -> RunResult {
     assert_eq!(p.steps, 2999);
     // a real count: between the cheapest possible step and a runaway
     assert!(p.median > 500 && p.max < 100_000, "{p:?}");
-    assert!(f64::from(p.min) <= p.mean && p.mean <= f64::from(p.max), "{p:?}");
+    assert!(
+        f64::from(p.min) <= p.mean && p.mean <= f64::from(p.max),
+        "{p:?}"
+    );
     for j in &pil.summary.joints {
         assert!(j.max_abs_error_after_1s < 0.05, "{j:?}");
     }
