@@ -28,13 +28,7 @@ fn random_arm<const N: usize>(rng: &mut ChaCha8Rng) -> [Body; N] {
 
 /// The same arm as the core's physical description.
 pub fn links<T: Real, const N: usize>(bodies: &[Body; N]) -> [PlanarLink<T>; N] {
-    bodies.map(|b| PlanarLink {
-        mass: T::of(b.mass),
-        length: T::of(b.length),
-        com: T::of(b.com),
-        inertia: T::of(b.inertia),
-        friction: T::of(b.friction),
-    })
+    bodies.map(|b| b.link())
 }
 
 fn random_state<const N: usize>(rng: &mut ChaCha8Rng) -> State<N> {
@@ -381,15 +375,8 @@ fn three_links_reach_the_surface_within_the_bound() {
     let ArmSpec::Planar(spec) = &s.arm else {
         panic!("three-link scenario is planar")
     };
-    let bodies: [Body; 3] = spec.links.clone().try_into().unwrap();
-    let plant_arm = PlanarArm {
-        links: bodies,
-        g: spec.g,
-    };
-    let params = PlanarParams::<f64, 3> {
-        links: links(&bodies),
-        g: spec.g,
-    };
+    let plant_arm = spec.chain::<3>().unwrap();
+    let params = plant_arm.params::<f64>();
     let a = params.parameters::<9>();
     let (mut m_bar, mut m_min) = (0.0_f64, f64::INFINITY);
     for i in 0..120 {

@@ -88,14 +88,23 @@ pub fn mass_matrix<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize
     a: &SVector<T, Q>,
 ) -> SMatrix<T, N, N> {
     let z = SVector::<T, N>::zeros();
-    let bias = model.torque_regressor(q, &z, &z, &z) * a;
+    matrix_of(|qdd_r| model.torque_regressor(q, &z, &z, qdd_r) * a)
+}
+
+/// The matrix of an affine map `x ↦ Bx + b` of `N`-vectors: column `j` is
+/// `f(e_j) − f(0)`. Reads `M` (and `C`) off a regressor, which is affine in `Θ̈r`
+/// (and `Θ̇r`).
+pub(crate) fn matrix_of<T: Real, const N: usize>(
+    f: impl Fn(&SVector<T, N>) -> SVector<T, N>,
+) -> SMatrix<T, N, N> {
+    let bias = f(&SVector::zeros());
     let mut m = SMatrix::<T, N, N>::zeros();
     for (j, mut col) in m.column_iter_mut().enumerate() {
         let mut unit = SVector::<T, N>::zeros();
         if let Some(u) = unit.get_mut(j) {
             *u = T::one();
         }
-        col.copy_from(&(model.torque_regressor(q, &z, &z, &unit) * a - bias));
+        col.copy_from(&(f(&unit) - bias));
     }
     m
 }

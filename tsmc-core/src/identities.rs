@@ -174,16 +174,7 @@ pub fn coriolis<M: ArmModel<f64, N, Q>, const N: usize, const Q: usize>(
     qd: &SVector<f64, N>,
 ) -> SMatrix<f64, N, N> {
     let z = SVector::<f64, N>::zeros();
-    let bias = torque(model, a, q, qd, &z, &z);
-    let mut c = SMatrix::<f64, N, N>::zeros();
-    for (j, mut col) in c.column_iter_mut().enumerate() {
-        let mut unit = SVector::<f64, N>::zeros();
-        if let Some(u) = unit.get_mut(j) {
-            *u = 1.0;
-        }
-        col.copy_from(&(torque(model, a, q, qd, &unit, &z) - bias));
-    }
-    c
+    crate::bounds::matrix_of(|qd_r| torque(model, a, q, qd, qd_r, &z))
 }
 
 /// `1 + ` the largest absolute entry of each argument, summed: the scale a relative

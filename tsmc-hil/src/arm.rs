@@ -3,10 +3,10 @@
 //! of arm into the compile-time sizes `N` (joints) and `Q` (parameters).
 
 use nalgebra::SVector;
-use tsmc_core::{ArmModel, Planar, PlanarLink, PlanarParams, Real, TwoLink, TwoLinkParams};
-use tsmc_plant::{Body, Dynamics, PlanarArm, TwoLinkArm};
+use tsmc_core::{ArmModel, Planar, Real, TwoLink, TwoLinkParams};
+use tsmc_plant::{Dynamics, PlanarArm, TwoLinkArm};
 
-use crate::scenario::{ArmSpec, PlanarSpec, Scenario, ScenarioError};
+use crate::scenario::{ArmSpec, Scenario, ScenarioError};
 
 /// An arm as the closed loop needs it: plant dynamics, the controller's model, the true
 /// parameter vector.
@@ -44,33 +44,15 @@ impl Arm<2, 7> for TwoLinkArm {
     }
 }
 
-/// The core's description of the plant's links.
-fn core_links<T: Real, const N: usize>(links: &[Body; N]) -> [PlanarLink<T>; N] {
-    links.map(|b| PlanarLink {
-        mass: T::of(b.mass),
-        length: T::of(b.length),
-        com: T::of(b.com),
-        inertia: T::of(b.inertia),
-        friction: T::of(b.friction),
-    })
-}
-
 impl<const N: usize, const Q: usize> Arm<N, Q> for PlanarArm<N> {
     type Model<T: Real> = Planar<T, N>;
 
     fn model<T: Real>(&self) -> Planar<T, N> {
-        Planar {
-            lengths: self.links.map(|b| T::of(b.length)),
-            g: T::of(self.g),
-        }
+        self.params::<T>().model()
     }
 
     fn parameters(&self) -> SVector<f64, Q> {
-        PlanarParams::<f64, N> {
-            links: core_links(&self.links),
-            g: self.g,
-        }
-        .parameters::<Q>()
+        self.params::<f64>().parameters::<Q>()
     }
 }
 
@@ -81,12 +63,6 @@ pub trait Visit {
     /// Does it for `arm`, `N` joints, `Q` parameters.
     fn visit<A: Arm<N, Q>, const N: usize, const Q: usize>(self, s: &Scenario, arm: A)
         -> Self::Out;
-}
-
-/// The chain of exactly `N` links.
-fn chain<const N: usize>(p: &PlanarSpec) -> Option<PlanarArm<N>> {
-    let links: [Body; N] = p.links.clone().try_into().ok()?;
-    Some(PlanarArm { links, g: p.g })
 }
 
 /// The largest planar chain a scenario can describe (each size is compiled separately).
@@ -106,12 +82,12 @@ pub fn visit<V: Visit>(s: &Scenario, v: V) -> Result<V::Out, ScenarioError> {
         ))
     };
     match p.links.len() {
-        1 => chain::<1>(p).map(|a| v.visit::<_, 1, 3>(s, a)),
-        2 => chain::<2>(p).map(|a| v.visit::<_, 2, 6>(s, a)),
-        3 => chain::<3>(p).map(|a| v.visit::<_, 3, 9>(s, a)),
-        4 => chain::<4>(p).map(|a| v.visit::<_, 4, 12>(s, a)),
-        5 => chain::<5>(p).map(|a| v.visit::<_, 5, 15>(s, a)),
-        6 => chain::<6>(p).map(|a| v.visit::<_, 6, 18>(s, a)),
+        1 => p.chain::<1>().map(|a| v.visit::<_, 1, 3>(s, a)),
+        2 => p.chain::<2>().map(|a| v.visit::<_, 2, 6>(s, a)),
+        3 => p.chain::<3>().map(|a| v.visit::<_, 3, 9>(s, a)),
+        4 => p.chain::<4>().map(|a| v.visit::<_, 4, 12>(s, a)),
+        5 => p.chain::<5>().map(|a| v.visit::<_, 5, 15>(s, a)),
+        6 => p.chain::<6>().map(|a| v.visit::<_, 6, 18>(s, a)),
         _ => None,
     }
     .ok_or_else(too_many)

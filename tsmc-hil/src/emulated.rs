@@ -16,9 +16,11 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use tsmc_core::{ArmModel, Config, Real, SumOfSines};
-use tsmc_proto::{encode, status, Decoder, Hello, Measurement, Message, Node, Outbox, MAX_FRAME};
+use tsmc_proto::{status, Decoder, Hello, Measurement, Message, Node, Outbox};
 
-use crate::link::{diagnostics_of, time_us, Link, LinkError, Reply, Sample, Telemetry};
+use crate::link::{
+    diagnostics_of, frame_bytes, hello_bytes, time_us, Link, LinkError, Reply, Sample, Telemetry,
+};
 
 /// The link's configuration (the scenario's `[link]` table).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -224,15 +226,6 @@ fn chance(rng: &mut ChaCha8Rng, p: f64) -> bool {
     p > 0.0 && rng.random_bool(p.min(1.0))
 }
 
-/// Bytes of a frame on the wire.
-fn frame_bytes<const N: usize, const Q: usize>(seq: u32, msg: &Message<N, Q>) -> Vec<u8> {
-    let mut buf = [0u8; MAX_FRAME];
-    match encode(seq, msg, &mut buf) {
-        Ok(n) => buf[..n].to_vec(),
-        Err(_) => Vec::new(),
-    }
-}
-
 impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize>
     EmulatedLink<T, M, N, Q>
 {
@@ -268,12 +261,7 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize>
             inside: None,
         };
         let mut out = Outbox::new();
-        let bytes = frame_bytes(0, &Message::Hello(hello));
-        if bytes.is_empty() {
-            return Err(LinkError(format!(
-                "the Hello for {N} joints and {Q} parameters does not fit a {MAX_FRAME}-byte frame"
-            )));
-        }
+        let bytes = hello_bytes(hello)?;
         link.stats.frames_up += 1;
         link.stats.bytes_up += bytes.len() as u64;
         link.stats.handshakes += 1;

@@ -10,6 +10,7 @@ use tsmc_core::{
     ArmModel, Config, Controller, Measurement, Output, Real, ReferencePoint, SumOfSines,
 };
 use tsmc_proto::node::Reference;
+use tsmc_proto::{encode, Hello, Message, MAX_FRAME};
 
 /// What the plant side sends each period.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -114,6 +115,35 @@ impl std::fmt::Display for LinkError {
 }
 
 impl std::error::Error for LinkError {}
+
+/// A scenario value that turned out unusable for the run (a field of the wrong length).
+impl From<crate::scenario::ScenarioError> for LinkError {
+    fn from(e: crate::scenario::ScenarioError) -> Self {
+        LinkError(e.0)
+    }
+}
+
+/// Bytes of a frame on the wire; empty when the message does not fit [`MAX_FRAME`].
+pub fn frame_bytes<const N: usize, const Q: usize>(seq: u32, msg: &Message<N, Q>) -> Vec<u8> {
+    let mut buf = [0u8; MAX_FRAME];
+    match encode(seq, msg, &mut buf) {
+        Ok(n) => buf[..n].to_vec(),
+        Err(_) => Vec::new(),
+    }
+}
+
+/// The bytes of the opening `Hello`, or why it cannot be framed.
+pub fn hello_bytes<const N: usize, const Q: usize>(
+    hello: Hello<N, Q>,
+) -> Result<Vec<u8>, LinkError> {
+    let bytes = frame_bytes(0, &Message::Hello(hello));
+    if bytes.is_empty() {
+        return Err(LinkError(format!(
+            "the Hello for {N} joints and {Q} parameters does not fit a {MAX_FRAME}-byte frame"
+        )));
+    }
+    Ok(bytes)
+}
 
 /// The path measurement → controller → torque, for an `N`-joint arm with `Q`
 /// parameters.

@@ -13,7 +13,6 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use tsmc_core::SumOfSines;
-use tsmc_plant::{Body, PlanarArm};
 
 use crate::arm::Arm;
 use crate::link::LinkError;
@@ -97,12 +96,9 @@ pub fn run_pil(
     match &scenario.arm {
         ArmSpec::TwoLink(a) => lock_step::<_, 7>(scenario, *a, Firmware::TwoLink, progress),
         ArmSpec::Planar(p) => {
-            let links: [Body; 2] = p
-                .links
-                .clone()
-                .try_into()
-                .map_err(|_| LinkError("the planar firmware is built for two links".into()))?;
-            let arm = PlanarArm { links, g: p.g };
+            let arm = p
+                .chain::<2>()
+                .ok_or_else(|| LinkError("the planar firmware is built for two links".into()))?;
             lock_step::<_, 6>(scenario, arm, Firmware::Planar, progress)
         }
     }
@@ -122,9 +118,7 @@ fn lock_step<A: Arm<2, Q>, const Q: usize>(
     // the plant's time, so its watchdog is parked
     lc.watchdog_periods = u16::MAX;
     lc.telemetry_every = 1;
-    let config = scenario
-        .config::<f32, 2, Q>()
-        .map_err(|e| LinkError(e.to_string()))?;
+    let config = scenario.config::<f32, 2, Q>()?;
     let hello = crate::emulated::hello_of(&config, scenario.period, &lc);
     let stream = qemu
         .stream

@@ -116,8 +116,6 @@ pub struct Summary {
     pub period: f64,
     /// Control periods run.
     pub steps: usize,
-    /// Joints.
-    pub joints_count: usize,
     /// The true `A`, computed from the physical parameters (correction 5).
     pub true_parameters: Vec<f64>,
     /// `A` as printed in (31), not used (the two-link arm only).
@@ -163,11 +161,6 @@ pub struct RunResult {
     pub summary: Summary,
 }
 
-/// A scenario value that [`Scenario::parse`] validated.
-fn checked<X>(r: Result<X, crate::scenario::ScenarioError>) -> Result<X, LinkError> {
-    r.map_err(|e| LinkError(e.to_string()))
-}
-
 /// Runs `scenario` on `arm` (`N` joints, `Q` parameters) through `link`, ticking
 /// `progress` as it goes.
 pub fn run<A: Arm<N, Q>, const N: usize, const Q: usize>(
@@ -179,14 +172,14 @@ pub fn run<A: Arm<N, Q>, const N: usize, const Q: usize>(
     let start = Instant::now();
     let steps = scenario.steps();
     let period = scenario.period;
-    let reference = checked(scenario.reference::<N>())?;
+    let reference = scenario.reference::<N>()?;
     let a_true = arm.parameters();
-    let mut plant: Plant<A, N> = Plant::new(checked(scenario.plant_config(arm))?);
-    let rho = checked(scenario.controller.rho.vector::<N>("controller.rho"))?;
+    let mut plant: Plant<A, N> = Plant::new(scenario.plant_config(arm)?);
+    let rho = scenario.controller.rho.vector::<N>("controller.rho")?;
     let mut metrics = Metrics::<N, Q>::new(period, rho);
     let mut rows = Vec::with_capacity(steps / scenario.decimate as usize + 1);
     let mut replies: Vec<Reply<N, Q>> = Vec::with_capacity(4);
-    let a_hat0 = checked(scenario.config::<f64, N, Q>())?.a_hat0;
+    let a_hat0 = scenario.config::<f64, N, Q>()?.a_hat0;
     let mut a_hat = a_hat0;
     let (mut a_min, mut a_max) = (a_hat, a_hat);
     let mut s = SVector::<f64, N>::repeat(f64::NAN);
@@ -266,7 +259,6 @@ pub fn run<A: Arm<N, Q>, const N: usize, const Q: usize>(
         duration: steps as f64 * period,
         period,
         steps,
-        joints_count: N,
         true_parameters: as_vec(&a_true),
         printed_parameters: matches!(scenario.arm, ArmSpec::TwoLink(_))
             .then_some(PRINTED_PARAMETERS),
@@ -321,7 +313,7 @@ pub fn run_with(
             }
         }
     }
-    checked(crate::arm::visit(scenario, Go(kind, progress)))?
+    crate::arm::visit(scenario, Go(kind, progress))?
 }
 
 /// Runs `scenario` on `arm` through `kind` of link, the controller in `T`.
@@ -332,8 +324,8 @@ fn run_on<T: Real, A: Arm<N, Q>, const N: usize, const Q: usize>(
     progress: &ProgressBar,
 ) -> Result<(RunResult, Option<String>), LinkError> {
     use crate::emulated::EmulatedLink;
-    let config = checked(scenario.config::<T, N, Q>())?;
-    let reference = checked(scenario.reference::<N>())?;
+    let config = scenario.config::<T, N, Q>()?;
+    let reference = scenario.reference::<N>()?;
     let model = arm.model::<T>();
     match kind {
         LinkKind::Ideal => {
@@ -365,8 +357,8 @@ pub fn feasibility(scenario: &Scenario) -> Result<Option<String>, LinkError> {
         ) -> Self::Out {
             let link = crate::emulated::EmulatedLink::new(
                 arm.model::<f32>(),
-                &checked(s.config::<f32, N, Q>())?,
-                checked(s.reference::<N>())?,
+                &s.config::<f32, N, Q>()?,
+                s.reference::<N>()?,
                 s.period,
                 s.duration,
                 s.link.clone(),
@@ -374,7 +366,7 @@ pub fn feasibility(scenario: &Scenario) -> Result<Option<String>, LinkError> {
             Ok(link.feasibility())
         }
     }
-    checked(crate::arm::visit(scenario, Probe))?
+    crate::arm::visit(scenario, Probe)?
 }
 
 /// Runs `scenario` through the ideal link in its configured precision.

@@ -6,7 +6,9 @@ use std::path::Path;
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 use tsmc_core::{Config, Gains, OddRatio, Options, ParamBox, Real, SumOfSines};
-use tsmc_plant::{Body, Disturbance, PayloadChange, PlantConfig, SensorConfig, TwoLinkArm};
+use tsmc_plant::{
+    Body, Disturbance, PayloadChange, PlanarArm, PlantConfig, SensorConfig, TwoLinkArm,
+};
 
 /// The paper's Section 4 scenario, shipped in the repository and built into the binary.
 pub const SECTION4: &str = include_str!("../../scenarios/section4.toml");
@@ -244,6 +246,14 @@ pub enum ArmSpec {
     /// A planar chain of 1 to 6 links; the controller uses the planar model, `3N`
     /// parameters.
     Planar(PlanarSpec),
+}
+
+impl PlanarSpec {
+    /// The plant of exactly `N` links, `None` for another number.
+    pub fn chain<const N: usize>(&self) -> Option<PlanarArm<N>> {
+        let links: [Body; N] = self.links.clone().try_into().ok()?;
+        Some(PlanarArm { links, g: self.g })
+    }
 }
 
 impl ArmSpec {

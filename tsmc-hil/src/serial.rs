@@ -13,10 +13,10 @@ use std::time::{Duration, Instant};
 
 use nalgebra::SVector;
 use tsmc_core::{SumOfSines, TwoLink};
-use tsmc_proto::{encode, status, Decoder, Hello, Message, Node, Outbox, MAX_FRAME};
+use tsmc_proto::{status, Decoder, Hello, Message, Node, Outbox};
 
 use crate::emulated::LinkStats;
-use crate::link::{Link, LinkError, Reply, Sample, Telemetry};
+use crate::link::{frame_bytes, hello_bytes, Link, LinkError, Reply, Sample, Telemetry};
 
 /// Opens a serial port (or pty) by path: 8N1, no flow control, reads time out after
 /// 10 ms. Built without `libudev`, so it needs no system library and cannot enumerate
@@ -42,13 +42,6 @@ pub struct SerialLink<P: Read + Write, const N: usize = 2, const Q: usize = 7> {
     ticks_to_instructions: Option<u32>,
 }
 
-fn frame<const N: usize, const Q: usize>(seq: u32, m: &Message<N, Q>) -> Vec<u8> {
-    let mut buf = [0u8; MAX_FRAME];
-    encode(seq, m, &mut buf)
-        .map(|n| buf[..n].to_vec())
-        .unwrap_or_default()
-}
-
 impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
     /// Handshakes over `port`; `timeout` bounds every wait for an answer.
     pub fn new(port: P, hello: Hello<N, Q>, timeout: Duration) -> Result<Self, LinkError> {
@@ -64,13 +57,7 @@ impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
             stack_bytes: 0,
             ticks_to_instructions: None,
         };
-        let bytes = frame(0, &Message::Hello(hello));
-        if bytes.is_empty() {
-            return Err(LinkError(format!(
-                "the Hello for {N} joints and {Q} parameters does not fit a {MAX_FRAME}-byte frame"
-            )));
-        }
-        link.send(&bytes)?;
+        link.send(&hello_bytes(hello)?)?;
         link.stats.handshakes += 1;
         let deadline = Instant::now() + timeout;
         loop {
@@ -143,7 +130,7 @@ impl<P: Read + Write, const N: usize, const Q: usize> Link<N, Q> for SerialLink<
     ) -> Result<(), LinkError> {
         let m = Message::<N, Q>::Measurement(sample.to_wire());
         let sent = Instant::now();
-        self.send(&frame(sample.seq, &m))?;
+        self.send(&frame_bytes(sample.seq, &m))?;
         let deadline = sent + self.timeout;
         while let Some((seq, msg)) = self.next_frame(deadline)? {
             match msg {

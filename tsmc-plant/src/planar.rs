@@ -15,6 +15,8 @@
 
 use nalgebra::{SMatrix, SVector, Vector2};
 
+use tsmc_core::{PlanarLink, PlanarParams, Real};
+
 use crate::arm::{Dynamics, Terms};
 
 /// One link's physical data (SI units).
@@ -31,6 +33,19 @@ pub struct Body {
     pub inertia: f64,
     /// Viscous friction at the link's joint (N m s).
     pub friction: f64,
+}
+
+impl Body {
+    /// The same link as the controller's model describes it, in scalar type `T`.
+    pub fn link<T: Real>(&self) -> PlanarLink<T> {
+        PlanarLink {
+            mass: T::of(self.mass),
+            length: T::of(self.length),
+            com: T::of(self.com),
+            inertia: T::of(self.inertia),
+            friction: T::of(self.friction),
+        }
+    }
 }
 
 /// A planar chain of `N` rigid links.
@@ -67,6 +82,15 @@ impl<const N: usize> PlanarArm<N> {
         PlanarArm {
             links: [body; N],
             g,
+        }
+    }
+
+    /// The same chain as the controller's model describes it (its `parameters()` are the
+    /// true `A`, its `model()` the controller's model), in scalar type `T`.
+    pub fn params<T: Real>(&self) -> PlanarParams<T, N> {
+        PlanarParams {
+            links: self.links.map(|b| b.link()),
+            g: T::of(self.g),
         }
     }
 
