@@ -49,12 +49,15 @@ impl<T: Real, const Q: usize> Estimate<T, Q> {
         }
     }
 
-    /// `Â + increment` (compensated), then projected onto `bounds` if given; returns
-    /// the new estimate and whether the projection acted.
+    /// `Â + increment` (compensated), then projected onto `bounds` if given, then
+    /// clamped to `|Â_i| ≤ limit`; returns the new estimate and whether the projection
+    /// acted (the clamp to `limit` is a safeguard, not the projection option, and is
+    /// not reported by it).
     pub fn advanced(
         &self,
         increment: &SVector<T, Q>,
         bounds: Option<&ParamBox<T, Q>>,
+        limit: T,
     ) -> (Self, bool) {
         let mut next = *self;
         let mut projected = false;
@@ -83,6 +86,19 @@ impl<T: Real, const Q: usize> Estimate<T, Q> {
                     *c = T::zero();
                     projected = true;
                 }
+            }
+        }
+        // The safeguard of `Options::estimate_limit`: one absurd (but accepted) step
+        // can drive the rate to ~1e12 and Â with it; unbounded, the products of the
+        // following ordinary steps then overflow f32 and every step is refused from
+        // then on. Bounded, every later step stays finite and the law pulls Â back.
+        for (a, c) in next.value.iter_mut().zip(next.compensation.iter_mut()) {
+            if *a > limit {
+                *a = limit;
+                *c = T::zero();
+            } else if *a < -limit {
+                *a = -limit;
+                *c = T::zero();
             }
         }
         (next, projected)
@@ -127,7 +143,7 @@ mod tests {
         let mut plain = 1.5_f32;
         let inc = SVector::<f32, 1>::new(3e-8); // a quarter of the ulp of 1.5
         for _ in 0..100_000 {
-            est = est.advanced(&inc, None).0;
+            est = est.advanced(&inc, None, 1e6).0;
             plain += inc[0];
         }
         assert_eq!(plain, 1.5, "plain f32 loses every increment");
@@ -142,7 +158,7 @@ mod tests {
             upper: SVector::<f64, 2>::new(1.0, 1.0),
         };
         let est = Estimate::new(SVector::<f64, 2>::new(0.9, 0.0));
-        let (next, projected) = est.advanced(&SVector::<f64, 2>::new(0.5, 0.5), Some(&b));
+        let (next, projected) = est.advanced(&SVector::<f64, 2>::new(0.5, 0.5), Some(&b), 1e6);
         assert!(projected);
         assert_eq!(next.value, SVector::<f64, 2>::new(1.0, 0.5));
     }

@@ -66,6 +66,16 @@ pub struct Options<T: Real, const N: usize, const Q: usize> {
     /// Euler step of `Â` are meaningless. The paper preset uses 1 s; `restart` the
     /// controller after a longer pause.
     pub max_dt: T,
+    /// Every estimate is kept within `|Â_i| ≤ estimate_limit` after each update, a
+    /// safeguard that no run of the paper's arm comes near (its parameters are of
+    /// order 1; the paper preset uses 1e6). Without it one accepted but absurd step
+    /// (a velocity of 1e4 rad/s, say) drives `Â` so far that the products of the
+    /// ordinary steps after it overflow `f32`, and every later step is refused; with it,
+    /// every product of the law stays below about 1e30 for inputs within
+    /// [`input_limit`](Self::input_limit) (1e6 inputs, squared velocities 1e12 in `Y`,
+    /// times `Â` at 1e6), well inside `f32`'s 3.4e38, and ordinary steps succeed at
+    /// once after such a step (tested for every input up to the limit).
+    pub estimate_limit: T,
 }
 
 impl<T: Real, const N: usize, const Q: usize> Options<T, N, Q> {
@@ -82,6 +92,7 @@ impl<T: Real, const N: usize, const Q: usize> Options<T, N, Q> {
             error_floor: T::of(1e-6),
             input_limit: T::of(1e6),
             max_dt: T::one(),
+            estimate_limit: T::of(1e6),
         }
     }
 }
@@ -260,7 +271,26 @@ impl<T: Real, const N: usize, const Q: usize> Config<T, N, Q> {
             o.error_floor >= T::MIN_POSITIVE,
             "a positive normal number",
         )?;
-        check_each(&self.a_hat0, "a_hat0", |_| true, "finite")?;
+        check_one(
+            o.input_limit,
+            "options.input_limit",
+            o.input_limit > z,
+            POSITIVE,
+        )?;
+        check_one(o.max_dt, "options.max_dt", o.max_dt > z, POSITIVE)?;
+        check_one(
+            o.estimate_limit,
+            "options.estimate_limit",
+            o.estimate_limit > z,
+            POSITIVE,
+        )?;
+        let lim = o.estimate_limit;
+        check_each(
+            &self.a_hat0,
+            "a_hat0",
+            |x| x.abs() <= lim,
+            "finite and within options.estimate_limit",
+        )?;
         if let Some(b) = &o.projection {
             check_each(&b.lower, "options.projection.lower", |_| true, "finite")?;
             check_each(&b.upper, "options.projection.upper", |_| true, "finite")?;

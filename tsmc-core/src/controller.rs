@@ -228,7 +228,7 @@ impl<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize> Controller<T
         let (estimate, projected) = match self.prev {
             Some(_) => self
                 .estimate
-                .advanced(&(self.rate * dt), opts.projection.as_ref()),
+                .advanced(&(self.rate * dt), opts.projection.as_ref(), opts.estimate_limit),
             None => (self.estimate, false),
         };
         flags.projected = projected;
@@ -359,7 +359,7 @@ fn check_input<T: Real, const N: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{OddRatio, SumOfSines, TwoLink, TwoLinkParams};
+    use crate::{OddRatio, Options, SumOfSines, TwoLink, TwoLinkParams};
 
     fn paper<T: Real>() -> Controller<T, TwoLink<T>, 2, 7> {
         Controller::new(TwoLinkParams::<T>::section4().model(), Config::paper()).unwrap()
@@ -601,7 +601,16 @@ mod tests {
     fn config_errors_name_the_field() {
         let base = Config::<f64, 2, 7>::paper();
         type Case = (fn(&mut Config<f64, 2, 7>), &'static str, Option<usize>);
-        let cases: [Case; 10] = [
+        let cases: [Case; 19] = [
+            (|c| c.options.input_limit = f64::NAN, "options.input_limit", None),
+            (|c| c.options.input_limit = 0.0, "options.input_limit", None),
+            (|c| c.options.input_limit = -1.0, "options.input_limit", None),
+            (|c| c.options.max_dt = f64::NAN, "options.max_dt", None),
+            (|c| c.options.max_dt = 0.0, "options.max_dt", None),
+            (|c| c.options.max_dt = f64::INFINITY, "options.max_dt", None),
+            (|c| c.options.estimate_limit = -1.0, "options.estimate_limit", None),
+            (|c| c.options.estimate_limit = f64::NAN, "options.estimate_limit", None),
+            (|c| c.a_hat0[1] = 2e6, "a_hat0", Some(1)),
             (|c| c.gains.lambda[0] = 0.0, "gains.lambda", Some(0)),
             (|c| c.gains.k[1] = f64::NAN, "gains.k", Some(1)),
             (|c| c.gains.rho[1] = -0.1, "gains.rho", Some(1)),
@@ -650,5 +659,64 @@ mod tests {
                 expected: "inside options.projection"
             })
         );
+    }
+
+    /// After any accepted input within the documented input range, ordinary steps
+    /// succeed again: one absurd step (up to `input_limit` in any input) must not leave
+    /// a state from which the ordinary steps that follow overflow. Each case is one
+    /// absurd step, then 1,000 ordinary steps along the Section 4 reference at 1 ms.
+    fn recovers_after_any_accepted_input<T: Real>() {
+        let reference = SumOfSines::<T, 2, 2>::section4();
+        let dt = T::of(1e-3);
+        let limit = Options::<T, 2, 7>::paper().input_limit.to_f64();
+        // magnitudes from ordinary to the limit itself
+        let magnitudes = [1e2, 1e3, 1e4, 1e5, 3e5, limit];
+        for &mag in &magnitudes {
+            for field in 0..5 {
+                for sign in [1.0, -1.0] {
+                    let mut ctl = paper::<T>();
+                    // a few ordinary steps first, so that the filters are running
+                    for k in 0..5 {
+                        let r = reference.evaluate(T::of(k as f64 * 1e-3));
+                        let m = Measurement { q: r.q, qd: r.qd };
+                        ctl.step(&m, &r, dt).unwrap();
+                    }
+                    let t = T::of(5e-3);
+                    let mut r = reference.evaluate(t);
+                    let mut m = Measurement { q: r.q, qd: r.qd };
+                    let x = T::of(sign * mag);
+                    match field {
+                        0 => m.q[0] = x,
+                        1 => m.qd[0] = x,
+                        2 => r.q[1] = x,
+                        3 => r.qd[1] = x,
+                        _ => r.qdd[0] = x,
+                    }
+                    // the absurd step itself may be refused (state unchanged) or taken
+                    let _ = ctl.step(&m, &r, dt);
+                    for k in 6..1006 {
+                        let r = reference.evaluate(T::of(k as f64 * 1e-3));
+                        let m = Measurement { q: r.q, qd: r.qd };
+                        let out = ctl.step(&m, &r, dt);
+                        assert!(
+                            out.is_ok(),
+                            "field {field}, value {}: ordinary step {k} refused: {:?}",
+                            sign * mag,
+                            out.err()
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn recovers_after_any_accepted_input_f32() {
+        recovers_after_any_accepted_input::<f32>();
+    }
+
+    #[test]
+    fn recovers_after_any_accepted_input_f64() {
+        recovers_after_any_accepted_input::<f64>();
     }
 }
