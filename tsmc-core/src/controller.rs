@@ -226,9 +226,11 @@ impl<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize> Controller<T
 
         // Adaptation (8) over the interval just ended: explicit Euler.
         let (estimate, projected) = match self.prev {
-            Some(_) => self
-                .estimate
-                .advanced(&(self.rate * dt), opts.projection.as_ref(), opts.estimate_limit),
+            Some(_) => self.estimate.advanced(
+                &(self.rate * dt),
+                opts.projection.as_ref(),
+                opts.estimate_limit,
+            ),
             None => (self.estimate, false),
         };
         flags.projected = projected;
@@ -602,14 +604,30 @@ mod tests {
         let base = Config::<f64, 2, 7>::paper();
         type Case = (fn(&mut Config<f64, 2, 7>), &'static str, Option<usize>);
         let cases: [Case; 19] = [
-            (|c| c.options.input_limit = f64::NAN, "options.input_limit", None),
+            (
+                |c| c.options.input_limit = f64::NAN,
+                "options.input_limit",
+                None,
+            ),
             (|c| c.options.input_limit = 0.0, "options.input_limit", None),
-            (|c| c.options.input_limit = -1.0, "options.input_limit", None),
+            (
+                |c| c.options.input_limit = -1.0,
+                "options.input_limit",
+                None,
+            ),
             (|c| c.options.max_dt = f64::NAN, "options.max_dt", None),
             (|c| c.options.max_dt = 0.0, "options.max_dt", None),
             (|c| c.options.max_dt = f64::INFINITY, "options.max_dt", None),
-            (|c| c.options.estimate_limit = -1.0, "options.estimate_limit", None),
-            (|c| c.options.estimate_limit = f64::NAN, "options.estimate_limit", None),
+            (
+                |c| c.options.estimate_limit = -1.0,
+                "options.estimate_limit",
+                None,
+            ),
+            (
+                |c| c.options.estimate_limit = f64::NAN,
+                "options.estimate_limit",
+                None,
+            ),
             (|c| c.a_hat0[1] = 2e6, "a_hat0", Some(1)),
             (|c| c.gains.lambda[0] = 0.0, "gains.lambda", Some(0)),
             (|c| c.gains.k[1] = f64::NAN, "gains.k", Some(1)),

@@ -19,7 +19,7 @@ use tsmc_core::{ArmModel, Config, Real, SumOfSines};
 use tsmc_proto::{status, Decoder, Hello, Measurement, Message, Node, Outbox};
 
 use crate::link::{
-    diagnostics_of, frame_bytes, hello_bytes, time_us, Link, LinkError, Reply, Sample, Telemetry,
+    diagnostics_of, frame_bytes, hello_bytes, period_us, Link, LinkError, Reply, Sample, Telemetry,
 };
 
 /// The link's configuration (the scenario's `[link]` table).
@@ -214,7 +214,7 @@ pub fn hello_of<T: Real, const N: usize, const Q: usize>(
 ) -> Hello<N, Q> {
     tsmc_proto::node::hello_of(
         config,
-        time_us(period),
+        period_us(period),
         cfg.watchdog_periods,
         cfg.telemetry_every,
     )
@@ -299,7 +299,8 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize>
         let meas = frame_bytes(
             u32::MAX,
             &Message::<N, Q>::Measurement(Measurement {
-                time_us: u32::MAX,
+                // 2⁴⁰ µs (12.7 days): a 6-byte varint, longer than any test session
+                time_us: 1 << 40,
                 q: [0.0; N],
                 qd: [0.0; N],
             }),
@@ -478,7 +479,7 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize>
             match r {
                 Err(_) => self.stats.host_decode_errors += 1,
                 Ok((h, Message::Command(c))) => {
-                    if c.status & status::WATCHDOG != 0 {
+                    if c.status & (status::WATCHDOG | status::FAULT) != 0 {
                         self.need_hello = true;
                     }
                     if h.seq != current {
@@ -513,6 +514,7 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize>
                     self.telemetry = Some(tel);
                 }
                 Ok((_, Message::HelloAck)) => self.need_hello = false,
+                Ok((_, Message::Fault(_))) => self.need_hello = true,
                 Ok(_) => {}
             }
         }

@@ -171,8 +171,8 @@ pub trait Link<const N: usize, const Q: usize> {
 pub struct IdealLink<T: Real, M, const N: usize, const Q: usize> {
     controller: Controller<T, M, N, Q>,
     reference: SumOfSines<f64, N, 2>,
-    last_us: Option<u32>,
-    period_us: u32,
+    last_us: Option<u64>,
+    period_us: u64,
 }
 
 impl<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize> IdealLink<T, M, N, Q> {
@@ -198,9 +198,18 @@ impl<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize> IdealLink<T,
     }
 }
 
-/// A sample time in whole microseconds, as the wire carries it.
-pub fn time_us(t: f64) -> u32 {
-    (t * 1e6).round() as u32
+/// A sample time in whole microseconds, as the wire carries it (a `u64`: no wrap in any
+/// session). Times are validated finite and non-negative where they enter (the
+/// scenario), so the saturating conversion never acts.
+pub fn time_us(t: f64) -> u64 {
+    (t * 1e6).round() as u64
+}
+
+/// A control period in whole microseconds, as the `Hello` carries it (a `u32`: the
+/// scenario refuses periods over the controller's longest step, 1 s, so it never
+/// saturates).
+pub fn period_us(period: f64) -> u32 {
+    (period * 1e6).round() as u32
 }
 
 /// Steps `controller` on a sample exactly as the node does (tsmc-proto): time in whole
@@ -210,7 +219,7 @@ pub fn step_controller<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: u
     controller: &mut Controller<T, M, N, Q>,
     reference: &SumOfSines<f64, N, 2>,
     sample: &Sample<N>,
-    dt_us: u32,
+    dt_us: u64,
     arrival: f64,
 ) -> Result<Reply<N, Q>, tsmc_core::Error> {
     let rt: ReferencePoint<T, N> = reference.at(time_us(sample.t));
@@ -220,7 +229,7 @@ pub fn step_controller<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: u
         q: to_t(&sample.q),
         qd: to_t(&sample.qd),
     };
-    let out = controller.step(&m, &rt, T::of(f64::from(dt_us) * 1e-6))?;
+    let out = controller.step(&m, &rt, T::of(dt_us as f64 * 1e-6))?;
     Ok(Reply {
         seq: sample.seq,
         arrival,
@@ -258,7 +267,9 @@ impl<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize> Link<N, Q>
         replies: &mut Vec<Reply<N, Q>>,
     ) -> Result<(), LinkError> {
         let now = time_us(sample.t);
-        let dt_us = self.last_us.map_or(self.period_us, |t0| now - t0);
+        let dt_us = self
+            .last_us
+            .map_or(self.period_us, |t0| now.saturating_sub(t0));
         let reply = step_controller(
             &mut self.controller,
             &self.reference,

@@ -40,6 +40,8 @@ pub struct SerialLink<P: Read + Write, const N: usize = 2, const Q: usize = 7> {
     step_ticks: Vec<u32>,
     stack_bytes: u32,
     ticks_to_instructions: Option<u32>,
+    hello: Hello<N, Q>,
+    need_hello: bool,
 }
 
 impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
@@ -56,13 +58,21 @@ impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
             step_ticks: Vec::new(),
             stack_bytes: 0,
             ticks_to_instructions: None,
+            hello,
+            need_hello: false,
         };
-        link.send(&hello_bytes(hello)?)?;
-        link.stats.handshakes += 1;
-        let deadline = Instant::now() + timeout;
+        link.handshake()?;
+        Ok(link)
+    }
+
+    /// Sends the `Hello` and waits for its answer.
+    fn handshake(&mut self) -> Result<(), LinkError> {
+        self.send(&hello_bytes(self.hello)?)?;
+        self.stats.handshakes += 1;
+        let deadline = Instant::now() + self.timeout;
         loop {
-            match link.next_message(deadline)? {
-                Some(Message::HelloAck) => return Ok(link),
+            match self.next_message(deadline)? {
+                Some(Message::HelloAck) => return Ok(()),
                 Some(Message::HelloReject(r)) => {
                     return Err(LinkError(format!(
                         "node refused the handshake: {:?}",
@@ -128,6 +138,11 @@ impl<P: Read + Write, const N: usize, const Q: usize> Link<N, Q> for SerialLink<
         _next_t: f64,
         replies: &mut Vec<Reply<N, Q>>,
     ) -> Result<(), LinkError> {
+        if self.need_hello {
+            // the node latched a fault (watchdog or another): a new handshake clears it
+            self.need_hello = false;
+            self.handshake()?;
+        }
         let m = Message::<N, Q>::Measurement(sample.to_wire());
         let sent = Instant::now();
         self.send(&frame_bytes(sample.seq, &m))?;
@@ -139,6 +154,9 @@ impl<P: Read + Write, const N: usize, const Q: usize> Link<N, Q> for SerialLink<
                     if c.status & status::WATCHDOG != 0 {
                         self.stats.watchdog_trips += 1;
                     }
+                    if c.status & (status::WATCHDOG | status::FAULT) != 0 {
+                        self.need_hello = true;
+                    }
                     replies.push(Reply {
                         seq,
                         arrival: sample.t,
@@ -149,6 +167,7 @@ impl<P: Read + Write, const N: usize, const Q: usize> Link<N, Q> for SerialLink<
                     return Ok(());
                 }
                 Message::Command(_) => self.stats.deadline_misses += 1,
+                Message::Fault(_) => self.need_hello = true,
                 Message::Telemetry(t) => {
                     self.step_ticks.push(t.step_ticks);
                     self.stack_bytes = self.stack_bytes.max(t.stack_bytes);

@@ -19,7 +19,7 @@ fn main() {
     let mut buf = [0u8; MAX_FRAME];
     for k in 1..20u32 {
         let m = Message::<2, 7>::Measurement(Measurement {
-            time_us: k * 1000,
+            time_us: u64::from(k) * 1000,
             q: [0.01 * k as f32, 0.1],
             qd: [0.0, -0.2],
         });

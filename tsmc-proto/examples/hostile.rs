@@ -44,7 +44,7 @@ fn main() {
     for i in 0..n {
         out.clear();
         let m = Message::<2, 7>::Measurement(Measurement {
-            time_us: seq * 1000,
+            time_us: u64::from(seq) * 1000,
             q: [0.01 * (seq % 100) as f32, 0.1],
             qd: [0.0, 0.0],
         });

@@ -48,6 +48,14 @@ pub struct Header {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct EncodeError;
 
+impl core::fmt::Display for EncodeError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str("the frame does not fit the buffer")
+    }
+}
+
+impl core::error::Error for EncodeError {}
+
 /// Why a received frame was rejected. Every one is counted by the node.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[non_exhaustive]
@@ -67,7 +75,37 @@ pub enum DecodeError {
     /// The body does not parse as the kind's message, or has bytes left over — which is
     /// how a message built for another `N` or `Q` shows (arrays carry no length).
     Body,
+    /// A `Hello` (CRC valid) for another arm size: its leading `joints` and `params`
+    /// bytes are not this decoder's `N` and `Q`. The node answers it with a
+    /// `HelloReject` naming the size.
+    HelloSize {
+        /// The frame's sequence number.
+        seq: u32,
+        /// `joints` as sent.
+        joints: u8,
+        /// `params` as sent.
+        params: u8,
+    },
 }
+
+impl core::fmt::Display for DecodeError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            DecodeError::Overlong => write!(f, "frame longer than {MAX_FRAME} bytes"),
+            DecodeError::Cobs => f.write_str("invalid COBS encoding"),
+            DecodeError::TooShort => f.write_str("frame too short"),
+            DecodeError::Crc => f.write_str("CRC mismatch"),
+            DecodeError::Version(v) => write!(f, "protocol version {v}, expected {VERSION}"),
+            DecodeError::UnknownKind(k) => write!(f, "unknown message kind {k}"),
+            DecodeError::Body => f.write_str("body does not parse as its kind"),
+            DecodeError::HelloSize { joints, params, .. } => {
+                write!(f, "Hello for {joints} joints and {params} parameters")
+            }
+        }
+    }
+}
+
+impl core::error::Error for DecodeError {}
 
 /// Encodes `msg` with sequence number `seq` into `buf`; returns the frame's length
 /// (delimiter included).
@@ -126,7 +164,20 @@ pub fn parse<const N: usize, const Q: usize>(
     let kind = Kind::from_nibble(tag & 0x0F).ok_or(DecodeError::UnknownKind(tag & 0x0F))?;
     let (seq, rest) = postcard::take_from_bytes::<u32>(rest).map_err(|_| DecodeError::Body)?;
     let msg = match kind {
-        Kind::Hello => Message::Hello(body::<Hello<N, Q>>(rest)?),
+        Kind::Hello => match body::<Hello<N, Q>>(rest) {
+            Ok(h) => Message::Hello(h),
+            // version, joints, params lead the body, one byte each
+            Err(e) => match rest {
+                [_, joints, params, ..] if (*joints as usize, *params as usize) != (N, Q) => {
+                    return Err(DecodeError::HelloSize {
+                        seq,
+                        joints: *joints,
+                        params: *params,
+                    })
+                }
+                _ => return Err(e),
+            },
+        },
         Kind::HelloAck => {
             body::<()>(rest)?;
             Message::HelloAck

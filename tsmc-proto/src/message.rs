@@ -133,6 +133,11 @@ pub enum RejectReason {
     Config = 4,
     /// Period zero.
     Period = 5,
+    /// An option bit the node does not know (a newer host): refused rather than
+    /// silently ignored.
+    Options = 6,
+    /// `watchdog_periods = 0`: a watchdog that would trip at the first tick.
+    Watchdog = 7,
 }
 
 /// Handshake refused.
@@ -145,8 +150,9 @@ pub struct HelloReject {
 /// One sample: the frame's sequence number is the sample's.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Measurement<const N: usize> {
-    /// Sample time since the handshake (µs).
-    pub time_us: u32,
+    /// Sample time since the handshake (µs). A `u64` varint: the same bytes as a `u32`
+    /// below 2³² µs (71.6 minutes), and no wrap in any session (584,000 years).
+    pub time_us: u64,
     /// `Θ` (rad).
     #[serde(with = "crate::array")]
     pub q: [f32; N],
@@ -168,6 +174,10 @@ pub mod status {
     pub const GUARDED: u8 = 1 << 3;
     /// The torque was limited.
     pub const SATURATED: u8 = 1 << 4;
+    /// A fault other than the watchdog is latched (the [`Fault`](super::Fault) frame
+    /// sent when it latched says which): the torque is the safe torque (zero) until a
+    /// new handshake. A host recovers from it as from [`WATCHDOG`]: send a `Hello`.
+    pub const FAULT: u8 = 1 << 5;
 }
 
 /// The torque answering the measurement whose sequence number the frame echoes.
@@ -205,6 +215,15 @@ pub struct Telemetry<const N: usize, const Q: usize> {
 pub enum FaultCode {
     /// No valid measurement for the watchdog's periods.
     Watchdog = 0,
+    /// A measurement's time is more than the controller's longest step (1 s) after the
+    /// last accepted one: the filters and the adaptation cannot bridge the gap.
+    TimeJump = 1,
+    /// A measurement with a newer sequence number carries a time that is not after the
+    /// last accepted one.
+    TimeReversed = 2,
+    /// The controller refused `watchdog_periods` measurements in a row (each answered
+    /// with [`status::REJECTED`]).
+    Refused = 3,
 }
 
 /// A fault was latched.

@@ -8,15 +8,29 @@
 //! Rules:
 //! - Nothing is controlled before a [`Hello`] is accepted; measurements get a zero
 //!   torque with [`status::UNCONFIGURED`].
-//! - A measurement whose sequence number is not above the last one is dropped and
-//!   counted (duplicate or out of order); a jump is counted as a gap and accepted.
+//! - Sequence numbers compare as serial numbers (RFC 1982, modulo 2³²): a
+//!   measurement is newer when `seq − last` (wrapping) is in `1 ..= 2³¹ − 1`. Equal
+//!   is a duplicate, anything else out of order; both are dropped and counted. A
+//!   newer one after a jump is accepted and the jump counted as a gap. So `seq` may
+//!   wrap from `2³² − 1` to `0` in a session (at 1 kHz, after 49.7 days).
 //! - The watchdog counts ticks since the last valid measurement; when more than
 //!   `watchdog_periods` ticks pass (that many measurements missed), it latches a fault,
 //!   sends a [`Fault`] frame and from then on answers every measurement and every idle
 //!   tick with the safe torque (zero) and [`status::WATCHDOG`], until a new `Hello`.
-//!   Bad frames never refresh it.
-//! - A new `Hello` with the same configuration keeps `Â` and restarts the filters;
-//!   one with another configuration builds a new controller from its `Â(0)`.
+//!   Bad frames never refresh it. Every measurement the node accepts by its sequence
+//!   number feeds it, including those the controller then refuses.
+//! - Every other condition that would make the node refuse all later measurements
+//!   latches a fault too, with its [`FaultCode`] in a [`Fault`] frame, and from then
+//!   on every measurement is answered with the safe torque and [`status::FAULT`] until
+//!   a new `Hello`: a time more than the controller's longest step (1 s) after the last
+//!   accepted one ([`FaultCode::TimeJump`]), a time not after it
+//!   ([`FaultCode::TimeReversed`]), or `watchdog_periods` measurements in a row refused
+//!   by the controller ([`FaultCode::Refused`]).
+//! - A new `Hello` with the same configuration keeps `Â` and restarts the filters
+//!   (after a [`FaultCode::Refused`] fault it starts again from `Â(0)`); one with
+//!   another configuration builds a new controller from its `Â(0)`. A `Hello` for
+//!   another `N` or `Q`, with an option bit the node does not know, or with
+//!   `watchdog_periods = 0` is answered with a [`HelloReject`] naming the reason.
 
 use nalgebra::SVector;
 use tsmc_core::{
@@ -102,17 +116,21 @@ impl NodeStats {
 /// The reference trajectory as the node evaluates it, from the sample time.
 pub trait Reference<T: Real, const N: usize> {
     /// `Θd`, `Θ̇d`, `Θ̈d` at `time_us` after the handshake.
-    fn at(&self, time_us: u32) -> ReferencePoint<T, N>;
+    fn at(&self, time_us: u64) -> ReferencePoint<T, N>;
 }
 
 /// [`SumOfSines::evaluate_reduced`] at the sample time: arguments reduced in `f64`
 /// (time in whole microseconds is exact there), sines in `T`. Host and node run this
 /// same code, so they see the same reference bits.
 impl<T: Real, const N: usize, const K: usize> Reference<T, N> for SumOfSines<f64, N, K> {
-    fn at(&self, time_us: u32) -> ReferencePoint<T, N> {
-        self.evaluate_reduced(f64::from(time_us) * 1e-6)
+    fn at(&self, time_us: u64) -> ReferencePoint<T, N> {
+        // exact below 2⁵³ µs (285 years)
+        self.evaluate_reduced(time_us as f64 * 1e-6)
     }
 }
+
+/// Every option bit this node knows; a `Hello` with any other is refused.
+pub const KNOWN_OPTIONS: u8 = options::BOUNDARY_LAYER | options::PROJECTION | options::TORQUE_LIMIT;
 
 /// The scalar tag of `T` in a [`Hello`].
 fn scalar_tag<T: Real>() -> u8 {
@@ -228,9 +246,10 @@ pub struct Node<T: Real, M, R, const N: usize, const Q: usize> {
     controller: Option<Controller<T, M, N, Q>>,
     hello: Option<Hello<N, Q>>,
     last_seq: Option<u32>,
-    last_time_us: Option<u32>,
+    last_time_us: Option<u64>,
     idle_ticks: u32,
-    fault: bool,
+    fault: Option<FaultCode>,
+    refused_in_row: u32,
     since_telemetry: u16,
     step_ticks: u32,
     stack_bytes: u32,
@@ -255,7 +274,8 @@ where
             last_seq: None,
             last_time_us: None,
             idle_ticks: 0,
-            fault: false,
+            fault: None,
+            refused_in_row: 0,
             since_telemetry: 0,
             step_ticks: 0,
             stack_bytes: 0,
@@ -285,8 +305,13 @@ where
         &self.stats
     }
 
-    /// `true` while the watchdog fault is latched.
+    /// `true` while a fault (the watchdog's or another) is latched.
     pub fn faulted(&self) -> bool {
+        self.fault.is_some()
+    }
+
+    /// The latched fault, if any.
+    pub fn fault(&self) -> Option<FaultCode> {
         self.fault
     }
 
@@ -334,6 +359,20 @@ where
     ) {
         let mut decoder = core::mem::take(&mut self.decoder);
         decoder.feed_slice(bytes, |r| match r {
+            Err(DecodeError::HelloSize {
+                seq,
+                joints,
+                params: _,
+            }) => {
+                self.stats.count(DecodeError::Body);
+                self.stats.hello_rejected = self.stats.hello_rejected.saturating_add(1);
+                let reason = if usize::from(joints) != N {
+                    RejectReason::Joints
+                } else {
+                    RejectReason::Params
+                };
+                self.send(seq, &Message::HelloReject(HelloReject { reason }), out);
+            }
             Err(e) => self.stats.count(e),
             Ok((header, msg)) => {
                 self.stats.frames_ok = self.stats.frames_ok.saturating_add(1);
@@ -353,21 +392,31 @@ where
         let Some(h) = self.hello else { return };
         self.idle_ticks = self.idle_ticks.saturating_add(1);
         if self.idle_ticks > u32::from(h.watchdog_periods) {
-            if !self.fault {
-                self.fault = true;
+            if self.fault.is_none() {
                 self.stats.watchdog_trips = self.stats.watchdog_trips.saturating_add(1);
-                let seq = self.last_seq.unwrap_or(0);
-                self.send(
-                    seq,
-                    &Message::Fault(Fault {
-                        code: FaultCode::Watchdog,
-                    }),
-                    out,
-                );
+                self.latch(FaultCode::Watchdog, out);
             }
             // keep the actuators at the safe torque while nothing arrives
             let seq = self.last_seq.unwrap_or(0);
-            self.safe(seq, status::WATCHDOG, out);
+            let flags = self.fault_flags();
+            self.safe(seq, flags, out);
+        }
+    }
+
+    /// Latches `code` and sends its [`Fault`] frame (with the last accepted sequence
+    /// number).
+    fn latch(&mut self, code: FaultCode, out: &mut Outbox) {
+        self.fault = Some(code);
+        let seq = self.last_seq.unwrap_or(0);
+        self.send(seq, &Message::Fault(Fault { code }), out);
+    }
+
+    /// The status bit of the latched fault (0 with none).
+    fn fault_flags(&self) -> u8 {
+        match self.fault {
+            None => 0,
+            Some(FaultCode::Watchdog) => status::WATCHDOG,
+            Some(_) => status::FAULT,
         }
     }
 
@@ -382,6 +431,10 @@ where
             Some(RejectReason::Scalar)
         } else if h.period_us == 0 {
             Some(RejectReason::Period)
+        } else if h.options & !KNOWN_OPTIONS != 0 {
+            Some(RejectReason::Options)
+        } else if h.watchdog_periods == 0 {
+            Some(RejectReason::Watchdog)
         } else {
             None
         };
@@ -390,7 +443,11 @@ where
             (None, None) => Err(RejectReason::Config),
             (None, Some(cfg)) => match (&mut self.controller, self.hello) {
                 (Some(ctl), Some(old)) if old == *h => {
-                    ctl.restart();
+                    if self.fault == Some(FaultCode::Refused) {
+                        ctl.reset();
+                    } else {
+                        ctl.restart();
+                    }
                     Ok(())
                 }
                 _ => match Controller::new(self.model.clone(), cfg) {
@@ -405,7 +462,8 @@ where
         match built {
             Ok(()) => {
                 self.hello = Some(*h);
-                self.fault = false;
+                self.fault = None;
+                self.refused_in_row = 0;
                 self.last_seq = None;
                 self.last_time_us = None;
                 self.idle_ticks = 0;
@@ -431,26 +489,43 @@ where
             return;
         };
         if let Some(last) = self.last_seq {
-            if seq == last {
+            // serial-number order (RFC 1982): newer when 1 ≤ seq − last < 2³¹
+            let ahead = seq.wrapping_sub(last);
+            if ahead == 0 {
                 self.stats.duplicates = self.stats.duplicates.saturating_add(1);
                 return;
             }
-            if seq < last {
+            if ahead >= 1 << 31 {
                 self.stats.out_of_order = self.stats.out_of_order.saturating_add(1);
                 return;
             }
-            self.stats.gaps = self.stats.gaps.saturating_add(seq - last - 1);
+            self.stats.gaps = self.stats.gaps.saturating_add(ahead - 1);
         }
         self.last_seq = Some(seq);
         self.idle_ticks = 0; // a valid measurement: the only thing that feeds the watchdog
-        if self.fault {
-            self.safe(seq, status::WATCHDOG, out);
+        if self.fault.is_some() {
+            let flags = self.fault_flags();
+            self.safe(seq, flags, out);
             return;
         }
         let dt_us = match self.last_time_us {
-            Some(t0) if m.time_us > t0 => m.time_us - t0,
-            _ => h.period_us,
+            None => u64::from(h.period_us),
+            Some(t0) if m.time_us <= t0 => {
+                self.latch(FaultCode::TimeReversed, out);
+                self.safe(seq, status::FAULT, out);
+                return;
+            }
+            Some(t0) => m.time_us - t0,
         };
+        let max_dt = self
+            .controller
+            .as_ref()
+            .map_or(1.0, |c| c.config().options.max_dt.to_f64());
+        if dt_us as f64 * 1e-6 > max_dt {
+            self.latch(FaultCode::TimeJump, out);
+            self.safe(seq, status::FAULT, out);
+            return;
+        }
         let meas = CoreMeasurement {
             q: SVector::from_iterator(m.q.iter().map(|&x| T::of(f64::from(x)))),
             qd: SVector::from_iterator(m.qd.iter().map(|&x| T::of(f64::from(x)))),
@@ -461,12 +536,13 @@ where
             return;
         };
         let t0 = clock();
-        let result = ctl.step(&meas, &reference, T::of(f64::from(dt_us) * 1e-6));
+        let result = ctl.step(&meas, &reference, T::of(dt_us as f64 * 1e-6));
         self.step_ticks = clock().wrapping_sub(t0);
         let out_msg = match result {
             Ok(o) => {
                 self.last_output = Some((seq, o));
                 self.last_time_us = Some(m.time_us);
+                self.refused_in_row = 0;
                 self.stats.steps = self.stats.steps.saturating_add(1);
                 let mut torque = [0.0_f32; N];
                 for (t, &x) in torque.iter_mut().zip(o.torque.iter()) {
@@ -513,6 +589,12 @@ where
             }
             Err(_) => {
                 self.stats.rejected = self.stats.rejected.saturating_add(1);
+                self.refused_in_row = self.refused_in_row.saturating_add(1);
+                if self.refused_in_row >= u32::from(h.watchdog_periods) {
+                    self.latch(FaultCode::Refused, out);
+                    self.safe(seq, status::FAULT, out);
+                    return;
+                }
                 (
                     Command {
                         torque: [0.0; N],

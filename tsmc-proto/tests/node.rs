@@ -30,7 +30,7 @@ fn bytes(seq: u32, m: &M) -> Vec<u8> {
 
 fn meas(k: u32) -> M {
     M::Measurement(Measurement {
-        time_us: 1000 * k,
+        time_us: 1000 * u64::from(k),
         q: [0.0, 0.0],
         qd: [0.0, 0.0],
     })
@@ -186,4 +186,197 @@ fn watchdog_trips_latches_and_clears() {
     assert_eq!(n.controller().unwrap().a_hat(), a_hat);
     let (_, c) = command(&exchange(&mut n, &bytes(1, &meas(42)))).unwrap();
     assert_eq!(c.status & status::WATCHDOG, 0);
+}
+
+fn meas_at(time_us: u64) -> M {
+    M::Measurement(Measurement {
+        time_us,
+        q: [0.0, 0.0],
+        qd: [0.0, 0.0],
+    })
+}
+
+fn fault(r: &[(u32, M)]) -> Option<FaultCode> {
+    r.iter().find_map(|(_, m)| match m {
+        M::Fault(f) => Some(f.code),
+        _ => None,
+    })
+}
+
+fn reject(r: &[(u32, M)]) -> Option<RejectReason> {
+    r.iter().find_map(|(_, m)| match m {
+        M::HelloReject(h) => Some(h.reason),
+        _ => None,
+    })
+}
+
+/// Sequence numbers compare modulo 2³²: the measurement after seq 2³² − 1 is seq 0, and
+/// the node keeps controlling across the wrap (it used to drop every later one).
+#[test]
+fn seq_wraps_without_lockout() {
+    let mut n = node();
+    exchange(&mut n, &bytes(0, &hello(5)));
+    let mut t = 1000;
+    for seq in [u32::MAX - 2, u32::MAX - 1, u32::MAX, 0, 1, 2] {
+        let (s, c) = command(&exchange(&mut n, &bytes(seq, &meas_at(t)))).unwrap();
+        assert_eq!((s, c.status & (status::REJECTED | status::FAULT)), (seq, 0));
+        t += 1000;
+    }
+    assert_eq!(n.stats().steps, 6);
+    assert_eq!((n.stats().out_of_order, n.stats().gaps), (0, 0));
+    // half the sequence space behind is out of order, not newer
+    let r = exchange(&mut n, &bytes(2u32.wrapping_sub(1 << 31), &meas_at(t)));
+    assert!(command(&r).is_none());
+    assert_eq!(n.stats().out_of_order, 1);
+    // a duplicate of the last is dropped
+    assert!(command(&exchange(&mut n, &bytes(2, &meas_at(t)))).is_none());
+    assert_eq!(n.stats().duplicates, 1);
+}
+
+/// Times beyond 2³² µs (71.6 minutes) cross the wire and drive the reference: the
+/// node's torque at t = 4,296 s equals the one of a node that sees the same state at
+/// the same time (the `u32` field used to wrap to 1.03 s there).
+#[test]
+fn time_past_u32_microseconds() {
+    let t0 = (1u64 << 32) + 5_000_000; // 4,299.97 s
+    let mut a = node();
+    exchange(&mut a, &bytes(0, &hello(5)));
+    let (_, ca) = command(&exchange(&mut a, &bytes(1, &meas_at(t0)))).unwrap();
+    // the same first step computed from the reference at t0 directly
+    let r = SumOfSines::<f64, 2, 2>::section4();
+    let mut ctl = tsmc_core::Controller::new(
+        TwoLinkParams::<f32>::section4().model(),
+        tsmc_core::Config::<f32, 2, 7>::paper(),
+    )
+    .unwrap();
+    let rp = r.evaluate_reduced(t0 as f64 * 1e-6);
+    let m = tsmc_core::Measurement {
+        q: nalgebra::SVector::zeros(),
+        qd: nalgebra::SVector::zeros(),
+    };
+    let want = ctl.step(&m, &rp, 1e-3).unwrap().torque;
+    assert_eq!(ca.torque, [want[0], want[1]]);
+    // and the wrapped time would have given another torque
+    let mut b = node();
+    exchange(&mut b, &bytes(0, &hello(5)));
+    let (_, cb) = command(&exchange(&mut b, &bytes(1, &meas_at(t0 & 0xFFFF_FFFF)))).unwrap();
+    assert_ne!(ca.torque, cb.torque);
+}
+
+/// A forward time jump beyond the controller's longest step (1 s) latches a
+/// TimeJump fault with a Fault frame; every later measurement gets the safe torque
+/// and the FAULT bit; a new Hello clears it and control resumes.
+#[test]
+fn time_jump_is_a_fault_and_a_hello_recovers() {
+    let mut n = node();
+    exchange(&mut n, &bytes(0, &hello(5)));
+    command(&exchange(&mut n, &bytes(1, &meas_at(1000)))).unwrap();
+    let r = exchange(&mut n, &bytes(2, &meas_at(1000 + 1_000_001)));
+    assert_eq!(fault(&r), Some(FaultCode::TimeJump));
+    let (_, c) = command(&r).unwrap();
+    assert_eq!((c.torque, c.status), ([0.0, 0.0], status::FAULT));
+    // latched: an ordinary next measurement is answered safely too
+    let (_, c) = command(&exchange(&mut n, &bytes(3, &meas_at(1_002_001)))).unwrap();
+    assert_eq!(c.status, status::FAULT);
+    assert!(n.faulted());
+    assert_eq!(exchange(&mut n, &bytes(1, &hello(5))), [(1, M::HelloAck)]);
+    let (_, c) = command(&exchange(&mut n, &bytes(4, &meas_at(1_003_001)))).unwrap();
+    assert_eq!(c.status & (status::FAULT | status::REJECTED), 0);
+    assert!(c.torque[0] != 0.0);
+    // exactly 1 s is still a step
+    let r = exchange(&mut n, &bytes(5, &meas_at(2_003_001)));
+    assert_eq!(fault(&r), None);
+}
+
+/// A newer measurement whose time is not after the last accepted one latches
+/// TimeReversed.
+#[test]
+fn time_reversed_is_a_fault() {
+    let mut n = node();
+    exchange(&mut n, &bytes(0, &hello(5)));
+    command(&exchange(&mut n, &bytes(1, &meas_at(5000)))).unwrap();
+    let r = exchange(&mut n, &bytes(2, &meas_at(5000)));
+    assert_eq!(fault(&r), Some(FaultCode::TimeReversed));
+    assert_eq!(command(&r).unwrap().1.status, status::FAULT);
+}
+
+/// `watchdog_periods` measurements in a row refused by the controller (non-finite
+/// input) latch the Refused fault; a Hello clears it.
+#[test]
+fn persistent_refusal_is_a_fault() {
+    let mut n = node();
+    exchange(&mut n, &bytes(0, &hello(3)));
+    let bad = |t: u64| {
+        M::Measurement(Measurement {
+            time_us: t,
+            q: [f32::NAN, 0.0],
+            qd: [0.0, 0.0],
+        })
+    };
+    for k in 1..3u32 {
+        let r = exchange(&mut n, &bytes(k, &bad(u64::from(k) * 1000)));
+        assert_eq!(command(&r).unwrap().1.status, status::REJECTED);
+        assert_eq!(fault(&r), None);
+    }
+    let r = exchange(&mut n, &bytes(3, &bad(3000)));
+    assert_eq!(fault(&r), Some(FaultCode::Refused));
+    assert_eq!(command(&r).unwrap().1.status, status::FAULT);
+    // a good one in between resets the count
+    let mut m = node();
+    exchange(&mut m, &bytes(0, &hello(3)));
+    for k in 1..20u32 {
+        let msg = if k % 3 == 0 {
+            meas(k)
+        } else {
+            bad(u64::from(k) * 1000)
+        };
+        let r = exchange(&mut m, &bytes(k, &msg));
+        assert_eq!(fault(&r), None, "measurement {k}");
+    }
+    assert_eq!(exchange(&mut n, &bytes(7, &hello(3))), [(7, M::HelloAck)]);
+    assert!(!n.faulted());
+}
+
+/// A Hello for another arm size, with an unknown option bit, or with a watchdog of
+/// zero periods is refused with its reason (the size used to get silence).
+#[test]
+fn hello_rejects_name_the_reason() {
+    let cfg3 = tsmc_core::Config::<f32, 3, 9>::with_paper_gains(nalgebra::SVector::repeat(0.1));
+    let h3 = Message::<3, 9>::Hello(tsmc_proto::node::hello_of(&cfg3, 1000, 10, 0));
+    let mut buf = [0u8; MAX_FRAME];
+    let k = encode(4, &h3, &mut buf).unwrap();
+    let mut n = node();
+    let r = exchange(&mut n, &buf[..k]);
+    assert_eq!(
+        r,
+        [(
+            4,
+            M::HelloReject(HelloReject {
+                reason: RejectReason::Joints
+            })
+        )]
+    );
+    // same N, another Q
+    let cfg = tsmc_core::Config::<f32, 2, 6>::with_paper_gains(nalgebra::SVector::repeat(0.1));
+    let h = Message::<2, 6>::Hello(tsmc_proto::node::hello_of(&cfg, 1000, 10, 0));
+    let k = encode(5, &h, &mut buf).unwrap();
+    assert_eq!(
+        reject(&exchange(&mut n, &buf[..k])),
+        Some(RejectReason::Params)
+    );
+    // unknown option bit
+    let M::Hello(mut h) = hello(10) else {
+        unreachable!()
+    };
+    h.options |= 1 << 7;
+    assert_eq!(
+        reject(&exchange(&mut n, &bytes(6, &M::Hello(h)))),
+        Some(RejectReason::Options)
+    );
+    assert_eq!(
+        reject(&exchange(&mut n, &bytes(7, &hello(0)))),
+        Some(RejectReason::Watchdog)
+    );
+    assert_eq!(n.stats().hello_rejected, 4);
+    assert!(n.controller().is_none(), "nothing was configured");
 }
