@@ -354,7 +354,8 @@ fn every_chain_size_handshakes_and_runs() {
     }
     let e = Scenario::parse(&chain_scenario(7), &[]).unwrap_err();
     assert!(
-        e.0.contains("`arm.links`: 1 to 6 links supported, 7 given"),
+        e.to_string()
+            .contains("`arm.links`: 1 to 6 links supported, 7 given"),
         "{e}"
     );
 }

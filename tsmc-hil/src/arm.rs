@@ -76,10 +76,13 @@ pub fn visit<V: Visit>(s: &Scenario, v: V) -> Result<V::Out, ScenarioError> {
         ArmSpec::Planar(p) => p,
     };
     let too_many = || {
-        ScenarioError(format!(
-            "scenario field `arm.links`: 1 to {MAX_PLANAR_LINKS} links supported, {} given",
-            p.links.len()
-        ))
+        ScenarioError::field(
+            "arm.links",
+            format!(
+                "1 to {MAX_PLANAR_LINKS} links supported, {} given",
+                p.links.len()
+            ),
+        )
     };
     match p.links.len() {
         1 => p.chain::<1>().map(|a| v.visit::<_, 1, 3>(s, a)),

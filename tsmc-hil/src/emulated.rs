@@ -57,8 +57,25 @@ pub struct LinkConfig {
     pub drive_timeout_periods: u32,
     /// A telemetry frame every this many measurements.
     pub telemetry_every: u16,
+    /// What the host does with a command that arrives after its period's deadline.
+    pub late_policy: LatePolicy,
     /// Seed of the fault and jitter generator.
     pub seed: u64,
+}
+
+/// What becomes of a command that reaches the plant after the next sample instant.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LatePolicy {
+    /// Dropped and counted; the previous torque is held (the drive's timeout applies
+    /// zero torque after `drive_timeout_periods` periods without a command). With a
+    /// round trip longer than the period every command is dropped.
+    #[default]
+    Drop,
+    /// Applied when it arrives, if it answers a newer measurement than the torque
+    /// being held; still counted as a deadline miss. The loop then runs with one period
+    /// more of delay instead of none at all.
+    Apply,
 }
 
 impl Default for LinkConfig {
@@ -79,6 +96,7 @@ impl Default for LinkConfig {
             watchdog_periods: 10,
             drive_timeout_periods: 20,
             telemetry_every: 10,
+            late_policy: LatePolicy::Drop,
             seed: 1,
         }
     }
@@ -117,8 +135,10 @@ pub struct LinkStats {
     pub node_duplicates: u64,
     /// Out-of-order measurements the node dropped.
     pub node_out_of_order: u64,
-    /// Commands that arrived after their period's deadline (previous torque held).
+    /// Commands that arrived after their period's deadline.
     pub deadline_misses: u64,
+    /// Of those, the ones applied on arrival (`late_policy = "apply"`).
+    pub late_applied: u64,
     /// Periods that ended without a new command.
     pub periods_without_command: u64,
     /// Node watchdog trips.
@@ -204,6 +224,8 @@ pub struct EmulatedLink<T: Real, M, const N: usize, const Q: usize> {
     end: f64,
     telemetry: Option<Telemetry<N, Q>>,
     inside: Option<(u32, crate::link::Diagnostics<N, Q>)>,
+    /// The measurement whose command the plant holds.
+    last_applied: Option<u32>,
 }
 
 /// The `Hello` describing `config` for period `period`.
@@ -259,6 +281,7 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize>
             end: duration,
             telemetry: None,
             inside: None,
+            last_applied: None,
         };
         let mut out = Outbox::new();
         let bytes = hello_bytes(hello)?;
@@ -459,7 +482,11 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize>
                 let Some(f) = self.down.queue.pop_front() else {
                     return;
                 };
-                self.host_receive(at, &f.bytes, deadline_seq, replies);
+                let accepted = self.host_receive(at, &f.bytes, deadline_seq, replies);
+                if f.corrupted && accepted > 0 {
+                    // a corrupted frame the host's decoder took for a good one
+                    self.stats.corrupted_accepted += 1;
+                }
             }
         }
     }
@@ -482,11 +509,18 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize>
                     if c.status & (status::WATCHDOG | status::FAULT) != 0 {
                         self.need_hello = true;
                     }
+                    let newer = self
+                        .last_applied
+                        .is_none_or(|last| h.seq.wrapping_sub(last).wrapping_sub(1) < 1 << 31);
                     if h.seq != current {
                         // an answer to an earlier period's measurement: too late
                         self.stats.deadline_misses += 1;
-                        continue;
+                        if !(self.cfg.late_policy == LatePolicy::Apply && newer) {
+                            continue;
+                        }
+                        self.stats.late_applied += 1;
                     }
+                    self.last_applied = Some(h.seq);
                     if let Some((seq, t0)) = self.sent_at.get((h.seq % 64) as usize).copied() {
                         if seq == h.seq {
                             self.latencies.push(at - t0);

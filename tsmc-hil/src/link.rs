@@ -119,7 +119,7 @@ impl std::error::Error for LinkError {}
 /// A scenario value that turned out unusable for the run (a field of the wrong length).
 impl From<crate::scenario::ScenarioError> for LinkError {
     fn from(e: crate::scenario::ScenarioError) -> Self {
-        LinkError(e.0)
+        LinkError(e.to_string())
     }
 }
 

@@ -32,10 +32,10 @@ impl Each {
         match self {
             Each::All(x) => Ok(SVector::repeat(*x)),
             Each::List(v) if v.len() == N => Ok(SVector::from_column_slice(v)),
-            Each::List(v) => Err(ScenarioError(format!(
-                "scenario field `{field}`: {N} entries expected, {} given",
-                v.len()
-            ))),
+            Each::List(v) => Err(ScenarioError::field(
+                field,
+                format!("{N} entries expected, {} given", v.len()),
+            )),
         }
     }
 
@@ -60,10 +60,10 @@ fn pairs<const N: usize>(
     rows: &[[f64; 2]],
 ) -> Result<SMatrix<f64, N, 2>, ScenarioError> {
     if rows.len() != N {
-        return Err(ScenarioError(format!(
-            "scenario field `{field}`: {N} rows expected (one a joint), {} given",
-            rows.len()
-        )));
+        return Err(ScenarioError::field(
+            field,
+            format!("{N} rows expected (one a joint), {} given", rows.len()),
+        ));
     }
     Ok(SMatrix::from_fn(|i, j| rows.get(i).map_or(0.0, |r| r[j])))
 }
@@ -317,13 +317,50 @@ pub struct Scenario {
     pub link: crate::emulated::LinkConfig,
 }
 
-/// A scenario that cannot be used, with the field at fault.
+/// A scenario that cannot be used, with the field at fault where there is one.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ScenarioError(pub String);
+pub struct ScenarioError {
+    /// The field as the user wrote it (`arm.m1`, `controller.k[1]`,
+    /// `arm.links[2].mass`), where one is at fault.
+    pub field: Option<String>,
+    /// What is wrong: the value given and the rule it breaks.
+    pub message: String,
+}
+
+impl ScenarioError {
+    /// An error not tied to one field (a TOML syntax error, say).
+    pub fn new(message: impl Into<String>) -> Self {
+        ScenarioError {
+            field: None,
+            message: message.into(),
+        }
+    }
+
+    /// An error at `field`.
+    pub fn field(field: &str, message: impl Into<String>) -> Self {
+        ScenarioError {
+            field: Some(field.to_owned()),
+            message: message.into(),
+        }
+    }
+
+    /// `value` (in `unit`) at `field` breaks `rule`.
+    pub fn value(field: &str, value: f64, unit: &str, rule: impl fmt::Display) -> Self {
+        let unit = if unit == "-" {
+            String::new()
+        } else {
+            format!(" {unit}")
+        };
+        Self::field(field, format!("{value}{unit} given, {rule}"))
+    }
+}
 
 impl fmt::Display for ScenarioError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
+        match &self.field {
+            Some(field) => write!(f, "scenario field `{field}`: {}", self.message),
+            None => f.write_str(&self.message),
+        }
     }
 }
 
@@ -332,9 +369,9 @@ impl std::error::Error for ScenarioError {}
 /// Sets `path.to.field = value` in a TOML tree; `value` is parsed as TOML (a number, a
 /// string in quotes or a bare word, an array `[1, 2]`).
 pub fn set_field(root: &mut toml::Table, assignment: &str) -> Result<(), ScenarioError> {
-    let (path, raw) = assignment
-        .split_once('=')
-        .ok_or_else(|| ScenarioError(format!("override `{assignment}`: expected key=value")))?;
+    let (path, raw) = assignment.split_once('=').ok_or_else(|| {
+        ScenarioError::new(format!("override `{assignment}`: expected key=value"))
+    })?;
     let path = path.trim();
     let raw = raw.trim();
     let value: toml::Value = match toml::from_str::<toml::Table>(&format!("v = {raw}")) {
@@ -353,9 +390,11 @@ pub fn set_field(root: &mut toml::Table, assignment: &str) -> Result<(), Scenari
             .or_insert_with(|| toml::Value::Table(toml::Table::new()));
         table = entry
             .as_table_mut()
-            .ok_or_else(|| ScenarioError(format!("override `{path}`: `{key}` is not a table")))?;
+            .ok_or_else(|| ScenarioError::field(path, format!("`{key}` is not a table")))?;
     }
-    Err(ScenarioError(format!("override `{assignment}`: empty key")))
+    Err(ScenarioError::new(format!(
+        "override `{assignment}`: empty key"
+    )))
 }
 
 impl Scenario {
@@ -368,13 +407,13 @@ impl Scenario {
     /// Parses TOML text, applies `key=value` overrides, and validates.
     pub fn parse(text: &str, overrides: &[String]) -> Result<Self, ScenarioError> {
         let mut table: toml::Table =
-            toml::from_str(text).map_err(|e| ScenarioError(format!("scenario: {e}")))?;
+            toml::from_str(text).map_err(|e| ScenarioError::new(format!("scenario: {e}")))?;
         for o in overrides {
             set_field(&mut table, o)?;
         }
-        let s: Scenario = table
-            .try_into()
-            .map_err(|e: toml::de::Error| ScenarioError(format!("scenario: {}", e.message())))?;
+        let s: Scenario = table.try_into().map_err(|e: toml::de::Error| {
+            ScenarioError::new(format!("scenario: {}", e.message()))
+        })?;
         s.validate()?;
         Ok(s)
     }
@@ -385,33 +424,14 @@ impl Scenario {
             None => Self::parse(SECTION4, overrides),
             Some(p) => {
                 let text = std::fs::read_to_string(p)
-                    .map_err(|e| ScenarioError(format!("{}: {e}", p.display())))?;
+                    .map_err(|e| ScenarioError::new(format!("{}: {e}", p.display())))?;
                 Self::parse(&text, overrides)
             }
         }
     }
 
     fn validate(&self) -> Result<(), ScenarioError> {
-        let bad = |f: &str, why: &str| Err(ScenarioError(format!("scenario field `{f}`: {why}")));
-        if !(self.duration.is_finite() && self.duration > 0.0) {
-            return bad("duration", "must be positive");
-        }
-        if !(self.period.is_finite() && self.period > 0.0 && self.period <= self.duration) {
-            return bad("period", "must be positive and at most the duration");
-        }
-        if self.decimate == 0 {
-            return bad("decimate", "must be at least 1");
-        }
-        if !(self.plant.max_substep.is_finite() && self.plant.max_substep > 0.0) {
-            return bad("plant.max_substep", "must be positive");
-        }
-        if self.controller.projection_lower.is_some() != self.controller.projection_upper.is_some()
-        {
-            return bad(
-                "controller.projection_lower",
-                "give both projection bounds or neither",
-            );
-        }
+        crate::validate::fields(self)?;
         self.check_ratios()?;
         // every per-joint field has the arm's length, and the controller's own
         // validation names the core field
@@ -425,9 +445,18 @@ impl Scenario {
             ) -> Self::Out {
                 s.reference::<N>()?;
                 s.plant_config::<A, N>(arm)?;
-                s.config::<f64, N, Q>()?
-                    .validate()
-                    .map_err(|e| ScenarioError(format!("scenario controller: {e}")))
+                s.config::<f64, N, Q>()?.validate().map_err(|e| match e {
+                    tsmc_core::Error::InvalidConfig {
+                        field,
+                        index,
+                        expected,
+                    } => {
+                        let f = crate::validate::scenario_field(field);
+                        let f = index.map_or(f.to_owned(), |i| format!("{f}[{i}]"));
+                        ScenarioError::field(&f, format!("must be {expected}"))
+                    }
+                    other => ScenarioError::new(format!("scenario controller: {other}")),
+                })
             }
         }
         crate::arm::visit(self, Check)?
@@ -509,8 +538,7 @@ impl Scenario {
             ("controller.p", self.controller.p),
             ("controller.r", self.controller.r),
         ] {
-            OddRatio::new(z[0], z[1])
-                .map_err(|e| ScenarioError(format!("scenario field `{name}`: {e}")))?;
+            OddRatio::new(z[0], z[1]).map_err(|e| ScenarioError::field(name, e.to_string()))?;
         }
         Ok(())
     }
@@ -573,7 +601,8 @@ mod tests {
         // a per-joint field of the wrong length names the field
         let e = Scenario::parse(THREE_LINK, &["controller.lambda=[1.0, 2.0]".into()]).unwrap_err();
         assert!(
-            e.0.contains("`controller.lambda`: 3 entries expected, 2 given"),
+            e.to_string()
+                .contains("`controller.lambda`: 3 entries expected, 2 given"),
             "{e}"
         );
     }
@@ -594,10 +623,10 @@ mod tests {
             (2.0, Law::Linear, Each::List(vec![0.2, 0.3]))
         );
         let e = Scenario::parse(SECTION4, &["controller.lambda=[1.0, -1.0]".into()]).unwrap_err();
-        assert!(e.0.contains("gains.lambda[1]"), "{e}");
+        assert_eq!(e.field.as_deref(), Some("controller.lambda[1]"), "{e}");
         let e = Scenario::parse(SECTION4, &["period=0".into()]).unwrap_err();
-        assert!(e.0.contains("`period`"), "{e}");
+        assert_eq!(e.field.as_deref(), Some("period"), "{e}");
         let e = Scenario::parse(SECTION4, &["controller.lamda=[1.0, 1.0]".into()]).unwrap_err();
-        assert!(e.0.contains("lamda"), "{e}");
+        assert!(e.to_string().contains("lamda"), "{e}");
     }
 }

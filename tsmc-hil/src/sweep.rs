@@ -31,7 +31,7 @@ impl Axis {
     /// Parses `key=start:stop:count` (inclusive, evenly spaced) or `key=v1,v2,…`.
     pub fn parse(spec: &str) -> Result<Axis, ScenarioError> {
         let bad = || {
-            ScenarioError(format!(
+            ScenarioError::new(format!(
                 "--vary `{spec}`: expected key=start:stop:count or key=v1,v2,..."
             ))
         };

@@ -101,7 +101,11 @@ fn bad_override_names_the_field() {
         .unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("gains.k[1]"), "{err}");
+    // named as the user wrote it, with the value and the rule
+    assert!(
+        err.contains("`controller.k[1]`: -2 given, must be > 0"),
+        "{err}"
+    );
 }
 
 #[test]

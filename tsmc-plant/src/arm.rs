@@ -51,6 +51,7 @@ pub struct Terms<const N: usize> {
 
 /// The planar two-link arm of Section 4, angles from the horizontal (SI units).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct TwoLinkArm {
     /// Mass of link 1.
     pub m1: f64,

@@ -28,6 +28,7 @@ impl<const N: usize> Disturbance<N> {
 
 /// A point mass added at the tip of the last link at a given time.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct PayloadChange {
     /// When (s).
     pub time: f64,

@@ -1,0 +1,697 @@
+//! Every scenario key with its unit, default and allowed range, in one table: the
+//! scenario's validation checks each value against its row, and `tsmc-hil keys` prints
+//! the table, so that what is refused and what is documented cannot drift apart.
+//!
+//! A per-joint key (`controller.k`) takes one number for every joint or a list of one a
+//! joint, and an error names the entry (`controller.k[1]`); the planar links are
+//! `arm.links[i].mass` and so on.
+
+use std::fmt;
+
+/// What a number must be.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Rule {
+    /// Finite and `> 0`.
+    Positive,
+    /// Finite and `≥ 0`.
+    NonNegative,
+    /// Finite, any sign.
+    Finite,
+    /// Finite and `|x| ≤` the bound.
+    Magnitude(f64),
+    /// In `[lo, hi]` (so finite).
+    Range(f64, f64),
+    /// Finite, `> 0` and at most the bound.
+    PositiveAtMost(f64),
+    /// A whole number at least this.
+    AtLeast(u64),
+    /// A whole number of any value the type holds (seeds, counts where 0 means off).
+    Any,
+    /// A choice among names.
+    Choice(&'static [&'static str]),
+}
+
+impl Rule {
+    /// `Ok` when `x` obeys the rule.
+    pub fn check(self, x: f64) -> Result<(), ()> {
+        let ok = match self {
+            Rule::Positive => x.is_finite() && x > 0.0,
+            Rule::NonNegative => x.is_finite() && x >= 0.0,
+            Rule::Finite => x.is_finite(),
+            Rule::Magnitude(m) => x.is_finite() && x.abs() <= m,
+            Rule::Range(lo, hi) => x >= lo && x <= hi,
+            Rule::PositiveAtMost(m) => x.is_finite() && x > 0.0 && x <= m,
+            Rule::AtLeast(n) => x >= n as f64,
+            Rule::Any | Rule::Choice(_) => true,
+        };
+        if ok {
+            Ok(())
+        } else {
+            Err(())
+        }
+    }
+}
+
+impl fmt::Display for Rule {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Rule::Positive => f.write_str("must be > 0 and finite"),
+            Rule::NonNegative => f.write_str("must be ≥ 0 and finite"),
+            Rule::Finite => f.write_str("must be finite"),
+            Rule::Magnitude(m) => write!(f, "must be finite with |x| ≤ {m:e}"),
+            Rule::Range(lo, hi) => write!(f, "must be in [{lo}, {hi}]"),
+            Rule::PositiveAtMost(m) => write!(f, "must be > 0 and ≤ {m}"),
+            Rule::AtLeast(n) => write!(f, "must be a whole number ≥ {n}"),
+            Rule::Any => f.write_str("any whole number"),
+            Rule::Choice(c) => write!(f, "one of {}", c.join(", ")),
+        }
+    }
+}
+
+/// One row of the table.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Key {
+    /// Dotted path as written in a scenario or after `--set`.
+    pub key: &'static str,
+    /// Unit (`-` for none).
+    pub unit: &'static str,
+    /// Default when the key is left out (`required` where it must be given).
+    pub default: &'static str,
+    /// What the value must be.
+    pub rule: Rule,
+    /// One line.
+    pub doc: &'static str,
+}
+
+/// The largest magnitude accepted for positions, velocities and reference values: the
+/// controller's input limit (`tsmc_core::Options::input_limit` of the paper preset).
+pub const INPUT_LIMIT: f64 = 1e6;
+
+/// The longest control period: the controller refuses steps longer than 1 s
+/// (`tsmc_core::Options::max_dt`), so every step of a longer period would be refused.
+pub const MAX_PERIOD: f64 = 1.0;
+
+/// The most integration substeps a run may need (`duration / min(max_substep,
+/// period)`); above it the run is refused before it starts, with the count. At the
+/// default one substep a period this is 115 days of simulated time at 1 kHz.
+pub const MAX_SUBSTEPS: f64 = 1e10;
+
+/// The most substeps within one control period.
+pub const MAX_SUBSTEPS_PER_PERIOD: f64 = 1e5;
+
+/// The most memory the in-memory trace of one run may take (bytes); a longer run is
+/// refused with the size it would need (raise `decimate`).
+pub const MAX_TRACE_BYTES: f64 = 4.0 * 1024.0 * 1024.0 * 1024.0;
+
+const LAWS: &[&str] = &["paper", "linear", "tracking-only", "no-adaptation"];
+const PRECISIONS: &[&str] = &["f32", "f64"];
+const MODELS: &[&str] = &["two-link", "planar"];
+const POLICIES: &[&str] = &["drop", "apply"];
+
+macro_rules! key {
+    ($k:expr, $u:expr, $d:expr, $r:expr, $doc:expr) => {
+        Key {
+            key: $k,
+            unit: $u,
+            default: $d,
+            rule: $r,
+            doc: $doc,
+        }
+    };
+}
+
+/// Every key a scenario has.
+pub const KEYS: &[Key] = &[
+    key!("name", "-", "required", Rule::Any, "short name"),
+    key!("description", "-", "\"\"", Rule::Any, "one line"),
+    key!(
+        "duration",
+        "s",
+        "required",
+        Rule::Positive,
+        "simulated time"
+    ),
+    key!(
+        "period",
+        "s",
+        "required",
+        Rule::PositiveAtMost(MAX_PERIOD),
+        "control period Ts (at most the duration)"
+    ),
+    key!(
+        "precision",
+        "-",
+        "required",
+        Rule::Choice(PRECISIONS),
+        "controller scalar type"
+    ),
+    key!(
+        "decimate",
+        "-",
+        "required",
+        Rule::AtLeast(1),
+        "keep one trace row in this many periods"
+    ),
+    key!(
+        "controller.law",
+        "-",
+        "required",
+        Rule::Choice(LAWS),
+        "control law"
+    ),
+    key!(
+        "controller.lambda",
+        "1/s",
+        "required",
+        Rule::Positive,
+        "Λ diagonal, one a joint"
+    ),
+    key!(
+        "controller.k",
+        "-",
+        "required",
+        Rule::Positive,
+        "K diagonal, one a joint"
+    ),
+    key!(
+        "controller.rho",
+        "N m",
+        "required",
+        Rule::NonNegative,
+        "switching gain P diagonal, one a joint"
+    ),
+    key!(
+        "controller.adaptation",
+        "-",
+        "required",
+        Rule::NonNegative,
+        "Γ diagonal, one a parameter"
+    ),
+    key!(
+        "controller.gamma",
+        "-",
+        "required",
+        Rule::NonNegative,
+        "weight γ of the prediction error"
+    ),
+    key!(
+        "controller.lambda_f",
+        "rad/s",
+        "required",
+        Rule::Positive,
+        "filter cut-off λf"
+    ),
+    key!(
+        "controller.p",
+        "-",
+        "required",
+        Rule::Any,
+        "surface exponent [z1, z2]: odd, 1/2 < z1/z2 < 1 (or [1, 1])"
+    ),
+    key!(
+        "controller.r",
+        "-",
+        "required",
+        Rule::Any,
+        "exponent [z1, z2] of K S^r: odd, 0 < z1/z2 < 1 (or [1, 1])"
+    ),
+    key!(
+        "controller.a_hat0",
+        "-",
+        "required",
+        Rule::Magnitude(1e6),
+        "initial estimate Â(0), one a parameter"
+    ),
+    key!(
+        "controller.error_floor",
+        "rad",
+        "required",
+        Rule::Range(1e-30, 1.0),
+        "singularity guard floor ε on |e|"
+    ),
+    key!(
+        "controller.boundary_layer",
+        "rad/s",
+        "off",
+        Rule::Positive,
+        "boundary-layer widths, one a joint (sat instead of sgn)"
+    ),
+    key!(
+        "controller.projection_lower",
+        "-",
+        "off",
+        Rule::Magnitude(1e6),
+        "projection box lower bounds, one a parameter (with projection_upper)"
+    ),
+    key!(
+        "controller.projection_upper",
+        "-",
+        "off",
+        Rule::Magnitude(1e6),
+        "projection box upper bounds, one a parameter (≥ lower)"
+    ),
+    key!(
+        "controller.torque_limit",
+        "N m",
+        "off",
+        Rule::Positive,
+        "controller torque limits, one a joint"
+    ),
+    key!(
+        "arm.model",
+        "-",
+        "required",
+        Rule::Choice(MODELS),
+        "which arm"
+    ),
+    key!(
+        "arm.m1",
+        "kg",
+        "required",
+        Rule::Positive,
+        "two-link: mass of link 1"
+    ),
+    key!(
+        "arm.m2",
+        "kg",
+        "required",
+        Rule::Positive,
+        "two-link: mass of link 2"
+    ),
+    key!(
+        "arm.l1",
+        "m",
+        "required",
+        Rule::Positive,
+        "two-link: length of link 1"
+    ),
+    key!(
+        "arm.l2",
+        "m",
+        "required",
+        Rule::Positive,
+        "two-link: length of link 2"
+    ),
+    key!(
+        "arm.lc1",
+        "m",
+        "required",
+        Rule::NonNegative,
+        "two-link: joint 1 to centre of mass 1 (≤ l1)"
+    ),
+    key!(
+        "arm.lc2",
+        "m",
+        "required",
+        Rule::NonNegative,
+        "two-link: joint 2 to centre of mass 2 (≤ l2)"
+    ),
+    key!(
+        "arm.i1",
+        "kg m²",
+        "required",
+        Rule::NonNegative,
+        "two-link: inertia of link 1 about its centre of mass"
+    ),
+    key!(
+        "arm.i2",
+        "kg m²",
+        "required",
+        Rule::NonNegative,
+        "two-link: inertia of link 2 about its centre of mass"
+    ),
+    key!(
+        "arm.v1",
+        "N m s",
+        "required",
+        Rule::NonNegative,
+        "two-link: viscous friction of joint 1"
+    ),
+    key!(
+        "arm.v2",
+        "N m s",
+        "required",
+        Rule::NonNegative,
+        "two-link: viscous friction of joint 2"
+    ),
+    key!(
+        "arm.g",
+        "m/s²",
+        "required",
+        Rule::Range(0.0, 1000.0),
+        "gravity, along −y"
+    ),
+    key!(
+        "arm.links.mass",
+        "kg",
+        "required",
+        Rule::Positive,
+        "planar: mass of the link (1 to 6 links)"
+    ),
+    key!(
+        "arm.links.length",
+        "m",
+        "required",
+        Rule::Positive,
+        "planar: length of the link"
+    ),
+    key!(
+        "arm.links.com",
+        "m",
+        "required",
+        Rule::NonNegative,
+        "planar: joint to centre of mass along the link (≤ length)"
+    ),
+    key!(
+        "arm.links.inertia",
+        "kg m²",
+        "required",
+        Rule::NonNegative,
+        "planar: inertia about the centre of mass"
+    ),
+    key!(
+        "arm.links.friction",
+        "N m s",
+        "required",
+        Rule::NonNegative,
+        "planar: viscous friction of the joint"
+    ),
+    key!(
+        "initial.q",
+        "rad",
+        "required",
+        Rule::Magnitude(INPUT_LIMIT),
+        "Θ(0), one a joint"
+    ),
+    key!(
+        "initial.qd",
+        "rad/s",
+        "required",
+        Rule::Magnitude(INPUT_LIMIT),
+        "Θ̇(0), one a joint"
+    ),
+    key!(
+        "reference.offset",
+        "rad",
+        "required",
+        Rule::Magnitude(INPUT_LIMIT),
+        "offsets, one a joint"
+    ),
+    key!(
+        "reference.amplitude",
+        "rad",
+        "required",
+        Rule::Magnitude(INPUT_LIMIT),
+        "amplitudes, one row of two a joint"
+    ),
+    key!(
+        "reference.omega",
+        "rad/s",
+        "required",
+        Rule::Magnitude(1e3),
+        "angular frequencies, one row of two a joint"
+    ),
+    key!(
+        "reference.phase",
+        "rad",
+        "required",
+        Rule::Magnitude(1e6),
+        "phases, one row of two a joint"
+    ),
+    key!(
+        "plant.max_substep",
+        "s",
+        "required",
+        Rule::Positive,
+        "longest integration substep"
+    ),
+    key!(
+        "plant.disturbance.amplitude",
+        "N m",
+        "off",
+        Rule::Magnitude(1e6),
+        "disturbance amplitudes, one a joint"
+    ),
+    key!(
+        "plant.disturbance.omega",
+        "rad/s",
+        "off",
+        Rule::Magnitude(1e6),
+        "disturbance angular frequencies, one a joint"
+    ),
+    key!(
+        "plant.disturbance.phase",
+        "rad",
+        "0",
+        Rule::Magnitude(1e6),
+        "disturbance phases, one a joint"
+    ),
+    key!(
+        "plant.coulomb",
+        "N m",
+        "0",
+        Rule::NonNegative,
+        "Coulomb friction levels, one a joint"
+    ),
+    key!(
+        "plant.coulomb_velocity",
+        "rad/s",
+        "0.01",
+        Rule::Positive,
+        "Coulomb smoothing velocity"
+    ),
+    key!(
+        "plant.payload.time",
+        "s",
+        "off",
+        Rule::NonNegative,
+        "when the tip payload is added"
+    ),
+    key!(
+        "plant.payload.mass",
+        "kg",
+        "off",
+        Rule::NonNegative,
+        "tip payload mass"
+    ),
+    key!(
+        "plant.torque_limit",
+        "N m",
+        "off",
+        Rule::Positive,
+        "actuator torque limits, one a joint"
+    ),
+    key!(
+        "sensor.encoder_counts",
+        "1/rev",
+        "0 (off)",
+        Rule::Any,
+        "encoder counts a revolution"
+    ),
+    key!(
+        "sensor.position_noise",
+        "rad",
+        "0",
+        Rule::NonNegative,
+        "standard deviation of position noise"
+    ),
+    key!(
+        "sensor.velocity_noise",
+        "rad/s",
+        "0",
+        Rule::NonNegative,
+        "standard deviation of velocity noise"
+    ),
+    key!("sensor.seed", "-", "0", Rule::Any, "noise seed"),
+    key!(
+        "link.baud",
+        "bit/s",
+        "921600",
+        Rule::Any,
+        "emulated UART baud rate (0: instantaneous wire)"
+    ),
+    key!(
+        "link.bits_per_byte",
+        "-",
+        "10",
+        Rule::Range(1.0, 64.0),
+        "bits on the wire a byte (10 for 8N1)"
+    ),
+    key!(
+        "link.latency",
+        "s",
+        "50e-6",
+        Rule::Range(0.0, 3600.0),
+        "one-way latency after the last bit"
+    ),
+    key!(
+        "link.jitter",
+        "s",
+        "0",
+        Rule::Range(0.0, 3600.0),
+        "extra one-way delay, uniform in [0, jitter]"
+    ),
+    key!(
+        "link.compute",
+        "s",
+        "20e-6",
+        Rule::Range(0.0, 3600.0),
+        "node compute time, measurement to command"
+    ),
+    key!(
+        "link.drop",
+        "-",
+        "0",
+        Rule::Range(0.0, 1.0),
+        "probability that a frame is lost"
+    ),
+    key!(
+        "link.corrupt",
+        "-",
+        "0",
+        Rule::Range(0.0, 1.0),
+        "probability that a frame has 1–3 bytes corrupted"
+    ),
+    key!(
+        "link.duplicate",
+        "-",
+        "0",
+        Rule::Range(0.0, 1.0),
+        "probability that a frame is sent twice"
+    ),
+    key!(
+        "link.delay",
+        "-",
+        "0",
+        Rule::Range(0.0, 1.0),
+        "probability that a frame is held back by delay_time"
+    ),
+    key!(
+        "link.delay_time",
+        "s",
+        "2e-3",
+        Rule::Range(0.0, 3600.0),
+        "how long a delayed frame is held back"
+    ),
+    key!(
+        "link.outage_start",
+        "s",
+        "0",
+        Rule::NonNegative,
+        "start of a link cut"
+    ),
+    key!(
+        "link.outage_length",
+        "s",
+        "0 (none)",
+        Rule::NonNegative,
+        "length of the link cut"
+    ),
+    key!(
+        "link.watchdog_periods",
+        "periods",
+        "10",
+        Rule::AtLeast(1),
+        "node watchdog: trip after this many missed measurements"
+    ),
+    key!(
+        "link.drive_timeout_periods",
+        "periods",
+        "20",
+        Rule::Any,
+        "drive's own timeout to zero torque (0: hold forever)"
+    ),
+    key!(
+        "link.telemetry_every",
+        "measurements",
+        "10",
+        Rule::Any,
+        "a Telemetry frame every this many (0: never)"
+    ),
+    key!(
+        "link.late_policy",
+        "-",
+        "\"drop\"",
+        Rule::Choice(POLICIES),
+        "a command after its deadline: drop it (hold the torque) or apply it on arrival"
+    ),
+    key!("link.seed", "-", "1", Rule::Any, "fault and jitter seed"),
+];
+
+/// The row of `key` (`arm.links[2].mass` finds `arm.links.mass`).
+pub fn find(key: &str) -> Option<&'static Key> {
+    let plain: String = strip_indices(key);
+    KEYS.iter().find(|k| k.key == plain)
+}
+
+fn strip_indices(key: &str) -> String {
+    let mut out = String::with_capacity(key.len());
+    let mut depth = 0;
+    for c in key.chars() {
+        match c {
+            '[' => depth += 1,
+            ']' => depth -= 1,
+            _ if depth == 0 => out.push(c),
+            _ => {}
+        }
+    }
+    out
+}
+
+/// The table as text, for `tsmc-hil keys`.
+pub fn table() -> String {
+    use std::fmt::Write as _;
+    let mut o = String::new();
+    let _ = writeln!(
+        o,
+        "{:<30} {:<13} {:<10} {:<40} what",
+        "key", "unit", "default", "allowed"
+    );
+    for k in KEYS {
+        let _ = writeln!(
+            o,
+            "{:<30} {:<13} {:<10} {:<40} {}",
+            k.key,
+            k.unit,
+            k.default,
+            k.rule.to_string(),
+            k.doc
+        );
+    }
+    let _ = writeln!(
+        o,
+        "\nPer-joint keys take one number for all joints or a list of one a joint; errors \
+         name the entry (controller.k[1]).\nLimits of a run: at most {MAX_SUBSTEPS:e} \
+         integration substeps in all and {MAX_SUBSTEPS_PER_PERIOD:e} a period, an \
+         in-memory trace of at most {} GiB (raise decimate).",
+        MAX_TRACE_BYTES / (1024.0 * 1024.0 * 1024.0)
+    );
+    o
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lookup_strips_indices() {
+        assert_eq!(find("arm.links[3].mass").map(|k| k.unit), Some("kg"));
+        assert_eq!(find("controller.k[1]").map(|k| k.key), Some("controller.k"));
+        assert!(find("controller.kk").is_none());
+    }
+
+    #[test]
+    fn rules() {
+        assert!(Rule::Positive.check(0.0).is_err());
+        assert!(Rule::Positive.check(f64::NAN).is_err());
+        assert!(Rule::Positive.check(f64::INFINITY).is_err());
+        assert!(Rule::NonNegative.check(0.0).is_ok());
+        assert!(Rule::Range(0.0, 1.0).check(1.5).is_err());
+        assert!(Rule::Range(0.0, 1.0).check(f64::NAN).is_err());
+        assert!(Rule::PositiveAtMost(1.0).check(1.0).is_ok());
+        assert!(Rule::PositiveAtMost(1.0).check(1.0001).is_err());
+        assert!(Rule::AtLeast(1).check(0.0).is_err());
+        assert!(Rule::Magnitude(1e6).check(-1e6).is_ok());
+        assert!(Rule::Magnitude(1e6).check(-1.1e6).is_err());
+    }
+}
