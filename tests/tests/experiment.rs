@@ -23,9 +23,9 @@ fn paper_run_tracks() {
     let s = &run.summary;
     assert_eq!(s.steps, 60_000);
     for j in &s.joints {
-        assert!(j.max_abs_error_after_1s < 0.02, "{j:?}");
-        assert!(j.rms_error_after_5s < 5e-4, "{j:?}");
-        assert!(j.near_zero_fraction_after_5s > 0.5, "{j:?}");
+        assert!(j.max_abs_error_after_1s.unwrap() < 0.02, "{j:?}");
+        assert!(j.rms_error_after_5s.unwrap() < 5e-4, "{j:?}");
+        assert!(j.near_zero_fraction_after_5s.unwrap() > 0.5, "{j:?}");
     }
     assert!(s.parameter_error_final < s.parameter_error_initial);
     assert_eq!(s.non_finite_samples, 0);
@@ -59,22 +59,23 @@ fn baselines_ordered_as_claimed() {
     for j in 0..2 {
         let (p, l) = (&paper.joints[j], &linear.joints[j]);
         assert!(
-            p.rms_error_after_5s < l.rms_error_after_5s,
+            p.rms_error_after_5s.unwrap() < l.rms_error_after_5s.unwrap(),
             "joint {j}: paper {p:?} linear {l:?}"
         );
         assert!(
-            p.near_zero_fraction_after_5s > l.near_zero_fraction_after_5s,
+            p.near_zero_fraction_after_5s.unwrap() > l.near_zero_fraction_after_5s.unwrap(),
             "joint {j}"
         );
         assert!(
-            none.joints[j].torque_total_variation > 10.0 * p.torque_total_variation,
+            none.joints[j].torque_total_variation.unwrap()
+                > 10.0 * p.torque_total_variation.unwrap(),
             "joint {j}"
         );
         assert!(
             none.controller.rho.first() > paper.controller.rho.first(),
             "no-adaptation gain not raised"
         );
-        let ratio = tracking.joints[j].rms_error_after_5s / p.rms_error_after_5s;
+        let ratio = tracking.joints[j].rms_error_after_5s.unwrap() / p.rms_error_after_5s.unwrap();
         assert!(
             (0.95..1.05).contains(&ratio),
             "composite term now matters: ratio {ratio}"

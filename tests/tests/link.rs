@@ -63,7 +63,7 @@ fn default_uart_tracks() {
         l.latency_p50
     );
     for j in &r.summary.joints {
-        assert!(j.rms_error_after_5s < 5e-4);
+        assert!(j.rms_error_after_5s.unwrap() < 5e-4);
     }
 }
 
@@ -142,7 +142,7 @@ fn injected_faults_are_counted_and_survived() {
     assert!(l.node_duplicates > 0);
     assert_eq!(r.summary.non_finite_samples, 0);
     for j in &r.summary.joints {
-        assert!(j.max_abs_error_after_1s < 0.05, "{j:?}");
+        assert!(j.max_abs_error_after_1s.unwrap() < 0.05, "{j:?}");
     }
     // same seed, same run
     let (again, _) = run_with(&s, LinkKind::Uart, &ProgressBar::hidden()).unwrap();
@@ -187,7 +187,7 @@ fn options_cross_the_handshake() {
     s.controller.boundary_layer = Some(Each::All(1e-3));
     let ideal = assert_zero_delay_bit_exact(s);
     // the limit acted (the reaching phase asks for ~29 N m on joint 1)
-    assert!(ideal.summary.joints[0].max_abs_torque <= 25.0 + 1e-6);
+    assert!(ideal.summary.joints[0].max_abs_torque.unwrap() <= 25.0 + 1e-6);
 }
 
 /// The soak scenario, one simulated minute (the hour is `scripts/soak.sh`): with
@@ -226,7 +226,7 @@ fn soak_minute_stays_in_the_box() {
     assert_eq!(r.summary.non_finite_samples, 0);
     for j in &r.summary.joints {
         assert!(
-            j.max_abs_error_after_1s < tsmc_hil::sweep::TRACKING_BOUND,
+            j.max_abs_error_after_1s.unwrap() < tsmc_hil::sweep::TRACKING_BOUND,
             "{j:?}"
         );
     }

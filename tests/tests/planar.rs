@@ -242,8 +242,16 @@ fn three_links_track_through_the_emulated_link() {
         // The bounds are the sweep's tracking bound (0.05 rad) for the transient and
         // 1e-3 rad (20× the measured) for the RMS; without adaptation joint 1 stays
         // 0.4 rad off (RMS), so both would catch a controller that does not adapt.
-        assert!(j.max_abs_error_after_1s < 0.05, "joint {}: {j:?}", i + 1);
-        assert!(j.rms_error_after_5s < 1e-3, "joint {}: {j:?}", i + 1);
+        assert!(
+            j.max_abs_error_after_1s.unwrap() < 0.05,
+            "joint {}: {j:?}",
+            i + 1
+        );
+        assert!(
+            j.rms_error_after_5s.unwrap() < 1e-3,
+            "joint {}: {j:?}",
+            i + 1
+        );
         assert!(
             j.settle_time_1e3.is_some_and(|t| t < 5.0),
             "joint {}: {j:?}",
@@ -424,7 +432,10 @@ fn sweep_and_compare_take_any_number_of_joints() {
     use tsmc_hil::sweep::{sweep, write_csv, Axis};
     let text = chain_scenario(1);
     let axes = [Axis::parse("controller.rho=0.1:0.2:2").unwrap()];
-    let rows = sweep(&text, &[], &axes, LinkKind::Ideal, &ProgressBar::hidden());
+    // 2 s: a 1 s run has no sample in the "t ≥ 1 s" window, hence no max error and
+    // no claim that tracking held
+    let two = ["duration=2".to_owned()];
+    let rows = sweep(&text, &two, &axes, LinkKind::Ideal, &ProgressBar::hidden());
     assert_eq!(rows.len(), 2);
     for r in &rows {
         assert_eq!(r.error, None);
@@ -435,7 +446,7 @@ fn sweep_and_compare_take_any_number_of_joints() {
     write_csv(&dir.path().join("sweep.csv"), &axes, &rows).unwrap();
     let csv = std::fs::read_to_string(dir.path().join("sweep.csv")).unwrap();
     assert!(
-        csv.starts_with("controller.rho,rms_e1,max_e1,chattering1,deadline_misses"),
+        csv.starts_with("index,controller.rho,status,rms_e1,max_e1,chattering1,deadline_misses"),
         "{csv}"
     );
     let s = Scenario::parse(&chain_scenario(3), &["duration=1".into()]).unwrap();
@@ -615,5 +626,5 @@ fn an_arm_of_ones_own_runs_through_the_library() {
     assert_eq!(out.summary.non_finite_samples, 0);
     let j = &out.summary.joints[0];
     // tracks to well inside the sweep's 0.05 rad bound after the first second
-    assert!(j.max_abs_error_after_1s < 0.01, "{j:?}");
+    assert!(j.max_abs_error_after_1s.unwrap() < 0.01, "{j:?}");
 }

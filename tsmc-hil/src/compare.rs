@@ -4,6 +4,7 @@ use indicatif::ProgressBar;
 use serde::Serialize;
 
 use crate::link::LinkError;
+use crate::metrics::or_na;
 use crate::runner::{run_ideal, RunResult, Summary};
 use crate::scenario::{Each, Law, Scenario};
 
@@ -31,10 +32,7 @@ pub struct Comparison {
 }
 
 fn worst_rms(s: &Summary) -> f64 {
-    s.joints
-        .iter()
-        .map(|j| j.rms_error_after_5s)
-        .fold(0.0, f64::max)
+    crate::metrics::worst(s.joints.iter().map(|j| j.rms_error_after_5s))
 }
 
 /// Runs every law on `scenario`; returns the comparison and the runs (for plots).
@@ -104,13 +102,15 @@ pub fn table(c: &Comparison) -> String {
     type Metric = fn(&Summary, usize) -> String;
     let metrics: [(&str, Metric); 8] = [
         ("max |e|, t ≥ 1 s", |s, j| {
-            format!("{:.2e}", s.joints[j].max_abs_error_after_1s)
+            or_na(s.joints[j].max_abs_error_after_1s, |x| format!("{x:.2e}"))
         }),
         ("RMS e, t ≥ 5 s", |s, j| {
-            format!("{:.2e}", s.joints[j].rms_error_after_5s)
+            or_na(s.joints[j].rms_error_after_5s, |x| format!("{x:.2e}"))
         }),
         ("share of t ≥ 5 s with |e| < 1e-5", |s, j| {
-            format!("{:.1} %", 100.0 * s.joints[j].near_zero_fraction_after_5s)
+            or_na(s.joints[j].near_zero_fraction_after_5s, |x| {
+                format!("{:.1} %", 100.0 * x)
+            })
         }),
         ("|e| < 1e-4 for good after (s)", |s, j| {
             s.joints[j]
@@ -118,10 +118,10 @@ pub fn table(c: &Comparison) -> String {
                 .map_or("never".into(), |t| format!("{t:.2}"))
         }),
         ("max |τ| (N m)", |s, j| {
-            format!("{:.2}", s.joints[j].max_abs_torque)
+            or_na(s.joints[j].max_abs_torque, |x| format!("{x:.2}"))
         }),
         ("total variation τ (N m)", |s, j| {
-            format!("{:.1}", s.joints[j].torque_total_variation)
+            or_na(s.joints[j].torque_total_variation, |x| format!("{x:.1}"))
         }),
         ("sliding condition held", |s, j| {
             s.joints[j]

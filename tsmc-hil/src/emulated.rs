@@ -539,6 +539,7 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize>
                         torque: SVector::<f64, N>::from(c.torque.map(f64::from)),
                         diagnostics,
                         telemetry: self.telemetry.take(),
+                        status: c.status,
                     });
                 }
                 Ok((_, Message::Telemetry(t))) => {
@@ -614,6 +615,7 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize> Link
                     torque: SVector::zeros(),
                     diagnostics: None,
                     telemetry: None,
+                    status: 0,
                 });
             }
         }

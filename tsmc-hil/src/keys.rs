@@ -32,9 +32,9 @@ pub enum Rule {
 }
 
 impl Rule {
-    /// `Ok` when `x` obeys the rule.
-    pub fn check(self, x: f64) -> Result<(), ()> {
-        let ok = match self {
+    /// Whether `x` obeys the rule.
+    pub fn allows(self, x: f64) -> bool {
+        match self {
             Rule::Positive => x.is_finite() && x > 0.0,
             Rule::NonNegative => x.is_finite() && x >= 0.0,
             Rule::Finite => x.is_finite(),
@@ -43,11 +43,6 @@ impl Rule {
             Rule::PositiveAtMost(m) => x.is_finite() && x > 0.0 && x <= m,
             Rule::AtLeast(n) => x >= n as f64,
             Rule::Any | Rule::Choice(_) => true,
-        };
-        if ok {
-            Ok(())
-        } else {
-            Err(())
         }
     }
 }
@@ -682,16 +677,16 @@ mod tests {
 
     #[test]
     fn rules() {
-        assert!(Rule::Positive.check(0.0).is_err());
-        assert!(Rule::Positive.check(f64::NAN).is_err());
-        assert!(Rule::Positive.check(f64::INFINITY).is_err());
-        assert!(Rule::NonNegative.check(0.0).is_ok());
-        assert!(Rule::Range(0.0, 1.0).check(1.5).is_err());
-        assert!(Rule::Range(0.0, 1.0).check(f64::NAN).is_err());
-        assert!(Rule::PositiveAtMost(1.0).check(1.0).is_ok());
-        assert!(Rule::PositiveAtMost(1.0).check(1.0001).is_err());
-        assert!(Rule::AtLeast(1).check(0.0).is_err());
-        assert!(Rule::Magnitude(1e6).check(-1e6).is_ok());
-        assert!(Rule::Magnitude(1e6).check(-1.1e6).is_err());
+        assert!(!Rule::Positive.allows(0.0));
+        assert!(!Rule::Positive.allows(f64::NAN));
+        assert!(!Rule::Positive.allows(f64::INFINITY));
+        assert!(Rule::NonNegative.allows(0.0));
+        assert!(!Rule::Range(0.0, 1.0).allows(1.5));
+        assert!(!Rule::Range(0.0, 1.0).allows(f64::NAN));
+        assert!(Rule::PositiveAtMost(1.0).allows(1.0));
+        assert!(!Rule::PositiveAtMost(1.0).allows(1.0001));
+        assert!(!Rule::AtLeast(1).allows(0.0));
+        assert!(Rule::Magnitude(1e6).allows(-1e6));
+        assert!(!Rule::Magnitude(1e6).allows(-1.1e6));
     }
 }

@@ -22,5 +22,6 @@ pub mod report;
 pub mod runner;
 pub mod scenario;
 pub mod serial;
+pub mod status;
 pub mod sweep;
 pub mod validate;

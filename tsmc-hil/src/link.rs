@@ -71,6 +71,9 @@ pub struct Reply<const N: usize, const Q: usize> {
     pub diagnostics: Option<Diagnostics<N, Q>>,
     /// Telemetry, where a serial link carried it this period: `S`, `e_f`, `Â`.
     pub telemetry: Option<Telemetry<N, Q>>,
+    /// The command's status bits (`tsmc_proto::status`): `REJECTED` when the
+    /// controller refused the measurement, `WATCHDOG`/`FAULT` when a fault is latched.
+    pub status: u8,
 }
 
 impl<const N: usize, const Q: usize> From<&tsmc_proto::Telemetry<N, Q>> for Telemetry<N, Q> {
@@ -164,6 +167,12 @@ pub trait Link<const N: usize, const Q: usize> {
     fn stats(&self) -> Option<crate::emulated::LinkStats> {
         None
     }
+
+    /// Why the controller refused its last refused measurement, where the link can
+    /// see it (the ideal link; a wire carries only the `REJECTED` bit).
+    fn refusal(&self) -> Option<String> {
+        None
+    }
 }
 
 /// The controller stepped in place: the command arrives at the sample instant.
@@ -173,6 +182,7 @@ pub struct IdealLink<T: Real, M, const N: usize, const Q: usize> {
     reference: SumOfSines<f64, N, 2>,
     last_us: Option<u64>,
     period_us: u64,
+    last_refusal: Option<tsmc_core::Error>,
 }
 
 impl<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize> IdealLink<T, M, N, Q> {
@@ -189,6 +199,7 @@ impl<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize> IdealLink<T,
             reference,
             last_us: None,
             period_us: time_us(period),
+            last_refusal: None,
         })
     }
 
@@ -236,6 +247,7 @@ pub fn step_controller<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: u
         torque: to_f(&out.torque),
         diagnostics: Some(diagnostics_of(&out, &controller.a_hat())),
         telemetry: None,
+        status: 0,
     })
 }
 
@@ -285,5 +297,9 @@ impl<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize> Link<N, Q>
 
     fn name(&self) -> &'static str {
         "ideal"
+    }
+
+    fn refusal(&self) -> Option<String> {
+        self.last_refusal.map(|e| e.to_string())
     }
 }

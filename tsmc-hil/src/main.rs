@@ -112,15 +112,42 @@ enum Command {
         /// scenario's law.
         #[arg(long, value_delimiter = ',', value_enum)]
         laws: Vec<Law>,
+        /// Finish an interrupted sweep in the same --out: keep its rows, run the rest
+        /// (the sidecar sweep.json must name the same scenario, flags and axes).
+        #[arg(long)]
+        resume: bool,
+        /// Wall-clock limit of each run (s); a run past it is recorded `timed_out`.
+        #[arg(long, value_name = "SECONDS")]
+        cell_limit: Option<f64>,
     },
     /// Serve the controller node (the firmware's code, f32) on `--port`, as a board
     /// would; ends when the other side closes the port or after `--max-idle` seconds
     /// without a byte.
     Node {
-        /// Seconds without a byte before giving up.
+        /// Seconds without a byte before giving up (0 < s ≤ 86400).
         #[arg(long, default_value_t = 5.0)]
         max_idle: f64,
     },
+    /// List every scenario key with its unit, default and allowed range.
+    Keys,
+}
+
+/// The files a run writes into `--out`.
+const RUN_FILES: [&str; 5] = [
+    "trace.csv",
+    "summary.json",
+    "fig2_tracking_errors.png",
+    "fig3_torques.png",
+    "fig4_parameters.png",
+];
+
+/// Prints to stdout; a closed pipe (`| head`) ends the output quietly instead of
+/// panicking.
+macro_rules! say {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
 }
 
 impl Common {
@@ -175,14 +202,81 @@ impl Common {
     }
 }
 
+/// Writes a run's outputs into `dir` so that the folder never mixes two runs: every
+/// file is written into a fresh folder beside it first, then the previous run's files
+/// are removed and the new ones renamed in (a file this run does not write, such as
+/// the figures under `--no-plots`, does not stay behind from an earlier run).
 fn write_run(dir: &Path, run: &RunResult, plots: bool) -> Result<(), Box<dyn std::error::Error>> {
-    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    write_trace(&dir.join("trace.csv"), &run.rows)?;
-    write_json(&dir.join("summary.json"), &run.summary)?;
-    if plots {
-        paper_figures(dir, &run.rows, &run.summary.true_parameters)?;
+    let io = |p: &Path, e: std::io::Error| format!("{}: {e}", p.display());
+    std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
+    let tmp = dir.join(format!(".tsmc-writing-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&tmp);
+    std::fs::create_dir_all(&tmp).map_err(|e| io(&tmp, e))?;
+    let written = (|| -> Result<(), Box<dyn std::error::Error>> {
+        write_trace(&tmp.join("trace.csv"), &run.rows)?;
+        write_json(&tmp.join("summary.json"), &run.summary)?;
+        if plots {
+            paper_figures(&tmp, &run.rows, &run.summary.true_parameters)?;
+        }
+        Ok(())
+    })();
+    if let Err(e) = written {
+        let _ = std::fs::remove_dir_all(&tmp);
+        return Err(format!("{e}; {}", untouched(dir)).into());
     }
+    for name in RUN_FILES {
+        let (new, old) = (tmp.join(name), dir.join(name));
+        if old.exists() {
+            std::fs::remove_file(&old).map_err(|e| io(&old, e))?;
+        }
+        if new.exists() {
+            std::fs::rename(&new, &old).map_err(|e| io(&old, e))?;
+        }
+    }
+    std::fs::remove_dir_all(&tmp).map_err(|e| io(&tmp, e))?;
     Ok(())
+}
+
+/// Which earlier outputs a failed run left in `dir`, for its error message.
+fn untouched(dir: &Path) -> String {
+    let left: Vec<&str> = RUN_FILES
+        .iter()
+        .copied()
+        .filter(|f| dir.join(f).exists())
+        .collect();
+    if left.is_empty() {
+        format!("nothing was written to {}", dir.display())
+    } else {
+        format!(
+            "nothing was written; the earlier files in {} are left untouched: {}",
+            dir.display(),
+            left.join(", ")
+        )
+    }
+}
+
+/// Flags that have no effect on the chosen path: a warning each, never silence.
+fn warnings(c: &Common, command: &Command) -> Vec<String> {
+    let mut w = Vec::new();
+    let serial = c.link == LinkKind::Serial || matches!(command, Command::Node { .. });
+    if c.link == LinkKind::Ideal && c.controller == ControllerKind::Host {
+        if c.baud.is_some() {
+            w.push("warning: --baud has no effect on the ideal link (--link ideal)".into());
+        }
+        if c.set.iter().any(|s| s.trim_start().starts_with("link.")) {
+            w.push(
+                "warning: the link.* settings have no effect on the ideal link (--link ideal)"
+                    .into(),
+            );
+        }
+    }
+    if c.port.is_some() && !serial {
+        w.push("warning: --port has no effect without --link serial or the node command".into());
+    }
+    if c.controller == ControllerKind::Qemu && c.link != LinkKind::Uart {
+        w.push("warning: --link has no effect with --controller qemu (the firmware is in lock step over its UART)".into());
+    }
+    w
 }
 
 /// The two-link arm of a scenario, for the paths whose far end is the firmware (built
@@ -198,13 +292,28 @@ fn two_link(scenario: &Scenario) -> Result<tsmc_plant::TwoLinkArm, String> {
     }
 }
 
-fn main_inner(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
+fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
     let c = &cli.common;
+    let command = cli.command.unwrap_or(Command::Run);
+    if matches!(command, Command::Keys) {
+        print!("{}", tsmc_hil::keys::table());
+        return Ok(ExitCode::SUCCESS);
+    }
+    if let Command::Node { max_idle } = command {
+        if !(max_idle.is_finite() && max_idle > 0.0 && max_idle <= 86_400.0) {
+            return Err(format!("--max-idle = {max_idle}: must be > 0 and ≤ 86400 s").into());
+        }
+    }
+    for w in warnings(c, &command) {
+        eprintln!("{w}");
+    }
     // the flags' overrides depend on the number of joints (the disturbance's frequencies)
     let joints = Scenario::load(c.scenario.as_deref(), &c.set)?.arm.joints();
     let scenario = Scenario::load(c.scenario.as_deref(), &c.overrides(joints))?;
     let bar = c.progress();
-    match cli.command.unwrap_or(Command::Run) {
+    let mut code = ExitCode::SUCCESS;
+    match command {
+        Command::Keys => {}
         Command::Run => {
             bar.set_message(format!("{} ({})", scenario.name, scenario.controller.law));
             if c.link == LinkKind::Uart {
@@ -237,13 +346,21 @@ fn main_inner(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 run_with(&scenario, c.link, &bar)?.0
             };
             bar.finish_and_clear();
+            let outcome = &run.summary.outcome;
+            if let Some(h) = outcome.headline() {
+                // first, on both streams: a failed run must not read as a success
+                eprintln!("{h}");
+                say!("{h}");
+            }
             write_run(&c.out, &run, !c.no_plots)?;
-            print!("{}", table(&run.summary));
-            println!(
-                "wrote {}/trace.csv, summary.json{}",
+            say!("{}", table(&run.summary).trim_end());
+            say!(
+                "wrote {}/trace.csv, summary.json{} (status {})",
                 c.out.display(),
-                if c.no_plots { "" } else { ", fig2–fig4 PNGs" }
+                if c.no_plots { "" } else { ", fig2–fig4 PNGs" },
+                outcome.status
             );
+            code = ExitCode::from(outcome.status.exit_code());
         }
         Command::Node { max_idle } => {
             let path = c.port.as_deref().ok_or("node needs --port PATH")?;
@@ -253,12 +370,18 @@ fn main_inner(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 &mut port,
                 scenario.reference::<2>()?,
                 g,
+                // validated above: finite, positive, at most a day
                 std::time::Duration::from_secs_f64(max_idle),
             )?;
             eprintln!("node: {stats:?}");
         }
-        Command::Sweep { vary, laws } => {
-            use tsmc_hil::sweep::{plot, sweep, write_csv, Axis, TRACKING_BOUND};
+        Command::Sweep {
+            vary,
+            laws,
+            resume,
+            cell_limit,
+        } => {
+            use tsmc_hil::sweep::{plot, sweep_to, Axis, MAX_RUNS, TRACKING_BOUND};
             let axes = vary
                 .iter()
                 .map(|v| Axis::parse(v))
@@ -266,6 +389,22 @@ fn main_inner(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             if axes.len() > 2 {
                 return Err("a sweep has one or two axes".into());
             }
+            let runs: usize = axes.iter().map(|a| a.values.len()).product();
+            if runs > MAX_RUNS {
+                return Err(format!(
+                    "the grid has {runs} runs, at most {MAX_RUNS} supported: split it with fewer values an axis"
+                )
+                .into());
+            }
+            let limit = match cell_limit {
+                None => None,
+                Some(x) if x.is_finite() && x > 0.0 && x <= 86_400.0 => {
+                    Some(std::time::Duration::from_secs_f64(x))
+                }
+                Some(x) => {
+                    return Err(format!("--cell-limit = {x}: must be > 0 and ≤ 86400 s").into())
+                }
+            };
             let text = match &c.scenario {
                 Some(p) => {
                     std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?
@@ -280,41 +419,72 @@ fn main_inner(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 vec![scenario.controller.law]
             };
             let start = std::time::Instant::now();
+            let mut all_complete = true;
+            let mut any_failed = false;
             for law in &laws {
                 let mut o = c.overrides(joints);
                 o.push(format!("controller.law=\"{}\"", law.name()));
                 bar.set_message(format!("sweep ({law})"));
-                let rows = sweep(&text, &o, &axes, c.link, &bar);
                 let suffix = if named {
                     format!("_{}", law.name())
                 } else {
                     String::new()
                 };
-                write_csv(&c.out.join(format!("sweep{suffix}.csv")), &axes, &rows)?;
-                if !c.no_plots {
-                    let p = plot(&c.out, &axes, &rows)?;
+                let csv = c.out.join(format!("sweep{suffix}.csv"));
+                // the reason of every cell that failed, as it finishes
+                let report = |r: &tsmc_hil::sweep::SweepRow| {
+                    if r.status != "ok" {
+                        bar.suspend(|| {
+                            eprintln!(
+                                "run {} ({}): {}: {}",
+                                r.index,
+                                r.values
+                                    .iter()
+                                    .map(|x| tsmc_hil::sweep::short(*x))
+                                    .collect::<Vec<_>>()
+                                    .join(", "),
+                                r.status,
+                                r.error.as_deref().unwrap_or("")
+                            )
+                        });
+                    }
+                };
+                let done = sweep_to(&csv, &text, &o, &axes, c.link, resume, limit, &bar, &report)?;
+                let rows = &done.rows;
+                if done.complete && !c.no_plots {
+                    let p = plot(&c.out, &axes, rows)?;
                     std::fs::rename(&p, c.out.join(format!("sweep{suffix}.png")))
                         .map_err(|e| e.to_string())?;
                 }
                 let tracked = rows.iter().filter(|r| r.tracked).count();
-                let failed = rows.iter().filter(|r| r.error.is_some()).count();
-                println!(
-                    "{law}: {} runs, tracking held (max |e| < {TRACKING_BOUND} rad) in {tracked}, failed to run {failed}",
-                    rows.len()
+                let failed = rows.iter().filter(|r| r.status != "ok").count();
+                any_failed |= failed > 0;
+                all_complete &= done.complete;
+                if !done.complete {
+                    say!(
+                        "SWEEP INTERRUPTED: {} of {runs} runs finished and kept in {} (marked interrupted in its .json); run again with --resume to finish",
+                        rows.len(),
+                        csv.display()
+                    );
+                }
+                say!(
+                    "{law}: {} runs ({} resumed), tracking held (max |e| < {TRACKING_BOUND} rad) in {tracked}, not ok {failed}",
+                    rows.len(),
+                    done.resumed
                 );
-                for r in &rows {
+                for r in rows {
                     let v: Vec<String> = r
                         .values
                         .iter()
                         .map(|x| tsmc_hil::sweep::short(*x))
                         .collect();
-                    let joints = |x: &[f64]| {
+                    let joints = |x: &[Option<f64>]| {
                         x.iter()
-                            .map(|e| format!("{e:.2e}"))
+                            .map(|e| e.map_or("n/a".to_owned(), |e| format!("{e:.2e}")))
                             .collect::<Vec<_>>()
                             .join("/")
                     };
-                    println!(
+                    say!(
                         "  {:<24} rms {}  max {}  misses {:>6}  dropped {:>6}  corrupted {:>6}  rejected {:>6}  trips {:>3}  {}",
                         v.join(", "),
                         joints(&r.rms_error),
@@ -324,17 +494,37 @@ fn main_inner(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                         r.corrupted,
                         r.rejected,
                         r.watchdog_trips,
-                        if r.tracked { "held" } else { "LOST" }
+                        if r.status != "ok" {
+                            r.status.to_uppercase()
+                        } else if r.tracked {
+                            "held".into()
+                        } else {
+                            "LOST".into()
+                        }
                     );
+                }
+                if !done.complete {
+                    break;
                 }
             }
             bar.finish_and_clear();
-            println!(
+            say!(
                 "wall {:.1} s; wrote {}/sweep*.csv{}",
                 start.elapsed().as_secs_f64(),
                 c.out.display(),
-                if c.no_plots { "" } else { " and sweep*.png" }
+                if c.no_plots || !all_complete {
+                    ""
+                } else {
+                    " and sweep*.png"
+                }
             );
+            code = if !all_complete {
+                ExitCode::from(tsmc_hil::status::Status::Interrupted.exit_code())
+            } else if any_failed {
+                ExitCode::from(1)
+            } else {
+                ExitCode::SUCCESS
+            };
         }
         Command::Compare => {
             bar.set_message("comparing laws");
@@ -360,12 +550,15 @@ fn main_inner(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             );
         }
     }
-    Ok(())
+    Ok(code)
 }
 
 fn main() -> ExitCode {
+    // Ctrl-C and SIGTERM ask every run and sweep to stop at its next check; what has
+    // finished is written, marked `interrupted`
+    let _ = ctrlc::set_handler(tsmc_hil::status::request_interrupt);
     match main_inner(Cli::parse()) {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::FAILURE

@@ -5,25 +5,28 @@ use serde::Serialize;
 
 use crate::link::Diagnostics;
 
-/// Tracking and effort figures of one joint.
+/// Tracking and effort figures of one joint. A figure over a window that holds no
+/// sample (a run shorter than 5 s has no "RMS after 5 s"), or over a window in which a
+/// value was not finite (a diverged run), is `None` (`null` in `summary.json`, "n/a" in
+/// the table): never a 0 that reads as perfect tracking.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct JointMetrics {
     /// `max |e|` over `t ≥ 1 s` (rad).
-    pub max_abs_error_after_1s: f64,
+    pub max_abs_error_after_1s: Option<f64>,
     /// RMS of `e` over `t ≥ 5 s` (rad).
-    pub rms_error_after_5s: f64,
+    pub rms_error_after_5s: Option<f64>,
     /// Fraction of samples with `t ≥ 5 s` at which `|e| < 1e-5` rad: how much of the time
     /// the error sits at (numerical) zero, which finite-time convergence predicts and
     /// an asymptotic law does not.
-    pub near_zero_fraction_after_5s: f64,
+    pub near_zero_fraction_after_5s: Option<f64>,
     /// The time after which `|e| < 1e-3` for good (s); `null` if it never settles.
     pub settle_time_1e3: Option<f64>,
     /// The time after which `|e| < 1e-4` for good (s); `null` if it never settles.
     pub settle_time_1e4: Option<f64>,
     /// `max |τ|` (N m).
-    pub max_abs_torque: f64,
+    pub max_abs_torque: Option<f64>,
     /// `Σ |τ_k − τ_(k−1)|` (N m), a chattering index.
-    pub torque_total_variation: f64,
+    pub torque_total_variation: Option<f64>,
     /// Fraction of samples at which the sliding condition `|(YÃ − D)_i| ≤ ρ_i` held;
     /// `null` where the link carried no diagnostics (serial links).
     pub sliding_condition_fraction: Option<f64>,
@@ -47,6 +50,10 @@ pub struct Metrics<const N: usize, const Q: usize> {
     period: f64,
     rho: SVector<f64, N>,
     samples: usize,
+    n1: usize,
+    bad_e1: [bool; N],
+    bad_e5: [bool; N],
+    bad_tau: [bool; N],
     max_e1: SVector<f64, N>,
     sq_e5: SVector<f64, N>,
     n5: usize,
@@ -73,6 +80,10 @@ impl<const N: usize, const Q: usize> Metrics<N, Q> {
             period,
             rho,
             samples: 0,
+            n1: 0,
+            bad_e1: [false; N],
+            bad_e5: [false; N],
+            bad_tau: [false; N],
             max_e1: SVector::zeros(),
             sq_e5: SVector::zeros(),
             n5: 0,
@@ -108,23 +119,31 @@ impl<const N: usize, const Q: usize> Metrics<N, Q> {
         if !(e.iter().chain(tau.iter()).all(|x| x.is_finite())) {
             self.non_finite += 1;
         }
+        if t >= 1.0 {
+            self.n1 += 1;
+        }
         for i in 0..N {
             let a = e[i].abs();
+            // a non-finite error is above every threshold (`NaN >= x` is false)
+            let above = |thr: f64| a >= thr || a.is_nan();
             if t >= 1.0 {
+                self.bad_e1[i] |= !a.is_finite();
                 self.max_e1[i] = self.max_e1[i].max(a);
             }
-            if a >= 1e-3 {
+            if above(1e-3) {
                 self.last_above_1e3[i] = Some(t);
             }
-            if a >= 1e-4 {
+            if above(1e-4) {
                 self.last_above_1e4[i] = Some(t);
             }
+            self.bad_tau[i] |= !tau[i].is_finite();
             self.max_tau[i] = self.max_tau[i].max(tau[i].abs());
         }
         if t >= 5.0 {
             self.sq_e5 += e.component_mul(e);
             self.n5 += 1;
             for i in 0..N {
+                self.bad_e5[i] |= !e[i].is_finite();
                 if e[i].abs() < 1e-5 {
                     self.near_zero5[i] += 1;
                 }
@@ -179,19 +198,24 @@ impl<const N: usize, const Q: usize> Metrics<N, Q> {
     pub fn joints(&self) -> Vec<JointMetrics> {
         let n = self.samples.max(1) as f64;
         let settle = |last: Option<f64>, i: usize, thr: f64| match last {
+            _ if self.samples == 0 => None,
             None => Some(0.0),
-            Some(_) if self.last_e[i].abs() >= thr => None,
+            Some(_) if self.last_e[i].abs() >= thr || self.last_e[i].is_nan() => None,
             Some(t) => Some(t + self.period),
         };
+        let n5 = self.n5 as f64;
         (0..N)
             .map(|i| JointMetrics {
-                max_abs_error_after_1s: self.max_e1[i],
-                rms_error_after_5s: (self.sq_e5[i] / self.n5.max(1) as f64).sqrt(),
-                near_zero_fraction_after_5s: self.near_zero5[i] as f64 / self.n5.max(1) as f64,
+                max_abs_error_after_1s: (self.n1 > 0 && !self.bad_e1[i]).then(|| self.max_e1[i]),
+                rms_error_after_5s: (self.n5 > 0 && !self.bad_e5[i])
+                    .then(|| (self.sq_e5[i] / n5).sqrt()),
+                near_zero_fraction_after_5s: (self.n5 > 0 && !self.bad_e5[i])
+                    .then(|| self.near_zero5[i] as f64 / n5),
                 settle_time_1e3: settle(self.last_above_1e3[i], i, 1e-3),
                 settle_time_1e4: settle(self.last_above_1e4[i], i, 1e-4),
-                max_abs_torque: self.max_tau[i],
-                torque_total_variation: self.tv_tau[i],
+                max_abs_torque: (self.samples > 0 && !self.bad_tau[i]).then(|| self.max_tau[i]),
+                torque_total_variation: (self.samples > 0 && !self.bad_tau[i])
+                    .then(|| self.tv_tau[i]),
                 sliding_condition_fraction: (self.diag_samples > 0)
                     .then(|| self.sliding_ok[i] as f64 / self.diag_samples as f64),
                 guard_fraction: (self.diag_samples > 0).then(|| self.guarded as f64 / n),
@@ -219,6 +243,30 @@ impl<const N: usize, const Q: usize> Metrics<N, Q> {
             ww_eigenvalues: eig(&self.ww),
             yy_eigenvalues: eig(&self.yy),
         }
+    }
+}
+
+/// `x` formatted by `f`, or `n/a` where there is no figure.
+pub fn or_na(x: Option<f64>, f: impl Fn(f64) -> String) -> String {
+    x.map_or_else(|| "n/a".to_owned(), f)
+}
+
+/// The largest of per-joint figures; `NaN` when any is missing (a run that lost the
+/// arm has no worst error, and NaN sorts it last, never first).
+pub fn worst(v: impl IntoIterator<Item = Option<f64>>) -> f64 {
+    let mut w = f64::NEG_INFINITY;
+    let mut any = false;
+    for x in v {
+        match x {
+            Some(x) if !x.is_nan() => w = w.max(x),
+            _ => return f64::NAN,
+        }
+        any = true;
+    }
+    if any {
+        w
+    } else {
+        f64::NAN
     }
 }
 

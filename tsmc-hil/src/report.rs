@@ -4,7 +4,7 @@ use std::fmt::Write as _;
 use std::fs;
 use std::path::Path;
 
-use crate::metrics::JointMetrics;
+use crate::metrics::{or_na, JointMetrics};
 use crate::runner::{Row, Summary};
 
 /// An output that could not be written.
@@ -72,19 +72,23 @@ pub fn table(s: &Summary) -> String {
     type Cell = fn(&JointMetrics) -> String;
     let rows: [(&str, Cell); 9] = [
         ("max |e|, t ≥ 1 s (rad)", |j| {
-            format!("{:.3e}", j.max_abs_error_after_1s)
+            or_na(j.max_abs_error_after_1s, |x| format!("{x:.3e}"))
         }),
         ("RMS e, t ≥ 5 s (rad)", |j| {
-            format!("{:.3e}", j.rms_error_after_5s)
+            or_na(j.rms_error_after_5s, |x| format!("{x:.3e}"))
         }),
         ("share of t ≥ 5 s with |e| < 1e-5", |j| {
-            format!("{:.1} %", 100.0 * j.near_zero_fraction_after_5s)
+            or_na(j.near_zero_fraction_after_5s, |x| {
+                format!("{:.1} %", 100.0 * x)
+            })
         }),
         ("|e| < 1e-3 for good after", |j| opt(j.settle_time_1e3)),
         ("|e| < 1e-4 for good after", |j| opt(j.settle_time_1e4)),
-        ("max |τ| (N m)", |j| format!("{:.3}", j.max_abs_torque)),
+        ("max |τ| (N m)", |j| {
+            or_na(j.max_abs_torque, |x| format!("{x:.3}"))
+        }),
         ("total variation of τ (N m)", |j| {
-            format!("{:.1}", j.torque_total_variation)
+            or_na(j.torque_total_variation, |x| format!("{x:.1}"))
         }),
         ("sliding condition |(YÃ−D)_i| ≤ ρ_i held", |j| {
             pct(j.sliding_condition_fraction)

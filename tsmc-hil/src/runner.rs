@@ -12,6 +12,7 @@ use crate::arm::{Arm, Visit};
 use crate::link::{IdealLink, Link, LinkError, Reply, Sample};
 use crate::metrics::{parameter_error, Excitation, JointMetrics, Metrics};
 use crate::scenario::{ArmSpec, ControllerSpec, Law, Precision, Scenario};
+use crate::status::{Outcome, Status, DIVERGENCE_BOUND};
 
 /// The parameter vector as printed in the paper's (31), for comparison only (correction
 /// 5: the run uses the one computed from the physical parameters).
@@ -102,6 +103,9 @@ impl Row {
 /// Everything `summary.json` holds.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Summary {
+    /// How the run ended (`status`, `status_reason`, `status_time` in the JSON).
+    #[serde(flatten)]
+    pub outcome: Outcome,
     /// Scenario name.
     pub scenario: String,
     /// Control law.
@@ -141,6 +145,8 @@ pub struct Summary {
     pub max_abs_prediction_error: f64,
     /// Samples with a non-finite value.
     pub non_finite_samples: usize,
+    /// Measurements the controller refused (answered with zero torque).
+    pub refused_steps: u64,
     /// The controller section of the scenario, as run.
     pub controller: ControllerSpec,
     /// Link statistics (serial links only).
@@ -161,14 +167,55 @@ pub struct RunResult {
     pub summary: Summary,
 }
 
+/// What a run reports to and takes from its caller while it runs: the progress bar
+/// and an optional wall-clock limit. Every run also stops at an interrupt
+/// ([`crate::status::request_interrupt`]).
+#[derive(Debug, Clone)]
+pub struct Watch<'a> {
+    /// Ticked as the run goes.
+    pub progress: &'a ProgressBar,
+    /// Stop with [`Status::TimedOut`] when this instant passes.
+    pub deadline: Option<Instant>,
+}
+
+impl<'a> Watch<'a> {
+    /// Progress only, no limit.
+    pub fn new(progress: &'a ProgressBar) -> Self {
+        Watch {
+            progress,
+            deadline: None,
+        }
+    }
+}
+
+/// Periods between two looks at the interrupt flag and the deadline.
+const CHECK_EVERY: usize = 256;
+
 /// Runs `scenario` on `arm` (`N` joints, `Q` parameters) through `link`, ticking
 /// `progress` as it goes.
+///
+/// A run that loses the arm (a non-finite state, or an error beyond
+/// [`DIVERGENCE_BOUND`]), whose link fails, that is interrupted or that passes its
+/// deadline stops there and returns what it has, with the [`Outcome`] saying which
+/// and when; one in which the controller refused measurements runs on (zero torque
+/// for each) and says so. `Err` is kept for what stops a run before it starts.
 pub fn run<A: Arm<N, Q>, const N: usize, const Q: usize>(
     scenario: &Scenario,
     arm: A,
     link: &mut dyn Link<N, Q>,
     progress: &ProgressBar,
 ) -> Result<RunResult, LinkError> {
+    run_watched(scenario, arm, link, &Watch::new(progress))
+}
+
+/// [`run`] with a [`Watch`].
+pub fn run_watched<A: Arm<N, Q>, const N: usize, const Q: usize>(
+    scenario: &Scenario,
+    arm: A,
+    link: &mut dyn Link<N, Q>,
+    watch: &Watch<'_>,
+) -> Result<RunResult, LinkError> {
+    let progress = watch.progress;
     let start = Instant::now();
     let steps = scenario.steps();
     let period = scenario.period;
@@ -186,21 +233,59 @@ pub fn run<A: Arm<N, Q>, const N: usize, const Q: usize>(
     let mut ef = f64::NAN;
     let tick = (steps / 200).max(1);
     progress.set_length(steps as u64);
+    let mut outcome = Outcome::ok();
+    let mut refused: u64 = 0;
+    let mut first_refusal: Option<(f64, String)> = None;
+    let mut ran = 0;
     for k in 0..steps {
         let t = k as f64 * period;
         let next_t = (k + 1) as f64 * period;
+        if k % CHECK_EVERY == 0 {
+            if crate::status::interrupted() {
+                outcome = Outcome::at(Status::Interrupted, t, "interrupted (Ctrl-C or SIGTERM)");
+                break;
+            }
+            if watch.deadline.is_some_and(|d| Instant::now() >= d) {
+                outcome = Outcome::at(
+                    Status::TimedOut,
+                    t,
+                    format!(
+                        "wall-clock limit reached after {:.1} s",
+                        start.elapsed().as_secs_f64()
+                    ),
+                );
+                break;
+            }
+        }
         let (q, qd) = plant.measure();
         let sample = Sample {
+            // the wire's seq is the period index modulo 2³² (the node compares it as a
+            // serial number, so it may wrap)
             seq: k as u32,
             t,
             q,
             qd,
         };
         replies.clear();
-        link.exchange(&sample, next_t, &mut replies)?;
+        if let Err(e) = link.exchange(&sample, next_t, &mut replies) {
+            outcome = Outcome::at(Status::LinkFailed, t, e.to_string());
+            break;
+        }
+        ran = k + 1;
         let truth = plant.state();
         let r = reference.evaluate(t);
         let e = truth.q - r.q;
+        for reply in &replies {
+            if reply.status & tsmc_proto::status::REJECTED != 0 {
+                refused += 1;
+                if first_refusal.is_none() {
+                    let why = link
+                        .refusal()
+                        .unwrap_or_else(|| "the node answered REJECTED".to_owned());
+                    first_refusal = Some((t, why));
+                }
+            }
+        }
         let mut required = None;
         let mut diagnostics = None;
         for reply in &replies {
@@ -238,6 +323,25 @@ pub fn run<A: Arm<N, Q>, const N: usize, const Q: usize>(
             values.extend(a_hat.iter());
             rows.push(Row { joints: N, values });
         }
+        let lost = truth
+            .q
+            .iter()
+            .chain(truth.qd.iter())
+            .any(|x| !x.is_finite())
+            || e.iter().any(|x| x.is_nan() || x.abs() > DIVERGENCE_BOUND);
+        if lost {
+            let worst = e.iter().map(|x| x.abs()).fold(0.0, f64::max);
+            outcome = Outcome::at(
+                Status::Diverged,
+                t,
+                if e.iter().all(|x| x.is_finite()) && truth.qd.iter().all(|x| x.is_finite()) {
+                    format!("the arm was lost: |e| = {worst:.3e} rad > π")
+                } else {
+                    "the arm was lost: the state is not finite".to_owned()
+                },
+            );
+            break;
+        }
         // Apply each command at the instant it arrives, then run to the next sample.
         for reply in &replies {
             plant.advance_to(reply.arrival.min(next_t));
@@ -248,10 +352,22 @@ pub fn run<A: Arm<N, Q>, const N: usize, const Q: usize>(
             progress.set_position(k as u64);
         }
     }
+    if outcome.status == Status::Ok {
+        if let Some((t, why)) = first_refusal {
+            outcome = Outcome::at(
+                Status::ControllerRefused,
+                t,
+                format!("the controller refused {refused} measurement(s), the first: {why}"),
+            );
+        }
+    }
+    let steps = ran;
     progress.set_position(steps as u64);
     let wall = start.elapsed().as_secs_f64();
     let as_vec = |v: &SVector<f64, Q>| v.iter().copied().collect::<Vec<f64>>();
     let summary = Summary {
+        outcome,
+        refused_steps: refused,
         scenario: scenario.name.clone(),
         law: scenario.controller.law,
         precision: scenario.precision,
@@ -299,7 +415,16 @@ pub fn run_with(
     kind: LinkKind,
     progress: &ProgressBar,
 ) -> Result<(RunResult, Option<String>), LinkError> {
-    struct Go<'a>(LinkKind, &'a ProgressBar);
+    run_watched_with(scenario, kind, &Watch::new(progress))
+}
+
+/// [`run_with`] with a [`Watch`].
+pub fn run_watched_with(
+    scenario: &Scenario,
+    kind: LinkKind,
+    watch: &Watch<'_>,
+) -> Result<(RunResult, Option<String>), LinkError> {
+    struct Go<'a>(LinkKind, &'a Watch<'a>);
     impl Visit for Go<'_> {
         type Out = Result<(RunResult, Option<String>), LinkError>;
         fn visit<A: Arm<N, Q>, const N: usize, const Q: usize>(
@@ -313,7 +438,7 @@ pub fn run_with(
             }
         }
     }
-    crate::arm::visit(scenario, Go(kind, progress))?
+    crate::arm::visit(scenario, Go(kind, watch))?
 }
 
 /// Runs `scenario` on `arm` through `kind` of link, the controller in `T`.
@@ -321,7 +446,7 @@ fn run_on<T: Real, A: Arm<N, Q>, const N: usize, const Q: usize>(
     scenario: &Scenario,
     arm: A,
     kind: LinkKind,
-    progress: &ProgressBar,
+    watch: &Watch<'_>,
 ) -> Result<(RunResult, Option<String>), LinkError> {
     use crate::emulated::EmulatedLink;
     let config = scenario.config::<T, N, Q>()?;
@@ -330,7 +455,7 @@ fn run_on<T: Real, A: Arm<N, Q>, const N: usize, const Q: usize>(
     match kind {
         LinkKind::Ideal => {
             let mut l = IdealLink::new(model, config, reference, scenario.period)?;
-            Ok((run(scenario, arm, &mut l, progress)?, None))
+            Ok((run_watched(scenario, arm, &mut l, watch)?, None))
         }
         LinkKind::Serial => Err(LinkError(
             "the serial link needs a port: use --port PATH".into(),
@@ -339,7 +464,7 @@ fn run_on<T: Real, A: Arm<N, Q>, const N: usize, const Q: usize>(
             let (p, d, lc) = (scenario.period, scenario.duration, scenario.link.clone());
             let mut l = EmulatedLink::new(model, &config, reference, p, d, lc)?;
             let warn = l.feasibility();
-            Ok((run(scenario, arm, &mut l, progress)?, warn))
+            Ok((run_watched(scenario, arm, &mut l, watch)?, warn))
         }
     }
 }

@@ -163,6 +163,7 @@ impl<P: Read + Write, const N: usize, const Q: usize> Link<N, Q> for SerialLink<
                         torque: SVector::<f64, N>::from(c.torque.map(f64::from)),
                         diagnostics: None,
                         telemetry: self.telemetry.take(),
+                        status: c.status,
                     });
                     return Ok(());
                 }

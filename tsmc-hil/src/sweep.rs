@@ -2,6 +2,8 @@
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
 
 use indicatif::ProgressBar;
 use plotters::prelude::*;
@@ -10,7 +12,7 @@ use serde::Serialize;
 
 use crate::plots::{draw, Panel, Series, PALETTE};
 use crate::report::ReportError;
-use crate::runner::{run_with, LinkKind, Summary};
+use crate::runner::{run_watched_with, LinkKind, Summary, Watch};
 use crate::scenario::{Scenario, ScenarioError};
 
 /// Tracking counts as held when the worse joint's max |e| over t ≥ 1 s stays below this
@@ -49,6 +51,14 @@ impl Axis {
             if n == 0 {
                 return Err(bad());
             }
+            if n > MAX_RUNS {
+                return Err(ScenarioError::new(format!(
+                    "--vary `{spec}`: {n} values, at most {MAX_RUNS} runs a sweep supported"
+                )));
+            }
+            if !(a.is_finite() && b.is_finite()) {
+                return Err(bad());
+            }
             (0..n)
                 .map(|i| {
                     if n == 1 {
@@ -71,17 +81,25 @@ impl Axis {
     }
 }
 
+/// The most runs one sweep may have; a larger grid is refused with its count.
+pub const MAX_RUNS: usize = 1_000_000;
+
 /// What one run of a sweep reports.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SweepRow {
+    /// The run's index in the grid (first axis slowest).
+    pub index: usize,
     /// The axis values of this run, in axis order.
     pub values: Vec<f64>,
-    /// RMS error over t ≥ 5 s, per joint (rad).
-    pub rms_error: Vec<f64>,
+    /// How the run ended ([`crate::status::Status`] name), or `failed` when it could
+    /// not be made (a bad value, a panic).
+    pub status: String,
+    /// RMS error over t ≥ 5 s, per joint (rad); `None` without data.
+    pub rms_error: Vec<Option<f64>>,
     /// Max |e| over t ≥ 1 s, per joint (rad).
-    pub max_error: Vec<f64>,
+    pub max_error: Vec<Option<f64>>,
     /// Total variation of τ, per joint (N m).
-    pub chattering: Vec<f64>,
+    pub chattering: Vec<Option<f64>>,
     /// Commands that missed their deadline.
     pub deadline_misses: u64,
     /// Frames dropped by injection.
@@ -103,14 +121,16 @@ pub struct SweepRow {
 }
 
 impl SweepRow {
-    fn of(values: Vec<f64>, s: &Summary) -> SweepRow {
+    fn of(index: usize, values: Vec<f64>, s: &Summary) -> SweepRow {
         let l = s.link_stats.clone().unwrap_or_default();
-        let per_joint = |f: fn(&crate::metrics::JointMetrics) -> f64| -> Vec<f64> {
-            s.joints.iter().map(f).collect()
+        let per_joint = |f: fn(&crate::metrics::JointMetrics) -> Option<f64>| {
+            s.joints.iter().map(f).collect::<Vec<_>>()
         };
         let max_error = per_joint(|j| j.max_abs_error_after_1s);
         SweepRow {
+            index,
             values,
+            status: s.outcome.status.name().to_owned(),
             rms_error: per_joint(|j| j.rms_error_after_5s),
             chattering: per_joint(|j| j.torque_total_variation),
             deadline_misses: l.deadline_misses,
@@ -120,18 +140,21 @@ impl SweepRow {
             corrupted_accepted: l.corrupted_accepted,
             watchdog_trips: l.watchdog_trips,
             non_finite: s.non_finite_samples,
-            tracked: max_error
-                .iter()
-                .all(|e| e.is_finite() && *e < TRACKING_BOUND)
+            tracked: s.outcome.status == crate::status::Status::Ok
+                && max_error
+                    .iter()
+                    .all(|e| e.is_some_and(|e| e < TRACKING_BOUND))
                 && s.non_finite_samples == 0,
             max_error,
-            error: None,
+            error: s.outcome.reason.clone(),
         }
     }
 
-    fn failed(values: Vec<f64>, why: String) -> SweepRow {
+    fn failed(index: usize, values: Vec<f64>, why: String) -> SweepRow {
         SweepRow {
+            index,
             values,
+            status: "failed".into(),
             rms_error: Vec::new(),
             max_error: Vec::new(),
             chattering: Vec::new(),
@@ -163,8 +186,53 @@ pub fn grid(axes: &[Axis]) -> Vec<Vec<f64>> {
     })
 }
 
-/// Runs the grid in parallel on all cores. Every run is seeded by its scenario, so the
-/// same inputs give the same rows in the same order.
+/// One cell of a sweep: the scenario with the cell's values set, run to its end (or
+/// its `limit` of wall time). Never panics: a bad value, a failed run or a panic
+/// inside it becomes a row with its reason.
+pub fn cell(
+    text: &str,
+    overrides: &[String],
+    axes: &[Axis],
+    link: LinkKind,
+    index: usize,
+    values: Vec<f64>,
+    limit: Option<Duration>,
+) -> SweepRow {
+    let mut o = overrides.to_vec();
+    for (axis, v) in axes.iter().zip(&values) {
+        // whole numbers as integers, so integer fields (seeds, counts) take them
+        if v.fract() == 0.0 && v.abs() < 1e15 {
+            o.push(format!("{}={}", axis.key, *v as i64));
+        } else {
+            o.push(format!("{}={v:?}", axis.key));
+        }
+    }
+    let bar = ProgressBar::hidden();
+    let watch = Watch {
+        progress: &bar,
+        deadline: limit.map(|l| Instant::now() + l),
+    };
+    let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        let mut s = Scenario::parse(text, &o)?;
+        s.decimate = u32::MAX; // no trace needed
+        run_watched_with(&s, link, &watch).map_err(|e| ScenarioError::new(e.to_string()))
+    }));
+    match run {
+        Ok(Ok((r, _))) => SweepRow::of(index, values, &r.summary),
+        Ok(Err(e)) => SweepRow::failed(index, values, e.to_string()),
+        Err(p) => {
+            let why = p
+                .downcast_ref::<&str>()
+                .map(|s| (*s).to_owned())
+                .or_else(|| p.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".into());
+            SweepRow::failed(index, values, format!("panicked: {why}"))
+        }
+    }
+}
+
+/// Runs the grid in parallel on all cores, in memory. Every run is seeded by its
+/// scenario, so the same inputs give the same rows in the same order.
 pub fn sweep(
     text: &str,
     overrides: &[String],
@@ -177,78 +245,327 @@ pub fn sweep(
     let done = AtomicU64::new(0);
     points
         .into_par_iter()
-        .map(|values| {
-            let mut o = overrides.to_vec();
-            for (axis, v) in axes.iter().zip(&values) {
-                // whole numbers as integers, so integer fields (seeds, counts) take them
-                if v.fract() == 0.0 && v.abs() < 1e15 {
-                    o.push(format!("{}={}", axis.key, *v as i64));
-                } else {
-                    o.push(format!("{}={v:?}", axis.key));
-                }
-            }
-            let row = match Scenario::parse(text, &o) {
-                Err(e) => SweepRow::failed(values, e.to_string()),
-                Ok(mut s) => {
-                    s.decimate = u32::MAX; // no trace needed
-                    match run_with(&s, link, &ProgressBar::hidden()) {
-                        Ok((r, _)) => SweepRow::of(values, &r.summary),
-                        Err(e) => SweepRow::failed(values, e.to_string()),
-                    }
-                }
-            };
+        .enumerate()
+        .map(|(i, values)| {
+            let row = cell(text, overrides, axes, link, i, values, None);
             progress.set_position(done.fetch_add(1, Ordering::Relaxed) + 1);
             row
         })
         .collect()
 }
 
-/// Writes `sweep.csv`.
-pub fn write_csv(path: &Path, axes: &[Axis], rows: &[SweepRow]) -> Result<(), ReportError> {
-    let err = |e: csv::Error| ReportError(format!("{}: {e}", path.display()));
-    let mut w = csv::Writer::from_path(path).map_err(err)?;
-    let mut header: Vec<String> = axes.iter().map(|a| a.key.clone()).collect();
-    // one column a joint, for the most joints any row has (a failed run has none)
-    let joints = rows.iter().map(|r| r.rms_error.len()).max().unwrap_or(0);
+/// What identifies a sweep: the scenario text, the overrides and the axes. A resumed
+/// sweep must have the same (checked through the sidecar `sweep.json`).
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
+pub struct SweepId {
+    /// FNV-1a hash of the scenario text, the overrides and the axes.
+    pub hash: String,
+    /// The overrides (the flags and `--set`, then the law).
+    pub overrides: Vec<String>,
+    /// `key=v1,v2,…` of each axis.
+    pub axes: Vec<String>,
+    /// Runs in the grid.
+    pub runs: usize,
+    /// `running`, `complete` or `interrupted`.
+    pub state: String,
+    /// Runs finished and in the CSV.
+    pub finished: usize,
+}
+
+impl SweepId {
+    /// The identity of a sweep of `axes` over `text` with `overrides`.
+    pub fn of(text: &str, overrides: &[String], axes: &[Axis]) -> SweepId {
+        let axes_text: Vec<String> = axes
+            .iter()
+            .map(|a| {
+                let v: Vec<String> = a.values.iter().map(|x| format!("{x:?}")).collect();
+                format!("{}={}", a.key, v.join(","))
+            })
+            .collect();
+        // FNV-1a, 64 bits: stable across builds and platforms (std's hasher is not)
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for part in std::iter::once(text)
+            .chain(overrides.iter().map(String::as_str))
+            .chain(axes_text.iter().map(String::as_str))
+        {
+            for b in part.bytes().chain(std::iter::once(0xFF)) {
+                h ^= u64::from(b);
+                h = h.wrapping_mul(0x0000_0100_0000_01b3);
+            }
+        }
+        SweepId {
+            hash: format!("{h:016x}"),
+            overrides: overrides.to_vec(),
+            axes: axes_text,
+            runs: axes.iter().map(|a| a.values.len()).product(),
+            state: "running".into(),
+            finished: 0,
+        }
+    }
+}
+
+/// How a durable sweep ended.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepOutcome {
+    /// Every row finished (this run and, when resumed, before), by index.
+    pub rows: Vec<SweepRow>,
+    /// `true` when every run of the grid finished.
+    pub complete: bool,
+    /// Rows that were already in the file (resumed).
+    pub resumed: usize,
+}
+
+/// Runs the grid into `csv` durably: each row is appended and flushed as its run
+/// finishes, the sidecar `<csv stem>.json` identifies the sweep and says whether it
+/// is `running`, `complete` or `interrupted`; an interrupt
+/// ([`crate::status::request_interrupt`]) lets the runs under way stop, keeps every
+/// finished row and marks the sweep `interrupted`. With `resume`, the rows already
+/// in `csv` are kept (the sidecar must name the same sweep) and only the missing runs
+/// are made. When complete, the file is rewritten in index order: the same bytes as
+/// an uninterrupted sweep. `limit` bounds each run's wall time (a run past it is
+/// recorded `timed_out`).
+#[allow(clippy::too_many_arguments)]
+pub fn sweep_to(
+    csv_path: &Path,
+    text: &str,
+    overrides: &[String],
+    axes: &[Axis],
+    link: LinkKind,
+    resume: bool,
+    limit: Option<Duration>,
+    progress: &ProgressBar,
+    on_row: &(dyn Fn(&SweepRow) + Sync),
+) -> Result<SweepOutcome, ReportError> {
+    let io = |e: &dyn std::fmt::Display| ReportError(format!("{}: {e}", csv_path.display()));
+    let side = csv_path.with_extension("json");
+    let mut id = SweepId::of(text, overrides, axes);
+    let joints = joints_of(text, overrides);
+    let mut done: Vec<SweepRow> = Vec::new();
+    if resume {
+        let old: SweepId = std::fs::read_to_string(&side)
+            .map_err(|e| ReportError(format!("--resume: {}: {e}", side.display())))
+            .and_then(|t| {
+                serde_json::from_str(&t)
+                    .map_err(|e| ReportError(format!("--resume: {}: {e}", side.display())))
+            })?;
+        if old.hash != id.hash {
+            return Err(ReportError(format!(
+                "--resume: {} describes another sweep (hash {} against {}): same scenario, flags and --vary needed",
+                side.display(),
+                old.hash,
+                id.hash
+            )));
+        }
+        done = read_csv(csv_path, axes)?;
+    }
+    let points = grid(axes);
+    let have: std::collections::HashSet<usize> = done.iter().map(|r| r.index).collect();
+    let todo: Vec<(usize, Vec<f64>)> = points
+        .into_iter()
+        .enumerate()
+        .filter(|(i, _)| !have.contains(i))
+        .collect();
+    let resumed = done.len();
+    write_sidecar(&side, &id)?;
+    // rewrite what is kept (a row cut by a crash mid-line is dropped), then append
+    write_csv_rows(csv_path, axes, joints, &done)?;
+    let file = std::fs::OpenOptions::new()
+        .append(true)
+        .open(csv_path)
+        .map_err(|e| io(&e))?;
+    let writer = Mutex::new(
+        csv::WriterBuilder::new()
+            .has_headers(false)
+            .from_writer(file),
+    );
+    progress.set_length(id.runs as u64);
+    progress.set_position(resumed as u64);
+    let count = AtomicU64::new(resumed as u64);
+    let fresh: Vec<Result<Option<SweepRow>, ReportError>> = todo
+        .into_par_iter()
+        .map(|(i, values)| {
+            if crate::status::interrupted() {
+                return Ok(None);
+            }
+            let row = cell(text, overrides, axes, link, i, values, limit);
+            if row.status == crate::status::Status::Interrupted.name() {
+                return Ok(None); // not finished: a resume runs it again
+            }
+            {
+                let mut w = writer.lock().map_err(|_| io(&"writer poisoned"))?;
+                w.write_record(record(axes, joints, &row))
+                    .map_err(|e| io(&e))?;
+                w.flush().map_err(|e| io(&e))?;
+            }
+            on_row(&row);
+            progress.set_position(count.fetch_add(1, Ordering::Relaxed) + 1);
+            Ok(Some(row))
+        })
+        .collect();
+    drop(writer);
+    for r in fresh {
+        if let Some(row) = r? {
+            done.push(row);
+        }
+    }
+    done.sort_by_key(|r| r.index);
+    let complete = done.len() == id.runs;
+    id.finished = done.len();
+    id.state = if complete { "complete" } else { "interrupted" }.into();
+    // in index order, through a temporary name: the file is never half written
+    let tmp = csv_path.with_extension("csv.tmp");
+    write_csv_rows(&tmp, axes, joints, &done)?;
+    std::fs::rename(&tmp, csv_path).map_err(|e| io(&e))?;
+    write_sidecar(&side, &id)?;
+    Ok(SweepOutcome {
+        rows: done,
+        complete,
+        resumed,
+    })
+}
+
+fn write_sidecar(path: &Path, id: &SweepId) -> Result<(), ReportError> {
+    crate::report::write_json(path, id)
+}
+
+/// The number of joints of the sweep's scenario (columns a joint), 0 if it does not
+/// parse (every row then failed).
+fn joints_of(text: &str, overrides: &[String]) -> usize {
+    Scenario::parse(text, overrides).map_or(0, |s| s.arm.joints())
+}
+
+const COUNTS: [&str; 6] = [
+    "deadline_misses",
+    "dropped",
+    "corrupted",
+    "rejected",
+    "corrupted_accepted",
+    "watchdog_trips",
+];
+
+fn header(axes: &[Axis], joints: usize) -> Vec<String> {
+    let mut header = vec!["index".to_owned()];
+    header.extend(axes.iter().map(|a| a.key.clone()));
+    header.push("status".into());
     for name in ["rms_e", "max_e", "chattering"] {
         header.extend((1..=joints).map(|i| format!("{name}{i}")));
     }
-    for h in [
-        "deadline_misses",
-        "dropped",
-        "corrupted",
-        "rejected",
-        "corrupted_accepted",
-        "watchdog_trips",
-        "non_finite",
-        "tracked",
-        "error",
-    ] {
+    header.extend(COUNTS.iter().map(|s| (*s).to_owned()));
+    for h in ["non_finite", "tracked", "error"] {
         header.push(h.into());
     }
-    w.write_record(&header).map_err(err)?;
-    for r in rows {
-        let mut rec: Vec<String> = r.values.iter().map(|v| v.to_string()).collect();
-        for v in [&r.rms_error, &r.max_error, &r.chattering] {
-            rec.extend((0..joints).map(|i| v.get(i).copied().unwrap_or(f64::NAN).to_string()));
-        }
-        for x in [
-            r.deadline_misses,
-            r.dropped,
-            r.corrupted,
-            r.rejected,
-            r.corrupted_accepted,
-            r.watchdog_trips,
-        ] {
-            rec.push(x.to_string());
-        }
-        rec.push(r.non_finite.to_string());
-        rec.push(r.tracked.to_string());
-        rec.push(r.error.clone().unwrap_or_default());
-        w.write_record(&rec).map_err(err)?;
+    header
+}
+
+/// A row as CSV fields; a missing figure is an empty field (NaN to pandas), never 0.
+fn record(axes: &[Axis], joints: usize, r: &SweepRow) -> Vec<String> {
+    let mut rec = vec![r.index.to_string()];
+    rec.extend((0..axes.len()).map(|i| r.values.get(i).map_or(String::new(), |v| v.to_string())));
+    rec.push(r.status.clone());
+    for v in [&r.rms_error, &r.max_error, &r.chattering] {
+        rec.extend((0..joints).map(|i| {
+            v.get(i)
+                .copied()
+                .flatten()
+                .map_or(String::new(), |x| x.to_string())
+        }));
     }
-    w.flush()
-        .map_err(|e| ReportError(format!("{}: {e}", path.display())))
+    for x in [
+        r.deadline_misses,
+        r.dropped,
+        r.corrupted,
+        r.rejected,
+        r.corrupted_accepted,
+        r.watchdog_trips,
+    ] {
+        rec.push(x.to_string());
+    }
+    rec.push(r.non_finite.to_string());
+    rec.push(r.tracked.to_string());
+    rec.push(r.error.clone().unwrap_or_default());
+    rec
+}
+
+fn write_csv_rows(
+    path: &Path,
+    axes: &[Axis],
+    joints: usize,
+    rows: &[SweepRow],
+) -> Result<(), ReportError> {
+    let err = |e: &dyn std::fmt::Display| ReportError(format!("{}: {e}", path.display()));
+    let mut w = csv::Writer::from_path(path).map_err(|e| err(&e))?;
+    w.write_record(header(axes, joints)).map_err(|e| err(&e))?;
+    for r in rows {
+        w.write_record(record(axes, joints, r))
+            .map_err(|e| err(&e))?;
+    }
+    w.flush().map_err(|e| err(&e))
+}
+
+/// Reads back the rows of a sweep CSV written by [`sweep_to`] (for `--resume`); a
+/// last line cut short by a crash is left out, to be run again.
+pub fn read_csv(path: &Path, axes: &[Axis]) -> Result<Vec<SweepRow>, ReportError> {
+    let err = |e: &dyn std::fmt::Display| ReportError(format!("{}: {e}", path.display()));
+    let mut rd = csv::ReaderBuilder::new()
+        .flexible(true)
+        .from_path(path)
+        .map_err(|e| err(&e))?;
+    let head: Vec<String> = rd
+        .headers()
+        .map_err(|e| err(&e))?
+        .iter()
+        .map(str::to_owned)
+        .collect();
+    let joints = head.iter().filter(|h| h.starts_with("rms_e")).count();
+    let mut rows = Vec::new();
+    for rec in rd.records() {
+        let Ok(rec) = rec else { continue };
+        if rec.len() != head.len() {
+            continue; // cut short
+        }
+        let col = |name: &str| {
+            head.iter()
+                .position(|h| h == name)
+                .and_then(|i| rec.get(i))
+                .unwrap_or("")
+        };
+        let opt = |name: String| col(&name).parse::<f64>().ok();
+        let per = |p: &str| (1..=joints).map(|i| opt(format!("{p}{i}"))).collect();
+        let n = |name: &str| col(name).parse::<u64>().unwrap_or(0);
+        let Ok(index) = col("index").parse::<usize>() else {
+            continue;
+        };
+        let error = col("error");
+        rows.push(SweepRow {
+            index,
+            values: axes
+                .iter()
+                .map(|a| opt(a.key.clone()).unwrap_or(f64::NAN))
+                .collect(),
+            status: col("status").to_owned(),
+            rms_error: per("rms_e"),
+            max_error: per("max_e"),
+            chattering: per("chattering"),
+            deadline_misses: n("deadline_misses"),
+            dropped: n("dropped"),
+            corrupted: n("corrupted"),
+            rejected: n("rejected"),
+            corrupted_accepted: n("corrupted_accepted"),
+            watchdog_trips: n("watchdog_trips"),
+            non_finite: n("non_finite") as usize,
+            tracked: col("tracked") == "true",
+            error: (!error.is_empty()).then(|| error.to_owned()),
+        });
+    }
+    let mut seen = std::collections::HashSet::new();
+    rows.retain(|r| seen.insert(r.index));
+    Ok(rows)
+}
+
+/// Writes `sweep.csv` from rows in memory.
+pub fn write_csv(path: &Path, axes: &[Axis], rows: &[SweepRow]) -> Result<(), ReportError> {
+    let joints = rows.iter().map(|r| r.rms_error.len()).max().unwrap_or(0);
+    write_csv_rows(path, axes, joints, rows)
 }
 
 /// A value with at most six decimals and no trailing zeros (axis labels).
@@ -262,12 +579,9 @@ pub fn short(v: f64) -> String {
     }
 }
 
-/// The largest of per-joint values (NaN when there are none, or any is NaN).
-pub fn worst(v: &[f64]) -> f64 {
-    if v.is_empty() || v.iter().any(|x| x.is_nan()) {
-        return f64::NAN;
-    }
-    v.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+/// The largest of per-joint values (NaN when there are none, or any is missing).
+pub fn worst(v: &[Option<f64>]) -> f64 {
+    crate::metrics::worst(v.iter().copied())
 }
 
 type Metric = (&'static str, fn(&SweepRow) -> f64, bool);
@@ -282,10 +596,10 @@ const METRICS: [Metric; 4] = [
     (
         "chattering index, Σ|Δτ| (N m)",
         |r| {
-            if r.chattering.is_empty() {
+            if r.chattering.is_empty() || r.chattering.iter().any(Option::is_none) {
                 f64::NAN
             } else {
-                r.chattering.iter().sum()
+                r.chattering.iter().flatten().sum()
             }
         },
         true,

@@ -18,9 +18,11 @@ impl Checker {
                 "has no entry in the key table (a bug: please report it)",
             ));
         };
-        k.rule
-            .check(x)
-            .map_err(|()| ScenarioError::value(field, x, k.unit, k.rule))
+        if k.rule.allows(x) {
+            Ok(())
+        } else {
+            Err(ScenarioError::value(field, x, k.unit, k.rule))
+        }
     }
 
     /// Each entry of a per-joint (or per-parameter) value.

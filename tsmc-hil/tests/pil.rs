@@ -29,7 +29,7 @@ fn pil_matches_sil(mut scenario: Scenario) -> RunResult {
         "{p:?}"
     );
     for j in &pil.summary.joints {
-        assert!(j.max_abs_error_after_1s < 0.05, "{j:?}");
+        assert!(j.max_abs_error_after_1s.unwrap() < 0.05, "{j:?}");
     }
     let (sil, _) = run_with(&scenario, LinkKind::Ideal, &ProgressBar::hidden()).unwrap();
     assert_eq!(sil.rows.len(), pil.rows.len());
@@ -50,7 +50,7 @@ fn pil_matches_sil(mut scenario: Scenario) -> RunResult {
 fn firmware_in_the_loop_tracks_and_matches_the_host() {
     let pil = pil_matches_sil(Scenario::section4());
     for j in &pil.summary.joints {
-        assert!(j.max_abs_error_after_1s < 0.02, "{j:?}");
+        assert!(j.max_abs_error_after_1s.unwrap() < 0.02, "{j:?}");
     }
 }
 
