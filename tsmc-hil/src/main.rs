@@ -150,6 +150,18 @@ macro_rules! say {
     }};
 }
 
+/// An `f64` flag as TOML: `nan` and `inf` spelled as TOML spells them, so that the
+/// scenario's validation names the field instead of failing to parse a string.
+fn toml_f64(x: f64) -> String {
+    if x.is_nan() {
+        "nan".into()
+    } else if x.is_infinite() {
+        if x > 0.0 { "inf" } else { "-inf" }.into()
+    } else {
+        format!("{x:?}")
+    }
+}
+
 impl Common {
     /// The overrides of the flags, for an arm of `joints` joints.
     fn overrides(&self, joints: usize) -> Vec<String> {
@@ -159,8 +171,8 @@ impl Common {
                 o.push(format!("{k}={v}"));
             }
         };
-        push("duration", self.duration.map(|x| x.to_string()));
-        push("period", self.period.map(|x| x.to_string()));
+        push("duration", self.duration.map(toml_f64));
+        push("period", self.period.map(toml_f64));
         push(
             "precision",
             self.precision
@@ -171,8 +183,8 @@ impl Common {
             self.law.map(|l| format!("\"{}\"", l.name())),
         );
         push("decimate", self.decimate.map(|x| x.to_string()));
-        push("controller.rho", self.rho.map(|x| format!("{x:?}")));
-        push("controller.gamma", self.gamma.map(|x| format!("{x:?}")));
+        push("controller.rho", self.rho.map(toml_f64));
+        push("controller.gamma", self.gamma.map(toml_f64));
         push(
             "plant.disturbance",
             // joint i (from 0) at 2 + i rad/s
@@ -180,7 +192,11 @@ impl Common {
                 let omega: Vec<String> = (0..joints)
                     .map(|i| format!("{:?}", 2.0 + i as f64))
                     .collect();
-                format!("{{ amplitude = {a:?}, omega = [{}] }}", omega.join(", "))
+                format!(
+                    "{{ amplitude = {}, omega = [{}] }}",
+                    toml_f64(a),
+                    omega.join(", ")
+                )
             }),
         );
         push("sensor.seed", self.seed.map(|x| x.to_string()));

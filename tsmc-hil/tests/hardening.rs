@@ -1,0 +1,461 @@
+//! Loud edges: every class of bad input refused with its field named, failed runs
+//! reported as failed, interrupted work kept, sessions past the old 32-bit limits.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+use indicatif::ProgressBar;
+use tsmc_hil::runner::{run_with, LinkKind};
+use tsmc_hil::scenario::Scenario;
+use tsmc_hil::status::Status;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_tsmc-hil"))
+}
+
+fn run_cli(args: &[&str], out: &Path) -> Output {
+    bin()
+        .args(args)
+        .args(["--quiet", "--no-plots", "--out"])
+        .arg(out)
+        .output()
+        .unwrap()
+}
+
+/// One row a case, several a class: the arguments and what the error must name.
+/// Each must exit non-zero without a panic, name the field (and so the rule's
+/// subject), and leave no output folder that looks like a success.
+#[test]
+fn invalid_inputs_are_refused_naming_the_field() {
+    let cases: &[(&str, &[&str], &str)] = &[
+        // physical parameters: non-positive, non-finite
+        ("mass", &["--set", "arm.m1=-2"], "`arm.m1`: -2 kg given"),
+        ("mass zero", &["--set", "arm.m2=0"], "`arm.m2`"),
+        ("length", &["--set", "arm.l1=0"], "`arm.l1`"),
+        ("inertia", &["--set", "arm.i2=-0.1"], "`arm.i2`"),
+        ("com off the link", &["--set", "arm.lc1=1.5"], "`arm.lc1`"),
+        ("nan mass", &["--set", "arm.m1=nan"], "`arm.m1`: NaN"),
+        ("inf gravity", &["--set", "arm.g=inf"], "`arm.g`"),
+        // initial state and reference
+        (
+            "nan initial",
+            &["--set", "initial.q=[nan, 0.0]"],
+            "`initial.q[0]`",
+        ),
+        ("inf velocity", &["--set", "initial.qd=inf"], "`initial.qd`"),
+        (
+            "nan reference",
+            &["--set", "reference.offset=[0.1, nan]"],
+            "`reference.offset[1]`",
+        ),
+        (
+            "inf amplitude",
+            &["--set", "reference.amplitude=[[inf, 0.3], [0.5, 0.5]]"],
+            "`reference.amplitude[0][0]`",
+        ),
+        // link probabilities and times
+        (
+            "drop > 1",
+            &["--set", "link.drop=1.5"],
+            "`link.drop`: 1.5 given, must be in [0, 1]",
+        ),
+        (
+            "corrupt < 0",
+            &["--set", "link.corrupt=-0.1"],
+            "`link.corrupt`",
+        ),
+        (
+            "latency < 0",
+            &["--set", "link.latency=-1e-6"],
+            "`link.latency`",
+        ),
+        ("jitter inf", &["--set", "link.jitter=inf"], "`link.jitter`"),
+        (
+            "compute < 0",
+            &["--set", "link.compute=-1"],
+            "`link.compute`",
+        ),
+        (
+            "outage < 0",
+            &["--set", "link.outage_length=-1"],
+            "`link.outage_length`",
+        ),
+        (
+            "bits 0",
+            &["--set", "link.bits_per_byte=0"],
+            "`link.bits_per_byte`",
+        ),
+        (
+            "watchdog 0",
+            &["--set", "link.watchdog_periods=0"],
+            "`link.watchdog_periods`",
+        ),
+        ("policy", &["--set", "link.late_policy=\"later\""], "later"),
+        // plant and sensor
+        (
+            "noise < 0",
+            &["--set", "sensor.position_noise=-1"],
+            "`sensor.position_noise`",
+        ),
+        (
+            "payload < 0",
+            &["--set", "plant.payload={time=1.0, mass=-1.0}"],
+            "`plant.payload.mass`",
+        ),
+        (
+            "torque limit < 0",
+            &["--set", "plant.torque_limit=-1"],
+            "`plant.torque_limit`",
+        ),
+        (
+            "coulomb < 0",
+            &["--set", "plant.coulomb=-0.1"],
+            "`plant.coulomb`",
+        ),
+        // unknown keys in every table
+        (
+            "unknown arm key",
+            &["--set", "arm.mass=1"],
+            "unknown field `mass`",
+        ),
+        (
+            "unknown payload key",
+            &["--set", "plant.payload={time=1.0, mass=1.0, at=2}"],
+            "unknown field `at`",
+        ),
+        (
+            "unknown link key",
+            &["--set", "link.speed=1"],
+            "unknown field `speed`",
+        ),
+        (
+            "unknown top key",
+            &["--set", "durations=1"],
+            "unknown field `durations`",
+        ),
+        // controller, named as the user wrote it
+        (
+            "gain",
+            &["--set", "controller.k=[1.0, -2.0]"],
+            "`controller.k[1]`: -2 given",
+        ),
+        ("rho flag", &["--rho", "nan"], "`controller.rho`"),
+        ("gamma", &["--gamma=-1"], "`controller.gamma`"),
+        ("ratio", &["--set", "controller.p=[2, 3]"], "`controller.p`"),
+        (
+            "floor",
+            &["--set", "controller.error_floor=0"],
+            "`controller.error_floor`",
+        ),
+        // time, period and the machine's limits
+        (
+            "period > max_dt",
+            &["--period", "2", "--duration", "10"],
+            "`period`",
+        ),
+        (
+            "period > duration",
+            &["--period", "0.5", "--duration", "0.1"],
+            "`period`",
+        ),
+        ("duration nan", &["--duration", "nan"], "`duration`"),
+        ("duration huge", &["--duration", "1e9"], "`duration`"),
+        (
+            "substep tiny",
+            &["--set", "plant.max_substep=1e-9"],
+            "`plant.max_substep`",
+        ),
+        ("decimate 0", &["--decimate", "0"], "`decimate`"),
+        // the command line itself
+        (
+            "max idle nan",
+            &["node", "--max-idle=nan", "--port", "/dev/null"],
+            "--max-idle",
+        ),
+        (
+            "max idle inf",
+            &["node", "--max-idle=inf", "--port", "/dev/null"],
+            "--max-idle",
+        ),
+        (
+            "max idle huge",
+            &["node", "--max-idle=1e30", "--port", "/dev/null"],
+            "--max-idle",
+        ),
+        (
+            "max idle < 0",
+            &["node", "--max-idle=-1", "--port", "/dev/null"],
+            "--max-idle",
+        ),
+        (
+            "huge grid",
+            &["sweep", "--vary", "controller.rho=0:1:100000000"],
+            "100000000 values",
+        ),
+        (
+            "cell limit",
+            &[
+                "sweep",
+                "--vary",
+                "controller.rho=0.1,0.2",
+                "--cell-limit=-1",
+            ],
+            "--cell-limit",
+        ),
+    ];
+    for (name, args, want) in cases {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out");
+        let o = run_cli(args, &out);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{name}: accepted ({args:?})");
+        assert!(!err.contains("panicked"), "{name}: panic: {err}");
+        assert!(
+            err.contains(want),
+            "{name}: error does not name `{want}`: {err}"
+        );
+        assert!(
+            !out.join("summary.json").exists() && !out.join("sweep.csv").exists(),
+            "{name}: an output folder was left behind"
+        );
+    }
+}
+
+/// A run that loses the arm exits non-zero, says so on its first line with the time,
+/// and writes its outputs marked `diverged`; its metrics are not zeros.
+#[test]
+fn diverged_run_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    for args in [
+        &["--rho", "1e4", "--duration", "3"][..],
+        &["--set", "initial.qd=[1e3, 0.0]", "--duration", "3"][..],
+        &["--period", "0.05", "--duration", "10"][..],
+    ] {
+        let o = run_cli(args, dir.path());
+        assert_eq!(o.status.code(), Some(3), "{args:?}");
+        let stdout = String::from_utf8_lossy(&o.stdout);
+        assert!(stdout.starts_with("RUN DIVERGED"), "{args:?}: {stdout}");
+        let j: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.path().join("summary.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(j["status"], "diverged", "{args:?}");
+        assert!(j["status_time"].as_f64().is_some());
+        // the error after 1 s: no data (null) or a real number, never a 0 that reads
+        // as perfect tracking
+        for joint in j["joints"].as_array().unwrap() {
+            let m = &joint["max_abs_error_after_1s"];
+            assert!(m.is_null() || m.as_f64().unwrap() > 0.0, "{args:?}: {m}");
+            assert!(joint["settle_time_1e3"].is_null(), "{args:?}");
+        }
+    }
+}
+
+/// A window without samples is `null` (a 2 s run has no "RMS after 5 s"), and a good
+/// run's status is `ok` with exit 0.
+#[test]
+fn empty_window_is_null_and_ok_is_ok() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = run_cli(&["--duration", "2", "--link", "ideal"], dir.path());
+    assert!(o.status.success());
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(j["status"], "ok");
+    assert!(j["joints"][0]["rms_error_after_5s"].is_null());
+    assert!(j["joints"][0]["max_abs_error_after_1s"].as_f64().unwrap() > 0.0);
+}
+
+/// A run into a folder of an earlier one replaces every file: the figures of an
+/// earlier run with plots do not stay beside a later run without them.
+#[test]
+fn outputs_never_mix_two_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = bin()
+        .args(["--duration", "1", "--decimate", "50", "--quiet", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    assert!(dir.path().join("fig2_tracking_errors.png").exists());
+    let o = run_cli(&["--duration", "1"], dir.path());
+    assert!(o.status.success());
+    assert!(dir.path().join("summary.json").exists());
+    assert!(!dir.path().join("fig2_tracking_errors.png").exists());
+    let names: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names.len(), 2, "{names:?}");
+}
+
+/// Ctrl-C during a sweep keeps every finished row and marks the sweep interrupted;
+/// `--resume` finishes it to the same bytes as an uninterrupted sweep.
+#[test]
+fn interrupted_sweep_keeps_rows_and_resumes_identically() {
+    let dir = tempfile::tempdir().unwrap();
+    let full = dir.path().join("full");
+    let part = dir.path().join("part");
+    let args = [
+        "sweep",
+        "--vary",
+        "controller.rho=0.05:0.5:30",
+        "--duration",
+        "30",
+    ];
+    assert!(run_cli(&args, &full).status.success());
+    let child = bin()
+        .args(args)
+        .args(["--quiet", "--no-plots", "--out"])
+        .arg(&part)
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // let a few runs finish (each is ~20-40 ms here), then interrupt
+    let csv = part.join("sweep.csv");
+    let t0 = std::time::Instant::now();
+    while t0.elapsed().as_secs() < 60 {
+        let lines = std::fs::read_to_string(&csv).map_or(0, |t| t.lines().count());
+        if lines >= 3 {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let killed = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let o = child.wait_with_output().unwrap();
+    let side: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(part.join("sweep.json")).unwrap()).unwrap();
+    let kept = std::fs::read_to_string(&csv).unwrap().lines().count() - 1;
+    if o.status.code() == Some(130) {
+        assert_eq!(side["state"], "interrupted");
+        assert!(kept >= 2, "finished rows were lost: {kept}");
+        assert!(String::from_utf8_lossy(&o.stdout).contains("SWEEP INTERRUPTED"));
+    } else {
+        // the sweep finished before the signal landed: nothing to resume, but the
+        // file must be complete
+        assert_eq!(o.status.code(), Some(0));
+        assert_eq!(side["state"], "complete");
+    }
+    let r = run_cli(&[&args[..], &["--resume"]].concat(), &part);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert_eq!(
+        std::fs::read(&csv).unwrap(),
+        std::fs::read(full.join("sweep.csv")).unwrap(),
+        "a resumed sweep must equal an uninterrupted one"
+    );
+    // a resume of another sweep is refused
+    let other = run_cli(
+        &[
+            "sweep",
+            "--vary",
+            "controller.rho=0.05:0.5:31",
+            "--duration",
+            "30",
+            "--resume",
+        ],
+        &part,
+    );
+    assert!(!other.status.success());
+    assert!(String::from_utf8_lossy(&other.stderr).contains("another sweep"));
+}
+
+/// A cell that cannot run (a bad value on its axis) is recorded with its reason and
+/// the rest go on.
+#[test]
+fn a_failed_cell_does_not_stop_the_sweep() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = run_cli(
+        &[
+            "sweep",
+            "--vary",
+            "link.drop=0.5,1.5,0.1",
+            "--duration",
+            "2",
+        ],
+        dir.path(),
+    );
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "a sweep with a failed cell is not a success"
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("run 1 (1.5): failed") && err.contains("`link.drop`"),
+        "{err}"
+    );
+    let csv = std::fs::read_to_string(dir.path().join("sweep.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 4);
+    assert!(csv.lines().nth(2).unwrap().contains(",failed,"));
+}
+
+/// Sessions past 2³² µs (71.6 minutes) run on the ideal and the emulated link: the
+/// wire's time used to wrap there (error 2.4e-4 → 1.2 rad at 4,296 s).
+#[test]
+fn sessions_past_4295_seconds() {
+    for link in [LinkKind::Ideal, LinkKind::Uart] {
+        let s = Scenario::parse(
+            tsmc_hil::scenario::SECTION4,
+            &["duration=4400".into(), "decimate=1000".into()],
+        )
+        .unwrap();
+        let (r, _) = run_with(&s, link, &ProgressBar::hidden()).unwrap();
+        assert_eq!(r.summary.outcome.status, Status::Ok, "{link:?}");
+        assert_eq!(r.summary.steps, 4_400_000);
+        // every sample after the wrap point tracks as well as before it (the paper
+        // run's max |e| after 1 s is 7.6e-3 rad; after an hour far less)
+        let late = r.rows.iter().filter(|row| row.t() > 4290.0);
+        let worst = late
+            .flat_map(|row| row.e().to_vec())
+            .fold(0.0f64, |m, e| m.max(e.abs()));
+        assert!(worst < 1e-3, "{link:?}: |e| = {worst} after 4,290 s");
+    }
+}
+
+/// With a round trip longer than the period, the `drop` policy misses every deadline
+/// and the drive times out; `apply` applies each command one period late and tracks.
+#[test]
+fn late_command_policy() {
+    let base = [
+        "duration=5".to_owned(),
+        "link.latency=0.0006".to_owned(),
+        "controller.rho=0.05".to_owned(),
+    ];
+    let run = |policy: &str| {
+        let mut o = base.to_vec();
+        o.push(format!("link.late_policy=\"{policy}\""));
+        let s = Scenario::parse(tsmc_hil::scenario::SECTION4, &o).unwrap();
+        run_with(&s, LinkKind::Uart, &ProgressBar::hidden())
+            .unwrap()
+            .0
+    };
+    let drop = run("drop");
+    let apply = run("apply");
+    let (ld, la) = (
+        drop.summary.link_stats.clone().unwrap(),
+        apply.summary.link_stats.clone().unwrap(),
+    );
+    // drop: every command misses, the drive times out to zero torque and the arm
+    // falls (the run stops where it is lost)
+    assert_eq!(ld.late_applied, 0);
+    assert!(
+        ld.deadline_misses + 2 >= drop.summary.steps as u64,
+        "{ld:?}"
+    );
+    assert!(ld.drive_timeouts > 0, "{ld:?}");
+    assert_eq!(drop.summary.outcome.status, Status::Diverged);
+    assert!(
+        la.late_applied > 4900 && la.late_applied <= la.deadline_misses,
+        "{la:?}"
+    );
+    assert_eq!(la.drive_timeouts, 0);
+    assert_eq!(apply.summary.outcome.status, Status::Ok);
+    let worst = |r: &tsmc_hil::runner::RunResult| {
+        tsmc_hil::metrics::worst(r.summary.joints.iter().map(|j| j.max_abs_error_after_1s))
+    };
+    assert!(worst(&apply) < 0.05, "apply: {}", worst(&apply));
+}
