@@ -26,20 +26,23 @@ fuzz_target!(|data: &[u8]| {
         node.receive(&buf[..n], &mut out);
     }
     out.clear();
+    // every reply is checked, chunk by chunk, and the outbox drained after each, so
+    // that a full outbox never hides the replies that follow
+    let mut d = Decoder::<2, 7>::new();
     for chunk in data.chunks(37) {
         node.receive(chunk, &mut out);
         node.tick(&mut out);
-    }
-    let mut d = Decoder::<2, 7>::new();
-    for &b in out.iter() {
-        if let Some(r) = d.feed(b) {
-            let (_, m) = r.expect("the node only sends valid frames");
-            if let Message::Command(c) = m {
-                assert!(
-                    c.torque.iter().all(|t| t.is_finite()),
-                    "non-finite torque out"
-                );
+        for &b in out.iter() {
+            if let Some(r) = d.feed(b) {
+                let (_, m) = r.expect("the node only sends valid frames");
+                if let Message::Command(c) = m {
+                    assert!(
+                        c.torque.iter().all(|t| t.is_finite()),
+                        "non-finite torque out"
+                    );
+                }
             }
         }
+        out.clear();
     }
 });
