@@ -282,16 +282,31 @@ impl<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize> Link<N, Q>
         let dt_us = self
             .last_us
             .map_or(self.period_us, |t0| now.saturating_sub(t0));
-        let reply = step_controller(
+        match step_controller(
             &mut self.controller,
             &self.reference,
             sample,
             dt_us,
             sample.t,
-        )
-        .map_err(|e| LinkError(format!("controller rejected sample {}: {e}", sample.seq)))?;
-        self.last_us = Some(now);
-        replies.push(reply);
+        ) {
+            Ok(reply) => {
+                self.last_us = Some(now);
+                replies.push(reply);
+            }
+            // as the node does: the safe torque, flagged REJECTED, the controller's
+            // state unchanged; the runner counts it and reports the reason
+            Err(e) => {
+                self.last_refusal = Some(e);
+                replies.push(Reply {
+                    seq: sample.seq,
+                    arrival: sample.t,
+                    torque: SVector::zeros(),
+                    diagnostics: None,
+                    telemetry: None,
+                    status: tsmc_proto::status::REJECTED,
+                });
+            }
+        }
         Ok(())
     }
 

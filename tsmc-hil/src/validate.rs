@@ -36,6 +36,11 @@ impl Checker {
         }
     }
 
+    /// Each named value.
+    fn all(&self, values: &[(&str, f64)]) -> Result<(), ScenarioError> {
+        values.iter().try_for_each(|(f, x)| self.num(f, *x))
+    }
+
     fn list(&self, field: &str, v: &[f64]) -> Result<(), ScenarioError> {
         v.iter()
             .enumerate()
@@ -120,7 +125,7 @@ pub fn fields(s: &Scenario) -> Result<(), ScenarioError> {
     c.num("sensor.velocity_noise", sn.velocity_noise)?;
     let l = &s.link;
     c.num("link.bits_per_byte", f64::from(l.bits_per_byte))?;
-    for (field, x) in [
+    c.all(&[
         ("link.latency", l.latency),
         ("link.jitter", l.jitter),
         ("link.compute", l.compute),
@@ -131,9 +136,7 @@ pub fn fields(s: &Scenario) -> Result<(), ScenarioError> {
         ("link.delay_time", l.delay_time),
         ("link.outage_start", l.outage_start),
         ("link.outage_length", l.outage_length),
-    ] {
-        c.num(field, x)?;
-    }
+    ])?;
     c.num("link.watchdog_periods", f64::from(l.watchdog_periods))?;
     limits(s)
 }
@@ -141,7 +144,7 @@ pub fn fields(s: &Scenario) -> Result<(), ScenarioError> {
 fn arm(c: &Checker, a: &ArmSpec) -> Result<(), ScenarioError> {
     match a {
         ArmSpec::TwoLink(t) => {
-            for (f, x) in [
+            c.all(&[
                 ("arm.m1", t.m1),
                 ("arm.m2", t.m2),
                 ("arm.l1", t.l1),
@@ -153,9 +156,7 @@ fn arm(c: &Checker, a: &ArmSpec) -> Result<(), ScenarioError> {
                 ("arm.v1", t.v1),
                 ("arm.v2", t.v2),
                 ("arm.g", t.g),
-            ] {
-                c.num(f, x)?;
-            }
+            ])?;
             for (f, lc, l, lf) in [
                 ("arm.lc1", t.lc1, t.l1, "l1"),
                 ("arm.lc2", t.lc2, t.l2, "l2"),

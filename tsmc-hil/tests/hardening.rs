@@ -459,3 +459,62 @@ fn late_command_policy() {
     };
     assert!(worst(&apply) < 0.05, "apply: {}", worst(&apply));
 }
+
+/// The ideal link answers a measurement the controller refuses as the node does
+/// (zero torque, REJECTED) instead of ending the run; the run goes on and ends with
+/// the status `controller_refused`, the count and the first reason.
+#[test]
+fn controller_refusal_is_a_status_not_an_abort() {
+    use tsmc_hil::arm::Arm;
+    use tsmc_hil::link::{IdealLink, Link, LinkError, Reply, Sample};
+    /// The ideal link with every 500th measurement made non-finite on its way.
+    struct Faulty<L>(L);
+    impl<L: Link<2, 7>> Link<2, 7> for Faulty<L> {
+        fn exchange(
+            &mut self,
+            sample: &Sample<2>,
+            next_t: f64,
+            replies: &mut Vec<Reply<2, 7>>,
+        ) -> Result<(), LinkError> {
+            let mut s = *sample;
+            if s.seq % 500 == 499 {
+                s.qd[1] = f64::NAN;
+            }
+            self.0.exchange(&s, next_t, replies)
+        }
+        fn name(&self) -> &'static str {
+            "faulty"
+        }
+        fn refusal(&self) -> Option<String> {
+            self.0.refusal()
+        }
+    }
+    let s = Scenario::parse(tsmc_hil::scenario::SECTION4, &["duration=3".into()]).unwrap();
+    let arm = tsmc_plant::TwoLinkArm::section4();
+    let ideal = IdealLink::new(
+        arm.model::<f32>(),
+        s.config::<f32, 2, 7>().unwrap(),
+        s.reference::<2>().unwrap(),
+        s.period,
+    )
+    .unwrap();
+    let r = tsmc_hil::runner::run(&s, arm, &mut Faulty(ideal), &ProgressBar::hidden()).unwrap();
+    let o = &r.summary.outcome;
+    assert_eq!(o.status, Status::ControllerRefused);
+    assert_eq!(r.summary.steps, 3000, "the run went on to the end");
+    assert_eq!(r.summary.refused_steps, 6);
+    assert_eq!(o.time, Some(0.499));
+    let why = o.reason.as_deref().unwrap();
+    assert!(
+        why.contains("6 measurement") && why.contains("qd[1]"),
+        "{why}"
+    );
+    // the refused periods got zero torque, the others tracked
+    let row = &r.rows[499];
+    assert_eq!(row.tau(), [0.0, 0.0]);
+    assert!(r
+        .summary
+        .joints
+        .iter()
+        .all(|j| j.max_abs_error_after_1s.unwrap() < 0.05));
+}
