@@ -511,7 +511,7 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize>
                     }
                     let newer = self
                         .last_applied
-                        .is_none_or(|last| h.seq.wrapping_sub(last).wrapping_sub(1) < 1 << 31);
+                        .is_none_or(|last| tsmc_proto::node::seq_newer(h.seq, last));
                     if h.seq != current {
                         // an answer to an earlier period's measurement: too late
                         self.stats.deadline_misses += 1;

@@ -129,6 +129,21 @@ impl<T: Real, const N: usize, const K: usize> Reference<T, N> for SumOfSines<f64
     }
 }
 
+/// Whether sequence number `seq` is newer than `last` in serial-number order (RFC
+/// 1982, modulo 2³²): `seq − last` (wrapping) in `1 ..= 2³¹ − 1`. The node drops a
+/// measurement that is not newer; a host drops a late command that is not.
+///
+/// ```
+/// use tsmc_proto::node::seq_newer;
+/// assert!(seq_newer(0, u32::MAX)); // across the wrap
+/// assert!(!seq_newer(5, 5) && !seq_newer(4, 5));
+/// assert!(!seq_newer(5u32.wrapping_add(1 << 31), 5)); // half the space away: older
+/// ```
+pub const fn seq_newer(seq: u32, last: u32) -> bool {
+    let ahead = seq.wrapping_sub(last);
+    ahead != 0 && ahead < 1 << 31
+}
+
 /// Every option bit this node knows; a `Hello` with any other is refused.
 pub const KNOWN_OPTIONS: u8 = options::BOUNDARY_LAYER | options::PROJECTION | options::TORQUE_LIMIT;
 
@@ -411,6 +426,13 @@ where
         self.send(seq, &Message::Fault(Fault { code }), out);
     }
 
+    /// Latches `code` on measurement `seq` and answers it with the safe torque.
+    fn trip(&mut self, code: FaultCode, seq: u32, out: &mut Outbox) {
+        self.latch(code, out);
+        let flags = self.fault_flags();
+        self.safe(seq, flags, out);
+    }
+
     /// The status bit of the latched fault (0 with none).
     fn fault_flags(&self) -> u8 {
         match self.fault {
@@ -489,17 +511,15 @@ where
             return;
         };
         if let Some(last) = self.last_seq {
-            // serial-number order (RFC 1982): newer when 1 ≤ seq − last < 2³¹
-            let ahead = seq.wrapping_sub(last);
-            if ahead == 0 {
+            if seq == last {
                 self.stats.duplicates = self.stats.duplicates.saturating_add(1);
                 return;
             }
-            if ahead >= 1 << 31 {
+            if !seq_newer(seq, last) {
                 self.stats.out_of_order = self.stats.out_of_order.saturating_add(1);
                 return;
             }
-            self.stats.gaps = self.stats.gaps.saturating_add(ahead - 1);
+            self.stats.gaps = self.stats.gaps.saturating_add(seq.wrapping_sub(last) - 1);
         }
         self.last_seq = Some(seq);
         self.idle_ticks = 0; // a valid measurement: the only thing that feeds the watchdog
@@ -510,21 +530,15 @@ where
         }
         let dt_us = match self.last_time_us {
             None => u64::from(h.period_us),
-            Some(t0) if m.time_us <= t0 => {
-                self.latch(FaultCode::TimeReversed, out);
-                self.safe(seq, status::FAULT, out);
-                return;
-            }
+            Some(t0) if m.time_us <= t0 => return self.trip(FaultCode::TimeReversed, seq, out),
             Some(t0) => m.time_us - t0,
         };
-        let max_dt = self
-            .controller
-            .as_ref()
-            .map_or(1.0, |c| c.config().options.max_dt.to_f64());
-        if dt_us as f64 * 1e-6 > max_dt {
-            self.latch(FaultCode::TimeJump, out);
-            self.safe(seq, status::FAULT, out);
+        let Some(max_dt) = self.controller.as_ref().map(|c| c.config().options.max_dt) else {
+            self.safe(seq, status::UNCONFIGURED, out);
             return;
+        };
+        if dt_us as f64 * 1e-6 > max_dt.to_f64() {
+            return self.trip(FaultCode::TimeJump, seq, out);
         }
         let meas = CoreMeasurement {
             q: SVector::from_iterator(m.q.iter().map(|&x| T::of(f64::from(x)))),
@@ -591,9 +605,7 @@ where
                 self.stats.rejected = self.stats.rejected.saturating_add(1);
                 self.refused_in_row = self.refused_in_row.saturating_add(1);
                 if self.refused_in_row >= u32::from(h.watchdog_periods) {
-                    self.latch(FaultCode::Refused, out);
-                    self.safe(seq, status::FAULT, out);
-                    return;
+                    return self.trip(FaultCode::Refused, seq, out);
                 }
                 (
                     Command {
