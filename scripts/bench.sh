@@ -10,6 +10,25 @@ log=$(mktemp)
 cargo bench -q -p tsmc-core -p tsmc-proto -p tsmc-hil --bench step --bench math --bench codec --bench closed_loop -- --warm-up-time 1 --measurement-time 3 2>/dev/null | tee "$log" >/dev/null
 cargo build --release -q -p tsmc-hil
 bin=target/release/tsmc-hil
+
+# A field of a run's summary.json (the numbers come from the JSON, not from the
+# human-readable table, so a change of wording cannot silently empty a row).
+field() { python3 -c "import json,sys; d=json.load(open(sys.argv[1])); print(eval(sys.argv[2], {}, {'d': d}))" "$1/summary.json" "$2"; }
+
+# The loop wall time and real-time factor of the 60 s paper run into $1 (more flags after).
+run_wall() {
+  local dir=$1; shift
+  "$bin" --quiet --no-plots --out "$dir" "$@" >/dev/null
+  test "$(field "$dir" "d['status']")" = ok || { echo "bench run into $dir did not end ok" >&2; exit 1; }
+  field "$dir" "'wall %.3f s (%.0f× real time)' % (d['wall_time_s'], d['realtime_factor'])"
+}
+
+# The firmware's step profile of a 2 s run under QEMU into $1 (more flags after).
+firmware_profile() {
+  local dir=$1; shift
+  "$bin" --controller qemu --duration 2 --quiet --no-plots --out "$dir" "$@" >/dev/null
+  field "$dir" "'min/median/p99/max %(min)d/%(median)d/%(p99)d/%(max)d instructions, mean %(mean).0f' % d['link_stats']['firmware_profile']"
+}
 {
   echo "# Benchmarks"
   echo
@@ -19,16 +38,18 @@ bin=target/release/tsmc-hil
   echo "| benchmark | median |"
   echo "| --- | --- |"
   awk '/time:/ { name=$1; if (name == "time:") name=prev; gsub(/\[/,"",$0); split($0, a, "time:"); split(a[2], t, " "); print "| " name " | " t[3] " " t[4] " |" } { prev=$1 }' "$log"
-  ideal=$("$bin" --link ideal --quiet --no-plots --out out/bench-ideal | grep -o 'wall [0-9.]* s ([0-9]*× real time)')
-  uart=$("$bin" --quiet --no-plots --out out/bench-uart | grep -o 'wall [0-9.]* s ([0-9]*× real time)')
+  ideal=$(run_wall out/bench-ideal --link ideal)
+  uart=$(run_wall out/bench-uart)
   echo "| 60 s paper run, ideal link (loop wall time) | ${ideal} |"
   echo "| 60 s paper run, emulated UART + node | ${uart} |"
-  sw=$("$bin" sweep --quiet --no-plots --out out/bench-sweep --set sensor.position_noise=1e-6 --vary sensor.seed=1:100:100 | grep -o 'wall [0-9.]* s')
-  echo "| sweep of 100 runs of the 60 s paper scenario (seeds 1–100, 1 µrad noise), all cores | ${sw} |"
+  t0=$(date +%s.%N)
+  "$bin" sweep --quiet --no-plots --out out/bench-sweep --set sensor.position_noise=1e-6 --vary sensor.seed=1:100:100 >/dev/null
+  sw=$(python3 -c "import sys; print('%.2f' % ($(date +%s.%N) - float(sys.argv[1])))" "$t0")
+  echo "| sweep of 100 runs of the 60 s paper scenario (seeds 1–100, 1 µrad noise), all cores, whole process | ${sw} s |"
   if [ -x .tools/qemu-system-arm ] || command -v qemu-system-arm >/dev/null; then
-    fw=$("$bin" --controller qemu --duration 2 --quiet --no-plots --out out/bench-pil | grep -o 'min/median/p99/max [0-9/]* instructions, mean [0-9]*')
+    fw=$(firmware_profile out/bench-pil)
     echo "| firmware step under QEMU (f32, N = 2) | ${fw} |"
-    fwp=$("$bin" --scenario scenarios/section4_planar.toml --controller qemu --duration 2 --quiet --no-plots --out out/bench-pil-planar | grep -o 'min/median/p99/max [0-9/]* instructions, mean [0-9]*')
+    fwp=$(firmware_profile out/bench-pil-planar --scenario scenarios/section4_planar.toml)
     echo "| firmware step under QEMU, planar model of the same arm (f32, N = 2, Q = 6) | ${fwp} |"
   else
     echo "| firmware step under QEMU | not measured: run scripts/install-qemu.sh |"

@@ -12,8 +12,13 @@ for t in node_input controller_step; do
   # a copy of the seeds as the working corpus, so the repository's seeds stay small
   mkdir -p "target/corpus/$t"
   cp -n "corpus/$t"/* "target/corpus/$t/" 2>/dev/null || true
-  cargo +nightly fuzz run "$t" "target/corpus/$t" -- -max_total_time="$secs" -print_final_stats=1 2>&1 \
-    | grep -E "Done|stat::number_of_executed_units|ERROR|panicked|crash" || true
+  log="target/fuzz-$t.log"
+  # the fuzzer's own status decides (a build failure or a crash fails the script);
+  # the summary lines are only shown
+  if ! cargo +nightly fuzz run "$t" "target/corpus/$t" -- -max_total_time="$secs" -print_final_stats=1 >"$log" 2>&1; then
+    tail -n 40 "$log"; echo "fuzzing $t failed (build error or finding): see fuzz/$log"; exit 1
+  fi
+  grep -iE "done|stat::number_of_executed_units" "$log" || { echo "no fuzzer statistics in fuzz/$log"; exit 1; }
   if [ -n "$(ls -A "artifacts/$t" 2>/dev/null)" ]; then
     ls "artifacts/$t"; echo "findings in fuzz/artifacts/$t"; exit 1
   fi

@@ -102,3 +102,93 @@ fn command_line_host_over_a_pty() {
     assert_eq!(stats.steps, 1000, "{stats:?}");
     assert_eq!(stats.decode_errors(), 0);
 }
+
+/// A node that latches a fault mid-run (a measurement whose time jumps 2 s ahead) is
+/// recovered by the serial host: it sees the FAULT bit, sends a Hello before its next
+/// measurement, and control resumes. The port is an in-process node, so the test can
+/// alter one frame on its way.
+#[test]
+fn serial_host_recovers_from_a_latched_fault() {
+    use std::collections::VecDeque;
+    use std::io::{Read, Write};
+    use tsmc_core::{SumOfSines, TwoLink};
+    use tsmc_proto::{encode, Decoder, Message, Node, Outbox, MAX_FRAME};
+
+    struct NodePort {
+        node: Node<f32, TwoLink<f32>, SumOfSines<f64, 2, 2>, 2, 7>,
+        decoder: Decoder<2, 7>,
+        inbox: VecDeque<u8>,
+        measurements: usize,
+    }
+    impl Write for NodePort {
+        fn write(&mut self, bytes: &[u8]) -> std::io::Result<usize> {
+            let mut frames = Vec::new();
+            self.decoder.feed_slice(bytes, |r| frames.push(r));
+            for (h, m) in frames.into_iter().flatten() {
+                let m = match m {
+                    Message::Measurement(mut x) => {
+                        self.measurements += 1;
+                        if self.measurements == 1000 {
+                            x.time_us += 2_000_000; // the jump
+                        }
+                        Message::Measurement(x)
+                    }
+                    other => other,
+                };
+                let mut buf = [0u8; MAX_FRAME];
+                let n = encode(h.seq, &m, &mut buf).unwrap();
+                let mut out = Outbox::new();
+                self.node.receive(&buf[..n], &mut out);
+                self.inbox.extend(out.iter());
+            }
+            Ok(bytes.len())
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+    impl Read for NodePort {
+        fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+            match self.inbox.pop_front() {
+                Some(b) => {
+                    buf[0] = b;
+                    Ok(1)
+                }
+                None => Err(std::io::ErrorKind::TimedOut.into()),
+            }
+        }
+    }
+    let mut scenario = Scenario::section4();
+    scenario.duration = 3.0;
+    let port = NodePort {
+        node: Node::new(TwoLink { g: 9.81 }, SumOfSines::section4()),
+        decoder: Decoder::new(),
+        inbox: VecDeque::new(),
+        measurements: 0,
+    };
+    let hello = hello_of(
+        &scenario.config::<f32, 2, 7>().unwrap(),
+        scenario.period,
+        &scenario.link,
+    );
+    let mut link = SerialLink::new(port, hello, Duration::from_secs(1)).unwrap();
+    let r = run(
+        &scenario,
+        TwoLinkArm::section4(),
+        &mut link,
+        &ProgressBar::hidden(),
+    )
+    .unwrap();
+    let l = r.summary.link_stats.clone().unwrap();
+    assert_eq!(
+        l.handshakes, 2,
+        "one handshake to start, one to recover: {l:?}"
+    );
+    assert_eq!(l.periods_without_command, 0, "{l:?}");
+    // the faulted period got the safe torque; the next ones are controlled again
+    assert_eq!(r.rows[999].tau(), [0.0, 0.0]);
+    assert!(r.rows[1001].tau()[0] != 0.0);
+    assert_eq!(r.summary.outcome.status, tsmc_hil::status::Status::Ok);
+    let e_end = r.rows.last().unwrap().e();
+    assert!(e_end[0].abs() < 5e-3 && e_end[1].abs() < 5e-3, "{e_end:?}");
+}
