@@ -518,3 +518,45 @@ fn controller_refusal_is_a_status_not_an_abort() {
         .iter()
         .all(|j| j.max_abs_error_after_1s.unwrap() < 0.05));
 }
+
+/// Ctrl-C during a long run writes what ran, marked `interrupted`, and exits 130.
+#[test]
+fn interrupted_run_writes_what_it_has() {
+    let dir = tempfile::tempdir().unwrap();
+    let child = bin()
+        .args([
+            "--duration",
+            "3000",
+            "--decimate",
+            "100",
+            "--quiet",
+            "--no-plots",
+            "--out",
+        ])
+        .arg(dir.path())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let killed = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130));
+    assert!(String::from_utf8_lossy(&o.stdout).starts_with("RUN INTERRUPTED"));
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(j["status"], "interrupted");
+    let t = j["status_time"].as_f64().unwrap();
+    assert!(t > 0.0 && t < 3000.0, "{t}");
+    let rows = std::fs::read_to_string(dir.path().join("trace.csv"))
+        .unwrap()
+        .lines()
+        .count()
+        - 1;
+    // one row in 100 periods of 1 ms: the rows cover the time that ran
+    assert_eq!(rows as f64, (t / 0.1).ceil(), "{rows} rows for {t} s");
+}
