@@ -241,3 +241,95 @@ proptest! {
         prop_assert_eq!(got.last().copied().unwrap().map(|(h, m)| (h.seq, m)), Ok((seq, *m)));
     }
 }
+
+/// The size range of every frame kind for N = 2, Q = 7, pinned (docs/PROTOCOL.md's
+/// table): every varint at its shortest (seq 0, time 0, …) and at its longest (seq
+/// 2³² − 1; time 2⁴⁰ µs = 12.7 days for the Measurement, a u64 can go to 10 bytes).
+/// Below 254 bytes COBS adds exactly one byte, the delimiter one more.
+#[test]
+fn frame_sizes_for_every_kind() {
+    let meas = |t| {
+        M::Measurement(Measurement {
+            time_us: t,
+            q: [0.5, -0.25],
+            qd: [1.0, 0.0],
+        })
+    };
+    let tele = |ticks, stack| {
+        M::Telemetry(Telemetry {
+            s: [0.0; 2],
+            e_f: 0.0,
+            a_hat: [0.0; 7],
+            step_ticks: ticks,
+            stack_bytes: stack,
+        })
+    };
+    let hello_of = |period, watchdog, every| {
+        M::Hello(tsmc_proto::node::hello_of(
+            &tsmc_core::Config::<f32, 2, 7>::paper(),
+            period,
+            watchdog,
+            every,
+        ))
+    };
+    let cmd = M::Command(Command {
+        torque: [1.0, 2.0],
+        status: 0,
+    });
+    let fault = M::Fault(Fault {
+        code: FaultCode::Refused,
+    });
+    let reject = M::HelloReject(HelloReject {
+        reason: RejectReason::Watchdog,
+    });
+    let max = u32::MAX;
+    let cases: [(&str, usize, usize); 8] = [
+        (
+            "Measurement",
+            frame(0, &meas(0)).len(),
+            frame(max, &meas(1 << 40)).len(),
+        ),
+        ("Command", frame(0, &cmd).len(), frame(max, &cmd).len()),
+        (
+            "Telemetry",
+            frame(0, &tele(0, 0)).len(),
+            frame(max, &tele(max, max)).len(),
+        ),
+        (
+            "Hello",
+            frame(0, &hello_of(1, 1, 0)).len(),
+            frame(max, &hello_of(max, u16::MAX, u16::MAX)).len(),
+        ),
+        (
+            "HelloAck",
+            frame(0, &M::HelloAck).len(),
+            frame(max, &M::HelloAck).len(),
+        ),
+        (
+            "HelloReject",
+            frame(0, &reject).len(),
+            frame(max, &reject).len(),
+        ),
+        ("Fault", frame(0, &fault).len(), frame(max, &fault).len()),
+        (
+            "Heartbeat",
+            frame(0, &M::Heartbeat).len(),
+            frame(max, &M::Heartbeat).len(),
+        ),
+    ];
+    let want = [
+        // 1 tag + 1–5 seq + 1–6 time + 4 f32 + 4 CRC + 2
+        ("Measurement", 25, 34),
+        ("Command", 17, 21),
+        // 10 f32 (S, e_f, Â) and two u32 varints
+        ("Telemetry", 50, 62),
+        ("Hello", 184, 196),
+        ("HelloAck", 8, 12),
+        ("HelloReject", 9, 13),
+        ("Fault", 9, 13),
+        ("Heartbeat", 8, 12),
+    ];
+    assert_eq!(cases, want);
+    // the 64-bit time at its very longest (10 bytes): 4 more than at 2⁴⁰
+    assert_eq!(frame(max, &meas(u64::MAX)).len(), 38);
+}
