@@ -92,12 +92,10 @@ impl<T: Real, const Q: usize> Estimate<T, Q> {
         // can drive the rate to ~1e12 and Â with it; unbounded, the products of the
         // following ordinary steps then overflow f32 and every step is refused from
         // then on. Bounded, every later step stays finite and the law pulls Â back.
+        // (one comparison an entry on the common path; the clamp itself is rare)
         for (a, c) in next.value.iter_mut().zip(next.compensation.iter_mut()) {
-            if *a > limit {
-                *a = limit;
-                *c = T::zero();
-            } else if *a < -limit {
-                *a = -limit;
+            if a.abs() > limit {
+                *a = if *a > T::zero() { limit } else { -limit };
                 *c = T::zero();
             }
         }
