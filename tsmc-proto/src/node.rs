@@ -124,8 +124,7 @@ pub trait Reference<T: Real, const N: usize> {
 /// same code, so they see the same reference bits.
 impl<T: Real, const N: usize, const K: usize> Reference<T, N> for SumOfSines<f64, N, K> {
     fn at(&self, time_us: u64) -> ReferencePoint<T, N> {
-        // exact below 2⁵³ µs (285 years)
-        self.evaluate_reduced(time_us as f64 * 1e-6)
+        self.evaluate_reduced(micros_to_seconds(time_us))
     }
 }
 
@@ -146,6 +145,23 @@ pub const fn seq_newer(seq: u32, last: u32) -> bool {
 
 /// Every option bit this node knows; a `Hello` with any other is refused.
 pub const KNOWN_OPTIONS: u8 = options::BOUNDARY_LAYER | options::PROJECTION | options::TORQUE_LIMIT;
+
+/// `time_us` in seconds, as `f64`: exactly `time_us as f64 * 1e-6` below 2⁵³ µs (285
+/// years), computed from the two 32-bit halves, so that an MCU without a
+/// double-precision unit needs no software `u64 → f64` routine (each half converts
+/// exactly and `hi · 2³²` is exact, so the sum is the one rounding of `as f64`).
+///
+/// ```
+/// use tsmc_proto::node::micros_to_seconds;
+/// for t in [0u64, 1_000, (1 << 32) + 7, 4_400_000_000, (1 << 53) - 1] {
+///     assert_eq!(micros_to_seconds(t), t as f64 * 1e-6);
+/// }
+/// ```
+pub fn micros_to_seconds(time_us: u64) -> f64 {
+    let hi = f64::from((time_us >> 32) as u32) * 4_294_967_296.0;
+    let lo = f64::from(time_us as u32);
+    (hi + lo) * 1e-6
+}
 
 /// The scalar tag of `T` in a [`Hello`].
 fn scalar_tag<T: Real>() -> u8 {
@@ -265,6 +281,9 @@ pub struct Node<T: Real, M, R, const N: usize, const Q: usize> {
     idle_ticks: u32,
     fault: Option<FaultCode>,
     refused_in_row: u32,
+    /// The controller's longest step in µs (from its `max_dt`, set at the handshake):
+    /// a longer gap between measurements is a time jump.
+    max_gap_us: u32,
     since_telemetry: u16,
     step_ticks: u32,
     stack_bytes: u32,
@@ -291,6 +310,7 @@ where
             idle_ticks: 0,
             fault: None,
             refused_in_row: 0,
+            max_gap_us: 0,
             since_telemetry: 0,
             step_ticks: 0,
             stack_bytes: 0,
@@ -483,6 +503,11 @@ where
         };
         match built {
             Ok(()) => {
+                if let Some(c) = &self.controller {
+                    // once a handshake, in integers from then on (no soft f64 a period)
+                    // (saturating at 71 minutes: a longer max_dt is no use across a wire)
+                    self.max_gap_us = (c.config().options.max_dt.to_f64() * 1e6) as u32;
+                }
                 self.hello = Some(*h);
                 self.fault = None;
                 self.refused_in_row = 0;
@@ -533,13 +558,11 @@ where
             Some(t0) if m.time_us <= t0 => return self.trip(FaultCode::TimeReversed, seq, out),
             Some(t0) => m.time_us - t0,
         };
-        let Some(max_dt) = self.controller.as_ref().map(|c| c.config().options.max_dt) else {
-            self.safe(seq, status::UNCONFIGURED, out);
-            return;
-        };
-        if dt_us as f64 * 1e-6 > max_dt.to_f64() {
+        if dt_us > u64::from(self.max_gap_us) {
             return self.trip(FaultCode::TimeJump, seq, out);
         }
+        // at most max_gap_us now: a u32, converted without the soft u64 routine
+        let dt_us = u32::try_from(dt_us).unwrap_or(self.max_gap_us);
         let meas = CoreMeasurement {
             q: SVector::from_iterator(m.q.iter().map(|&x| T::of(f64::from(x)))),
             qd: SVector::from_iterator(m.qd.iter().map(|&x| T::of(f64::from(x)))),
@@ -550,7 +573,7 @@ where
             return;
         };
         let t0 = clock();
-        let result = ctl.step(&meas, &reference, T::of(dt_us as f64 * 1e-6));
+        let result = ctl.step(&meas, &reference, T::of(f64::from(dt_us) * 1e-6));
         self.step_ticks = clock().wrapping_sub(t0);
         let out_msg = match result {
             Ok(o) => {
