@@ -226,6 +226,8 @@ pub struct EmulatedLink<T: Real, M, const N: usize, const Q: usize> {
     inside: Option<(u32, crate::link::Diagnostics<N, Q>)>,
     /// The measurement whose command the plant holds.
     last_applied: Option<u32>,
+    /// Session time of the first sample.
+    start: Option<f64>,
 }
 
 /// The `Hello` describing `config` for period `period`.
@@ -279,6 +281,7 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize>
             need_hello: false,
             hello_seq: 0,
             end: duration,
+            start: None,
             telemetry: None,
             inside: None,
             last_applied: None,
@@ -619,7 +622,10 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize> Link
                 });
             }
         }
-        if next_t >= self.end - 0.5 * self.period {
+        // `end` is the run's duration, counted from its first sample (a session may
+        // start at any clock time: `start_time`)
+        let start = *self.start.get_or_insert(sample.t);
+        if next_t >= start + self.end - 0.5 * self.period {
             self.finish_stats();
         }
         Ok(())

@@ -127,6 +127,13 @@ pub const KEYS: &[Key] = &[
         "simulated time"
     ),
     key!(
+        "start_time",
+        "s",
+        "0",
+        Rule::Range(0.0, 1e9),
+        "session clock at the first sample (wire time, reference, trace)"
+    ),
+    key!(
         "period",
         "s",
         "required",

@@ -219,6 +219,7 @@ pub fn run_watched<A: Arm<N, Q>, const N: usize, const Q: usize>(
     let start = Instant::now();
     let steps = scenario.steps();
     let period = scenario.period;
+    let start_time = scenario.start_time;
     let reference = scenario.reference::<N>()?;
     let a_true = arm.parameters();
     let mut plant: Plant<A, N> = Plant::new(scenario.plant_config(arm)?);
@@ -238,8 +239,11 @@ pub fn run_watched<A: Arm<N, Q>, const N: usize, const Q: usize>(
     let mut first_refusal: Option<(f64, String)> = None;
     let mut ran = 0;
     for k in 0..steps {
-        let t = k as f64 * period;
-        let next_t = (k + 1) as f64 * period;
+        // the session clock (what the wire, the reference and the trace see) starts at
+        // `start_time`; the plant and the metrics' windows count from the run's start
+        let t_run = k as f64 * period;
+        let t = start_time + t_run;
+        let next_t = start_time + (k + 1) as f64 * period;
         if k % CHECK_EVERY == 0 {
             if crate::status::interrupted() {
                 outcome = Outcome::at(Status::Interrupted, t, "interrupted (Ctrl-C or SIGTERM)");
@@ -312,7 +316,7 @@ pub fn run_watched<A: Arm<N, Q>, const N: usize, const Q: usize>(
         a_max = a_max.sup(&a_hat);
         // the torque this sample's reply sets (the held one if none arrived)
         let tau = replies.last().map_or(plant.torque(), |r| r.torque);
-        metrics.observe(t, &e, &tau, diagnostics.as_ref(), required.as_ref());
+        metrics.observe(t_run, &e, &tau, diagnostics.as_ref(), required.as_ref());
         if k % scenario.decimate as usize == 0 {
             let mut values = Vec::with_capacity(2 + 7 * N + Q);
             values.push(t);
@@ -344,10 +348,10 @@ pub fn run_watched<A: Arm<N, Q>, const N: usize, const Q: usize>(
         }
         // Apply each command at the instant it arrives, then run to the next sample.
         for reply in &replies {
-            plant.advance_to(reply.arrival.min(next_t));
+            plant.advance_to(reply.arrival.min(next_t) - start_time);
             plant.set_torque(reply.torque);
         }
-        plant.advance_to(next_t);
+        plant.advance_to(next_t - start_time);
         if k % tick == 0 {
             progress.set_position(k as u64);
         }

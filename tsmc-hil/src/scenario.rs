@@ -295,6 +295,13 @@ pub struct Scenario {
     pub duration: f64,
     /// Control period `Ts` (s).
     pub period: f64,
+    /// The session clock at the first sample (s): the time the wire carries, at which
+    /// the reference is evaluated, the link's outage is scheduled and the trace is
+    /// stamped, runs from here; the plant (its disturbance and payload schedule) and
+    /// the metrics' windows (`t ≥ 1 s`) count from the run's start. For resuming at a
+    /// point of a long session, and for testing long sessions in short runs.
+    #[serde(default)]
+    pub start_time: f64,
     /// Controller scalar type.
     pub precision: Precision,
     /// Keep one trace row in this many periods.

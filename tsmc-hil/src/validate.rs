@@ -61,6 +61,7 @@ pub fn fields(s: &Scenario) -> Result<(), ScenarioError> {
     let c = Checker;
     c.num("duration", s.duration)?;
     c.num("period", s.period)?;
+    c.num("start_time", s.start_time)?;
     if s.period > s.duration {
         return Err(ScenarioError::field(
             "period",

@@ -67,3 +67,21 @@ fn planar_firmware_in_the_loop_matches_the_host() {
     let pil = pil_matches_sil(Scenario::parse(&text, &[]).unwrap());
     assert_eq!(pil.summary.true_parameters.len(), 6);
 }
+
+/// A session that crosses 2³² µs (4,294.967 s) on the firmware: started at 4,293.5 s
+/// on the arm's reference state, 3 s long. The firmware's wire time, sequence checks
+/// and reference evaluation cross the point where the 32-bit time used to wrap, and
+/// still match the host bit for bit.
+#[test]
+#[ignore = "needs QEMU and the thumbv7em target: run by .ci/run after scripts/install-qemu.sh"]
+fn firmware_session_crosses_the_32_bit_microsecond_point() {
+    let mut s = Scenario::section4();
+    s.start_time = 4293.5;
+    let r = s.reference::<2>().unwrap().evaluate(s.start_time);
+    s.initial.q = r.q.iter().copied().collect::<Vec<f64>>().into();
+    s.initial.qd = r.qd.iter().copied().collect::<Vec<f64>>().into();
+    let pil = pil_matches_sil(s);
+    assert_eq!(pil.summary.outcome.status, tsmc_hil::status::Status::Ok);
+    let last = pil.rows.last().unwrap();
+    assert!(last.t() > 4296.4, "{}", last.t());
+}

@@ -21,9 +21,18 @@ fn two_processes_over_a_pty() {
         .spawn()
         .expect("spawn node");
     drop(slave); // the child holds its own handle now
+                 // a session clock that crosses 2³² µs (4,294.967 s) a second in: the wire's time
+                 // used to wrap there; started on the reference's state, so it tracks at once
     let mut scenario = Scenario::section4();
     scenario.duration = 2.0;
     scenario.decimate = 10;
+    scenario.start_time = 4294.0;
+    let r = scenario
+        .reference::<2>()
+        .unwrap()
+        .evaluate(scenario.start_time);
+    scenario.initial.q = r.q.iter().copied().collect::<Vec<f64>>().into();
+    scenario.initial.qd = r.qd.iter().copied().collect::<Vec<f64>>().into();
     let hello = hello_of(
         &scenario.config::<f32, 2, 7>().unwrap(),
         scenario.period,
