@@ -8,7 +8,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use tsmc_hil::compare::{compare, table as compare_table};
 use tsmc_hil::figures::{compare_figures, paper_figures};
 use tsmc_hil::report::{table, write_json, write_trace};
-use tsmc_hil::runner::{run_with, LinkKind, RunResult};
+use tsmc_hil::runner::{LinkKind, RunResult};
 use tsmc_hil::scenario::{Law, Precision, Scenario};
 
 /// Runs the adaptive terminal sliding-mode controller of the paper on the simulated
@@ -81,6 +81,11 @@ struct Common {
     /// Do not draw the figures.
     #[arg(long, global = true)]
     no_plots: bool,
+    /// Write trace.csv row by row as the run goes instead of keeping it in memory
+    /// (memory stays bounded for a run of any length; the figures are drawn from at
+    /// most 200,000 evenly spaced rows).
+    #[arg(long, global = true)]
+    stream_trace: bool,
     /// No progress bar.
     #[arg(long, global = true)]
     quiet: bool,
@@ -218,39 +223,73 @@ impl Common {
     }
 }
 
-/// Writes a run's outputs into `dir` so that the folder never mixes two runs: every
-/// file is written into a fresh folder beside it first, then the previous run's files
-/// are removed and the new ones renamed in (a file this run does not write, such as
-/// the figures under `--no-plots`, does not stay behind from an earlier run).
-fn write_run(dir: &Path, run: &RunResult, plots: bool) -> Result<(), Box<dyn std::error::Error>> {
-    let io = |p: &Path, e: std::io::Error| format!("{}: {e}", p.display());
-    std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
-    let tmp = dir.join(format!(".tsmc-writing-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&tmp);
-    std::fs::create_dir_all(&tmp).map_err(|e| io(&tmp, e))?;
-    let written = (|| -> Result<(), Box<dyn std::error::Error>> {
-        write_trace(&tmp.join("trace.csv"), &run.rows)?;
-        write_json(&tmp.join("summary.json"), &run.summary)?;
-        if plots {
-            paper_figures(&tmp, &run.rows, &run.summary.true_parameters)?;
+/// A run's outputs on their way into `out`: written into a fresh folder beside it
+/// first, then the previous run's files are removed and the new ones renamed in, so the
+/// folder never mixes two runs (a file this run does not write, such as the figures
+/// under `--no-plots`, does not stay behind from an earlier run).
+struct Staging {
+    out: PathBuf,
+    dir: PathBuf,
+}
+
+impl Staging {
+    fn new(out: &Path) -> Result<Staging, Box<dyn std::error::Error>> {
+        let io = |p: &Path, e: std::io::Error| format!("{}: {e}", p.display());
+        std::fs::create_dir_all(out).map_err(|e| io(out, e))?;
+        let dir = out.join(format!(".tsmc-writing-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;
+        Ok(Staging {
+            out: out.to_owned(),
+            dir,
+        })
+    }
+
+    /// Writes the summary (and the trace, unless it was streamed, and the figures)
+    /// into the staging folder, then moves everything into `out`.
+    fn finish(
+        &self,
+        run: &RunResult,
+        plots: bool,
+        trace: bool,
+    ) -> Result<(), Box<dyn std::error::Error>> {
+        let io = |p: &Path, e: std::io::Error| format!("{}: {e}", p.display());
+        let written = (|| -> Result<(), Box<dyn std::error::Error>> {
+            if trace {
+                write_trace(&self.dir.join("trace.csv"), &run.rows)?;
+            }
+            write_json(&self.dir.join("summary.json"), &run.summary)?;
+            if plots {
+                paper_figures(&self.dir, &run.rows, &run.summary.true_parameters)?;
+            }
+            Ok(())
+        })();
+        if let Err(e) = written {
+            return Err(format!("{e}; {}", untouched(&self.out)).into());
+        }
+        for name in RUN_FILES {
+            let (new, old) = (self.dir.join(name), self.out.join(name));
+            if old.exists() {
+                std::fs::remove_file(&old).map_err(|e| io(&old, e))?;
+            }
+            if new.exists() {
+                std::fs::rename(&new, &old).map_err(|e| io(&old, e))?;
+            }
         }
         Ok(())
-    })();
-    if let Err(e) = written {
-        let _ = std::fs::remove_dir_all(&tmp);
-        return Err(format!("{e}; {}", untouched(dir)).into());
     }
-    for name in RUN_FILES {
-        let (new, old) = (tmp.join(name), dir.join(name));
-        if old.exists() {
-            std::fs::remove_file(&old).map_err(|e| io(&old, e))?;
-        }
-        if new.exists() {
-            std::fs::rename(&new, &old).map_err(|e| io(&old, e))?;
-        }
+}
+
+impl Drop for Staging {
+    /// The staging folder goes whether the run was written or failed.
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.dir);
     }
-    std::fs::remove_dir_all(&tmp).map_err(|e| io(&tmp, e))?;
-    Ok(())
+}
+
+/// Writes a run's outputs into `dir` through a [`Staging`] folder.
+fn write_run(dir: &Path, run: &RunResult, plots: bool) -> Result<(), Box<dyn std::error::Error>> {
+    Staging::new(dir)?.finish(run, plots, true)
 }
 
 /// Which earlier outputs a failed run left in `dir`, for its error message.
@@ -338,8 +377,23 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
                     eprintln!("{w}");
                 }
             }
+            // with --stream-trace the trace goes into the folder of the outputs being
+            // written (renamed in with the rest at the end)
+            let staging = Staging::new(&c.out)?;
+            let file = if c.stream_trace {
+                Some(tsmc_hil::report::TraceFile::create(
+                    &staging.dir.join("trace.csv"),
+                )?)
+            } else {
+                None
+            };
+            let watch = tsmc_hil::runner::Watch {
+                progress: &bar,
+                deadline: None,
+                trace: file.as_ref().map(|f| f as &dyn tsmc_hil::runner::TraceSink),
+            };
             let run = if c.controller == ControllerKind::Qemu {
-                tsmc_hil::qemu::run_pil(&scenario, &bar)?
+                tsmc_hil::qemu::run_pil_watched(&scenario, &watch)?
             } else if c.link == LinkKind::Serial {
                 let path = c.port.as_deref().ok_or("--link serial needs --port PATH")?;
                 if scenario.precision != Precision::F32 {
@@ -357,10 +411,13 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
                     hello,
                     std::time::Duration::from_secs(2),
                 )?;
-                tsmc_hil::runner::run(&scenario, arm, &mut link, &bar)?
+                tsmc_hil::runner::run_watched(&scenario, arm, &mut link, &watch)?
             } else {
-                run_with(&scenario, c.link, &bar)?.0
+                tsmc_hil::runner::run_watched_with(&scenario, c.link, &watch)?.0
             };
+            if let Some(f) = &file {
+                f.finish()?;
+            }
             bar.finish_and_clear();
             let outcome = &run.summary.outcome;
             if let Some(h) = outcome.headline() {
@@ -368,7 +425,7 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
                 eprintln!("{h}");
                 say!("{h}");
             }
-            write_run(&c.out, &run, !c.no_plots)?;
+            staging.finish(&run, !c.no_plots, file.is_none())?;
             say!("{}", table(&run.summary).trim_end());
             say!(
                 "wrote {}/trace.csv, summary.json{} (status {})",

@@ -83,6 +83,14 @@ pub fn run_pil(
     scenario: &Scenario,
     progress: &indicatif::ProgressBar,
 ) -> Result<RunResult, LinkError> {
+    run_pil_watched(scenario, &crate::runner::Watch::new(progress))
+}
+
+/// [`run_pil`] with a [`crate::runner::Watch`] (a deadline, a streamed trace).
+pub fn run_pil_watched(
+    scenario: &Scenario,
+    watch: &crate::runner::Watch<'_>,
+) -> Result<RunResult, LinkError> {
     if scenario.precision != Precision::F32 {
         return Err(LinkError(
             "the firmware runs f32: use --precision f32".into(),
@@ -94,12 +102,12 @@ pub fn run_pil(
         ));
     }
     match &scenario.arm {
-        ArmSpec::TwoLink(a) => lock_step::<_, 7>(scenario, *a, Firmware::TwoLink, progress),
+        ArmSpec::TwoLink(a) => lock_step::<_, 7>(scenario, *a, Firmware::TwoLink, watch),
         ArmSpec::Planar(p) => {
             let arm = p
                 .chain::<2>()
                 .ok_or_else(|| LinkError("the planar firmware is built for two links".into()))?;
-            lock_step::<_, 6>(scenario, arm, Firmware::Planar, progress)
+            lock_step::<_, 6>(scenario, arm, Firmware::Planar, watch)
         }
     }
 }
@@ -108,8 +116,9 @@ fn lock_step<A: Arm<2, Q>, const Q: usize>(
     scenario: &Scenario,
     arm: A,
     which: Firmware,
-    progress: &indicatif::ProgressBar,
+    watch: &crate::runner::Watch<'_>,
 ) -> Result<RunResult, LinkError> {
+    let progress = watch.progress;
     progress.set_message("building the firmware");
     let elf = build(which)?;
     let qemu = Qemu::start(&elf)?;
@@ -127,7 +136,7 @@ fn lock_step<A: Arm<2, Q>, const Q: usize>(
     let mut link = SerialLink::<_, 2, Q>::new(stream, hello, Duration::from_secs(10))?
         .with_step_profile(INSTRUCTIONS_PER_TICK);
     progress.set_message("processor in the loop");
-    let r = crate::runner::run(scenario, arm, &mut link, progress)?;
+    let r = crate::runner::run_watched(scenario, arm, &mut link, watch)?;
     drop(qemu);
     Ok(r)
 }

@@ -5,7 +5,7 @@ use std::fs;
 use std::path::Path;
 
 use crate::metrics::{or_na, JointMetrics};
-use crate::runner::{Row, Summary};
+use crate::runner::{Row, Summary, TraceSink};
 
 /// An output that could not be written.
 #[derive(Debug)]
@@ -25,16 +25,62 @@ fn io_err(path: &Path, e: impl std::fmt::Display) -> ReportError {
 
 /// Writes `rows` as CSV with a header row.
 pub fn write_trace(path: &Path, rows: &[Row]) -> Result<(), ReportError> {
-    let mut w = csv::Writer::from_path(path).map_err(|e| io_err(path, e))?;
-    let (joints, parameters) = rows.first().map_or((0, 0), |r| (r.q().len(), r.a().len()));
-    w.write_record(Row::header(joints, parameters))
-        .map_err(|e| io_err(path, e))?;
+    let file = TraceFile::create(path)?;
     for row in rows {
+        file.write(row)?;
+    }
+    file.finish()
+}
+
+/// `trace.csv` written row by row as a run makes them (a [`TraceSink`]): the header
+/// with the first row, a buffered writer, flushed at [`TraceFile::finish`].
+pub struct TraceFile {
+    path: std::path::PathBuf,
+    writer: std::sync::Mutex<(csv::Writer<fs::File>, bool)>,
+}
+
+impl TraceFile {
+    /// Creates (or truncates) `path`.
+    pub fn create(path: &Path) -> Result<TraceFile, ReportError> {
+        let w = csv::Writer::from_path(path).map_err(|e| io_err(path, e))?;
+        Ok(TraceFile {
+            path: path.to_owned(),
+            writer: std::sync::Mutex::new((w, false)),
+        })
+    }
+
+    fn write(&self, row: &Row) -> Result<(), ReportError> {
+        let path = &self.path;
+        let mut g = self
+            .writer
+            .lock()
+            .map_err(|_| io_err(path, "writer poisoned"))?;
+        let (w, started) = &mut *g;
+        if !*started {
+            w.write_record(Row::header(row.q().len(), row.a().len()))
+                .map_err(|e| io_err(path, e))?;
+            *started = true;
+        }
         // `{}` of an f64 is the shortest text that reads back to the same value
         w.write_record(row.values().iter().map(|x| x.to_string()))
-            .map_err(|e| io_err(path, e))?;
+            .map_err(|e| io_err(path, e))
     }
-    w.flush().map_err(|e| io_err(path, e))
+
+    /// Flushes what is buffered (an empty trace gets an empty file).
+    pub fn finish(&self) -> Result<(), ReportError> {
+        let path = &self.path;
+        let mut g = self
+            .writer
+            .lock()
+            .map_err(|_| io_err(path, "writer poisoned"))?;
+        g.0.flush().map_err(|e| io_err(path, e))
+    }
+}
+
+impl TraceSink for TraceFile {
+    fn row(&self, row: &Row) -> Result<(), String> {
+        self.write(row).map_err(|e| e.to_string())
+    }
 }
 
 /// Writes any serialisable value as pretty JSON.

@@ -170,13 +170,28 @@ pub struct RunResult {
 /// What a run reports to and takes from its caller while it runs: the progress bar
 /// and an optional wall-clock limit. Every run also stops at an interrupt
 /// ([`crate::status::request_interrupt`]).
-#[derive(Debug, Clone)]
+#[derive(Clone)]
 pub struct Watch<'a> {
     /// Ticked as the run goes.
     pub progress: &'a ProgressBar,
     /// Stop with [`Status::TimedOut`] when this instant passes.
     pub deadline: Option<Instant>,
+    /// Where every trace row goes as it is made (a file, say); the run then keeps
+    /// only a bounded copy in [`RunResult::rows`] (at most [`KEPT_ROWS`], evenly
+    /// spaced, for the figures), so memory stays bounded for a run of any length.
+    pub trace: Option<&'a dyn TraceSink>,
 }
+
+/// Takes the trace rows of a run as they are made.
+pub trait TraceSink: Sync {
+    /// One row; an error ends the run (`link_failed` is not it: the run returns the
+    /// error).
+    fn row(&self, row: &Row) -> Result<(), String>;
+}
+
+/// The most rows a run keeps in memory when its trace is streamed to a
+/// [`TraceSink`].
+pub const KEPT_ROWS: usize = 200_000;
 
 impl<'a> Watch<'a> {
     /// Progress only, no limit.
@@ -184,6 +199,7 @@ impl<'a> Watch<'a> {
         Watch {
             progress,
             deadline: None,
+            trace: None,
         }
     }
 }
@@ -225,7 +241,17 @@ pub fn run_watched<A: Arm<N, Q>, const N: usize, const Q: usize>(
     let mut plant: Plant<A, N> = Plant::new(scenario.plant_config(arm)?);
     let rho = scenario.controller.rho.vector::<N>("controller.rho")?;
     let mut metrics = Metrics::<N, Q>::new(period, rho);
-    let mut rows = Vec::with_capacity(steps / scenario.decimate as usize + 1);
+    let all_rows = steps / scenario.decimate as usize + 1;
+    // streamed: keep every `keep`-th row for the figures; in memory: all, if they fit
+    let keep = match watch.trace {
+        Some(_) => all_rows.div_ceil(KEPT_ROWS).max(1),
+        None => {
+            crate::validate::trace_fits(scenario)?;
+            1
+        }
+    };
+    let mut rows = Vec::with_capacity(all_rows.min(KEPT_ROWS.max(all_rows / keep + 1)));
+    let mut made = 0usize;
     let mut replies: Vec<Reply<N, Q>> = Vec::with_capacity(4);
     let a_hat0 = scenario.config::<f64, N, Q>()?.a_hat0;
     let mut a_hat = a_hat0;
@@ -325,7 +351,14 @@ pub fn run_watched<A: Arm<N, Q>, const N: usize, const Q: usize>(
             }
             values.push(ef);
             values.extend(a_hat.iter());
-            rows.push(Row { joints: N, values });
+            let row = Row { joints: N, values };
+            if let Some(sink) = watch.trace {
+                sink.row(&row).map_err(LinkError)?;
+            }
+            if made % keep == 0 {
+                rows.push(row);
+            }
+            made += 1;
         }
         let lost = truth
             .q

@@ -211,6 +211,7 @@ pub fn cell(
     let watch = Watch {
         progress: &bar,
         deadline: limit.map(|l| Instant::now() + l),
+        trace: None,
     };
     let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         let mut s = Scenario::parse(text, &o)?;

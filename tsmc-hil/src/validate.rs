@@ -204,7 +204,7 @@ fn arm(c: &Checker, a: &ArmSpec) -> Result<(), ScenarioError> {
     Ok(())
 }
 
-/// The limits that protect the machine: substeps in all and a period, trace memory.
+/// The limits that protect the machine: substeps in all and a period.
 fn limits(s: &Scenario) -> Result<(), ScenarioError> {
     let substep = s.plant.max_substep.min(s.period);
     let per_period = (s.period / substep).ceil();
@@ -225,22 +225,6 @@ fn limits(s: &Scenario) -> Result<(), ScenarioError> {
             format!(
                 "{} s given: the run would need {total:.3e} integration substeps, at most {MAX_SUBSTEPS:e} supported (shorten the run or lengthen plant.max_substep)",
                 s.duration
-            ),
-        ));
-    }
-    let rows = (steps / f64::from(s.decimate)).ceil() + 1.0;
-    let n = s.arm.joints() as f64;
-    let q = s.arm.parameters() as f64;
-    // a row: Vec header and 2 + 7N + Q f64 values
-    let bytes = rows * (8.0 * (2.0 + 7.0 * n + q) + 32.0);
-    if bytes > MAX_TRACE_BYTES {
-        return Err(ScenarioError::field(
-            "decimate",
-            format!(
-                "{} given: the trace of {rows:.3e} rows would take {:.1} GiB in memory, at most {:.0} GiB supported (raise decimate)",
-                s.decimate,
-                bytes / 1024f64.powi(3),
-                MAX_TRACE_BYTES / 1024f64.powi(3)
             ),
         ));
     }
@@ -266,4 +250,28 @@ pub fn scenario_field(core: &str) -> &str {
         "a_hat0" => "controller.a_hat0",
         other => other,
     }
+}
+
+/// The in-memory trace of `s` fits [`MAX_TRACE_BYTES`], or the error naming
+/// `decimate` with the size it would need (a run whose trace is streamed to disk keeps
+/// only a bounded copy in memory and needs no such check).
+pub fn trace_fits(s: &Scenario) -> Result<(), ScenarioError> {
+    let steps = (s.duration / s.period).round();
+    let rows = (steps / f64::from(s.decimate)).ceil() + 1.0;
+    let n = s.arm.joints() as f64;
+    let q = s.arm.parameters() as f64;
+    // a row: Vec header and 2 + 7N + Q f64 values
+    let bytes = rows * (8.0 * (2.0 + 7.0 * n + q) + 32.0);
+    if bytes > MAX_TRACE_BYTES {
+        return Err(ScenarioError::field(
+            "decimate",
+            format!(
+                "{} given: the trace of {rows:.3e} rows would take {:.1} GiB in memory, at most {:.0} GiB supported (raise decimate, or stream the trace: --stream-trace)",
+                s.decimate,
+                bytes / 1024f64.powi(3),
+                MAX_TRACE_BYTES / 1024f64.powi(3)
+            ),
+        ));
+    }
+    Ok(())
 }

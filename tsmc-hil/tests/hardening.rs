@@ -166,6 +166,11 @@ fn invalid_inputs_are_refused_naming_the_field() {
             "`plant.max_substep`",
         ),
         ("decimate 0", &["--decimate", "0"], "`decimate`"),
+        (
+            "trace too large for memory",
+            &["--duration", "2e6"],
+            "`decimate`: 1 given: the trace of",
+        ),
         // the command line itself
         (
             "max idle nan",
@@ -559,4 +564,27 @@ fn interrupted_run_writes_what_it_has() {
         - 1;
     // one row in 100 periods of 1 ms: the rows cover the time that ran
     assert_eq!(rows as f64, (t / 0.1).ceil(), "{rows} rows for {t} s");
+}
+
+/// `--stream-trace` writes the same trace.csv, byte for byte, as the in-memory path.
+#[test]
+fn streamed_trace_is_the_same_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("mem"), dir.path().join("stream"));
+    assert!(run_cli(&["--duration", "3", "--decimate", "7"], &a)
+        .status
+        .success());
+    let o = run_cli(
+        &["--duration", "3", "--decimate", "7", "--stream-trace"],
+        &b,
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let ta = std::fs::read(a.join("trace.csv")).unwrap();
+    assert_eq!(ta, std::fs::read(b.join("trace.csv")).unwrap());
+    assert_eq!(
+        String::from_utf8_lossy(&ta).lines().count(),
+        1 + 3000usize.div_ceil(7)
+    );
+    // no staging folder stays behind
+    assert_eq!(std::fs::read_dir(&b).unwrap().count(), 2);
 }

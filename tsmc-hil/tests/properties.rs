@@ -86,10 +86,10 @@ proptest! {
             Ok(s) => {
                 ACCEPTED.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                 let bar = ProgressBar::hidden();
-                let watch = Watch { progress: &bar, deadline: Some(Instant::now() + Duration::from_secs(20)) };
+                let watch = Watch { progress: &bar, deadline: Some(Instant::now() + Duration::from_secs(20)), trace: None };
                 let link = if uart { LinkKind::Uart } else { LinkKind::Ideal };
                 let t0 = Instant::now();
-                let r = std::panic::catch_unwind(|| run_watched_with(&s, link, &watch));
+                let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| run_watched_with(&s, link, &watch)));
                 prop_assert!(r.is_ok(), "panicked on {o:?}");
                 // bounded: the deadline plus one check interval at the worst substep rate
                 prop_assert!(t0.elapsed() < Duration::from_secs(60), "{o:?}");
