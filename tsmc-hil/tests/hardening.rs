@@ -588,3 +588,49 @@ fn streamed_trace_is_the_same_file() {
     // no staging folder stays behind
     assert_eq!(std::fs::read_dir(&b).unwrap().count(), 2);
 }
+
+/// Sequence numbers through the emulated link across 2³² − 1 → 0: every measurement
+/// is answered with its own seq and controlled (the node used to drop every one after
+/// the wrap as out of order).
+#[test]
+fn emulated_link_across_the_seq_wrap() {
+    use tsmc_hil::arm::Arm;
+    use tsmc_hil::emulated::EmulatedLink;
+    use tsmc_hil::link::{Link, Sample};
+    let s = Scenario::section4();
+    let arm = tsmc_plant::TwoLinkArm::section4();
+    let mut link = EmulatedLink::new(
+        arm.model::<f32>(),
+        &s.config::<f32, 2, 7>().unwrap(),
+        s.reference::<2>().unwrap(),
+        s.period,
+        s.duration,
+        s.link.clone(),
+    )
+    .unwrap();
+    let r = s.reference::<2>().unwrap();
+    let mut replies = Vec::new();
+    for k in 0..40u32 {
+        let seq = (u32::MAX - 19).wrapping_add(k);
+        let t = f64::from(k) * s.period;
+        let p = r.evaluate(t);
+        replies.clear();
+        link.exchange(
+            &Sample {
+                seq,
+                t,
+                q: p.q,
+                qd: p.qd,
+            },
+            t + s.period,
+            &mut replies,
+        )
+        .unwrap();
+        assert_eq!(replies.len(), 1, "seq {seq}");
+        let bad =
+            tsmc_proto::status::WATCHDOG | tsmc_proto::status::REJECTED | tsmc_proto::status::FAULT;
+        assert_eq!((replies[0].seq, replies[0].status & bad), (seq, 0));
+    }
+    let st = link.node().stats();
+    assert_eq!((st.steps, st.out_of_order, st.duplicates), (40, 0, 0));
+}

@@ -201,3 +201,53 @@ fn serial_host_recovers_from_a_latched_fault() {
     let e_end = r.rows.last().unwrap().e();
     assert!(e_end[0].abs() < 5e-3 && e_end[1].abs() < 5e-3, "{e_end:?}");
 }
+
+/// `tsmc-hil node` (two joints, seven parameters) over a pty answers a Hello for a
+/// three-link arm with a HelloReject naming the joints, and one with `watchdog_periods
+/// = 0` with its reason — a client built for another arm gets a reason, not silence.
+#[test]
+fn node_over_a_pty_rejects_hellos_with_the_reason() {
+    use std::io::{Read, Write};
+    use tsmc_proto::{encode, Decoder, Message, RejectReason, MAX_FRAME};
+    let (mut master, slave) = serialport::TTYPort::pair().expect("pty pair");
+    let path = serialport::SerialPort::name(&slave).expect("slave path");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_tsmc-hil"))
+        .args(["node", "--port", &path, "--max-idle", "2"])
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn node");
+    drop(slave);
+    std::thread::sleep(Duration::from_millis(300));
+    serialport::SerialPort::set_timeout(&mut master, Duration::from_millis(50)).unwrap();
+    let mut ask = |frame: &[u8]| -> Option<RejectReason> {
+        master.write_all(frame).unwrap();
+        let mut d = Decoder::<2, 7>::new();
+        let t0 = std::time::Instant::now();
+        let mut b = [0u8; 64];
+        while t0.elapsed() < Duration::from_secs(3) {
+            if let Ok(n) = master.read(&mut b) {
+                for &x in &b[..n] {
+                    if let Some(Ok((_, Message::HelloReject(r)))) = d.feed(x) {
+                        return Some(r.reason);
+                    }
+                }
+            }
+        }
+        None
+    };
+    let mut buf = [0u8; MAX_FRAME];
+    let cfg3 = tsmc_core::Config::<f32, 3, 9>::with_paper_gains(nalgebra::SVector::repeat(0.1));
+    let h3 = Message::<3, 9>::Hello(tsmc_proto::node::hello_of(&cfg3, 1000, 10, 0));
+    let n = encode(1, &h3, &mut buf).unwrap();
+    assert_eq!(ask(&buf[..n]), Some(RejectReason::Joints));
+    let h0 = Message::<2, 7>::Hello(tsmc_proto::node::hello_of(
+        &tsmc_core::Config::<f32, 2, 7>::paper(),
+        1000,
+        0,
+        0,
+    ));
+    let n = encode(2, &h0, &mut buf).unwrap();
+    assert_eq!(ask(&buf[..n]), Some(RejectReason::Watchdog));
+    drop(master);
+    let _ = child.wait();
+}
