@@ -134,6 +134,9 @@ fn injected_faults_are_counted_and_survived() {
         l.dropped > 100 && l.corrupted > 100 && l.duplicated > 50,
         "{l:?}"
     );
+    // no corrupted frame was accepted, in either direction (the node's and the host's
+    // decoders both count into corrupted_accepted)
+    assert_eq!(l.corrupted_accepted, 0, "{l:?}");
     // every corrupted frame is rejected by one side or the other
     assert!(
         l.node_decode_errors + l.host_decode_errors >= l.corrupted - l.dropped.min(l.corrupted),

@@ -630,10 +630,18 @@ fn main() -> ExitCode {
     // Ctrl-C and SIGTERM ask every run and sweep to stop at its next check; what has
     // finished is written, marked `interrupted`
     let _ = ctrlc::set_handler(tsmc_hil::status::request_interrupt);
-    match main_inner(Cli::parse()) {
+    let cli = Cli::parse();
+    let out = cli.common.out.clone();
+    match main_inner(cli) {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e}");
+            // say so when an earlier run's files stay in the output folder, so that
+            // they are not read as this run's
+            let text = e.to_string();
+            if RUN_FILES.iter().any(|f| out.join(f).exists()) && !text.contains("untouched") {
+                eprintln!("{}", untouched(&out));
+            }
             ExitCode::FAILURE
         }
     }

@@ -294,6 +294,21 @@ fn outputs_never_mix_two_runs() {
     assert_eq!(names.len(), 2, "{names:?}");
 }
 
+/// A run refused before it starts says that the earlier run's files in its output
+/// folder are left untouched (they are not this run's).
+#[test]
+fn a_refused_run_names_the_earlier_files_it_left() {
+    let dir = tempfile::tempdir().unwrap();
+    assert!(run_cli(&["--duration", "1"], dir.path()).status.success());
+    let o = run_cli(&["--set", "arm.m1=-1"], dir.path());
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("left untouched: trace.csv, summary.json"),
+        "{err}"
+    );
+}
+
 /// Ctrl-C during a sweep keeps every finished row and marks the sweep interrupted;
 /// `--resume` finishes it to the same bytes as an uninterrupted sweep.
 #[test]
