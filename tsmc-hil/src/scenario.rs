@@ -18,7 +18,10 @@ pub const THREE_LINK: &str = include_str!("../../scenarios/three_link.toml");
 
 /// A per-joint (or per-parameter) value: one number for all, or one each.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(untagged)]
+#[serde(
+    untagged,
+    expecting = "a number, or a list of numbers (one a joint or parameter)"
+)]
 pub enum Each {
     /// The same value everywhere.
     All(f64),
@@ -418,9 +421,18 @@ impl Scenario {
         for o in overrides {
             set_field(&mut table, o)?;
         }
-        let s: Scenario = table.try_into().map_err(|e: toml::de::Error| {
-            ScenarioError::new(format!("scenario: {}", e.message()))
-        })?;
+        // through text, so that toml's error shows the offending line in its table
+        // (`[arm]`, `foo = 1`): a bare "unknown field `foo`" does not say where. The
+        // user's own text where nothing was overridden (its line numbers are theirs).
+        let (text, whose) = if overrides.is_empty() {
+            (text.to_owned(), "scenario")
+        } else {
+            let merged = toml::to_string(&table)
+                .map_err(|e| ScenarioError::new(format!("scenario: {e}")))?;
+            (merged, "scenario with the overrides applied")
+        };
+        let s: Scenario = toml::from_str(&text)
+            .map_err(|e: toml::de::Error| ScenarioError::new(format!("{whose}: {e}")))?;
         s.validate()?;
         Ok(s)
     }
