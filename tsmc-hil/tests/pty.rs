@@ -27,6 +27,8 @@ fn two_processes_over_a_pty() {
     scenario.duration = 2.0;
     scenario.decimate = 10;
     scenario.start_time = 4294.0;
+    // a wall-clock watchdog on the other process: see command_line_host_over_a_pty
+    scenario.link.watchdog_periods = 1000;
     let r = scenario
         .reference::<2>()
         .unwrap()
@@ -93,6 +95,12 @@ fn command_line_host_over_a_pty() {
             "1",
             "--decimate",
             "10",
+            // the node here ticks its watchdog by the wall clock, and a lock-step host
+            // on a loaded 2-core machine can pause longer than 10 ms between two
+            // measurements (seen with other tests running); the watchdog is tested on
+            // its own (tsmc-proto/tests/node.rs, tests/link.rs)
+            "--set",
+            "link.watchdog_periods=1000",
             "--no-plots",
             "--quiet",
             "--out",
