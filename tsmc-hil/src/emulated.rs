@@ -612,14 +612,7 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize> Link
             {
                 // the drive's own watchdog: zero torque until a command arrives
                 self.stats.drive_timeouts += 1;
-                replies.push(Reply {
-                    seq: sample.seq,
-                    arrival: sample.t,
-                    torque: SVector::zeros(),
-                    diagnostics: None,
-                    telemetry: None,
-                    status: 0,
-                });
+                replies.push(Reply::zero_torque(sample, 0));
             }
         }
         // `end` is the run's duration, counted from its first sample (a session may

@@ -76,6 +76,21 @@ pub struct Reply<const N: usize, const Q: usize> {
     pub status: u8,
 }
 
+impl<const N: usize, const Q: usize> Reply<N, Q> {
+    /// Zero torque at `sample`'s instant, with `status` bits (a refused measurement,
+    /// the drive's own timeout).
+    pub fn zero_torque(sample: &Sample<N>, status: u8) -> Self {
+        Reply {
+            seq: sample.seq,
+            arrival: sample.t,
+            torque: SVector::zeros(),
+            diagnostics: None,
+            telemetry: None,
+            status,
+        }
+    }
+}
+
 impl<const N: usize, const Q: usize> From<&tsmc_proto::Telemetry<N, Q>> for Telemetry<N, Q> {
     fn from(t: &tsmc_proto::Telemetry<N, Q>) -> Self {
         Telemetry {
@@ -297,14 +312,7 @@ impl<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize> Link<N, Q>
             // state unchanged; the runner counts it and reports the reason
             Err(e) => {
                 self.last_refusal = Some(e);
-                replies.push(Reply {
-                    seq: sample.seq,
-                    arrival: sample.t,
-                    torque: SVector::zeros(),
-                    diagnostics: None,
-                    telemetry: None,
-                    status: tsmc_proto::status::REJECTED,
-                });
+                replies.push(Reply::zero_torque(sample, tsmc_proto::status::REJECTED));
             }
         }
         Ok(())
