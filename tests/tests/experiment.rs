@@ -1,11 +1,12 @@
 //! The paper's Section 4 experiment and the baselines, end to end through the runner.
 
 use indicatif::ProgressBar;
-use tsmc_hil::compare::compare;
-use tsmc_hil::figures::paper_figures;
+use tsmc_hil::report::figures::paper_figures;
 use tsmc_hil::report::{write_json, write_trace};
-use tsmc_hil::runner::{run_ideal, Row};
+use tsmc_hil::run::Row;
 use tsmc_hil::scenario::{Law, Scenario};
+use tsmc_hil::study::compare::compare;
+use tsmc_hil::{simulate, LinkKind};
 
 /// The 60 s paper run (f32 controller, as on an MCU).
 ///
@@ -19,7 +20,7 @@ use tsmc_hil::scenario::{Law, Scenario};
 /// - no non-finite value anywhere in the trace.
 #[test]
 fn paper_run_tracks() {
-    let run = run_ideal(&Scenario::section4(), &ProgressBar::hidden()).unwrap();
+    let run = simulate(&Scenario::section4(), LinkKind::Ideal).unwrap();
     let s = &run.summary;
     assert_eq!(s.steps, 60_000);
     for j in &s.joints {
@@ -90,7 +91,7 @@ fn outputs_parse() {
     let mut scenario = Scenario::section4();
     scenario.duration = 2.0;
     scenario.decimate = 10;
-    let run = run_ideal(&scenario, &ProgressBar::hidden()).unwrap();
+    let run = simulate(&scenario, LinkKind::Ideal).unwrap();
     let dir = tempfile::tempdir().unwrap();
     write_trace(&dir.path().join("trace.csv"), &run.rows).unwrap();
     write_json(&dir.path().join("summary.json"), &run.summary).unwrap();

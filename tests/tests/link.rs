@@ -1,9 +1,9 @@
 //! The emulated serial link: it adds only what it models.
 
 use indicatif::ProgressBar;
-use tsmc_hil::arm::Arm;
-use tsmc_hil::emulated::{EmulatedLink, LinkConfig};
-use tsmc_hil::runner::{run, run_with, LinkKind};
+use tsmc_hil::link::{EmulatedLink, LinkConfig};
+use tsmc_hil::run::{run, run_with, LinkKind};
+use tsmc_hil::scenario::arm::Arm;
 use tsmc_hil::scenario::{Each, Scenario};
 use tsmc_plant::TwoLinkArm;
 
@@ -15,7 +15,7 @@ fn short(duration: f64) -> Scenario {
 
 /// Runs `s` through the ideal link and through an instantaneous emulated link, asserts
 /// the same torques and positions bit for bit, returns the ideal run.
-fn assert_zero_delay_bit_exact(mut s: Scenario) -> tsmc_hil::runner::RunResult {
+fn assert_zero_delay_bit_exact(mut s: Scenario) -> tsmc_hil::run::RunResult {
     s.link = LinkConfig {
         baud: 0,
         latency: 0.0,
@@ -159,7 +159,7 @@ fn injected_faults_are_counted_and_survived() {
 /// axis values reach the scenario.
 #[test]
 fn sweep_is_deterministic_and_applies_the_axes() {
-    use tsmc_hil::sweep::{grid, sweep, Axis};
+    use tsmc_hil::study::sweep::{grid, sweep, Axis};
     let axes = [
         Axis::parse("link.drop=0:0.2:3").unwrap(),
         Axis::parse("link.corrupt=0,0.1").unwrap(),
@@ -229,7 +229,7 @@ fn soak_minute_stays_in_the_box() {
     assert_eq!(r.summary.non_finite_samples, 0);
     for j in &r.summary.joints {
         assert!(
-            j.max_abs_error_after_1s.unwrap() < tsmc_hil::sweep::TRACKING_BOUND,
+            j.max_abs_error_after_1s.unwrap() < tsmc_hil::study::sweep::TRACKING_BOUND,
             "{j:?}"
         );
     }

@@ -222,7 +222,7 @@ fn f32_agrees_with_f64() {
 #[test]
 fn three_links_track_through_the_emulated_link() {
     use indicatif::ProgressBar;
-    use tsmc_hil::runner::{run_with, LinkKind};
+    use tsmc_hil::run::{run_with, LinkKind};
     use tsmc_hil::scenario::{Scenario, THREE_LINK};
     let s = Scenario::parse(THREE_LINK, &["duration=10".into()]).unwrap();
     let (r, warning) = run_with(&s, LinkKind::Uart, &ProgressBar::hidden()).unwrap();
@@ -266,7 +266,7 @@ fn three_links_track_through_the_emulated_link() {
 #[test]
 fn three_links_zero_delay_link_is_the_ideal_link() {
     use indicatif::ProgressBar;
-    use tsmc_hil::runner::{run_with, LinkKind};
+    use tsmc_hil::run::{run_with, LinkKind};
     use tsmc_hil::scenario::{Scenario, THREE_LINK};
     let over = |extra: &[&str]| {
         let mut o: Vec<String> = vec!["duration=2".into()];
@@ -347,13 +347,17 @@ max_substep = 1e-3
 #[test]
 fn every_chain_size_handshakes_and_runs() {
     use indicatif::ProgressBar;
-    use tsmc_hil::runner::{feasibility, run_with, LinkKind};
+    use tsmc_hil::run::{run_with, Experiment, LinkKind, Target};
     use tsmc_hil::scenario::Scenario;
     for n in 1..=6 {
         // at 6 links the frames need more than 921,600 baud at 1 kHz: give it 4 Mbaud
         let s = Scenario::parse(&chain_scenario(n), &["link.baud=4000000".into()])
             .unwrap_or_else(|e| panic!("{n} links: {e}"));
-        assert_eq!(feasibility(&s), Ok(None), "{n} links");
+        assert_eq!(
+            Experiment::new(s.clone(), Target::Uart).and_then(|x| x.feasibility()),
+            Ok(None),
+            "{n} links"
+        );
         let (r, _) = run_with(&s, LinkKind::Uart, &ProgressBar::hidden()).unwrap();
         assert_eq!(r.summary.non_finite_samples, 0, "{n} links");
         assert_eq!(r.summary.joints.len(), n);
@@ -426,10 +430,10 @@ fn three_links_reach_the_surface_within_the_bound() {
 #[test]
 fn sweep_and_compare_take_any_number_of_joints() {
     use indicatif::ProgressBar;
-    use tsmc_hil::compare::{compare, table};
-    use tsmc_hil::runner::LinkKind;
+    use tsmc_hil::run::LinkKind;
     use tsmc_hil::scenario::Scenario;
-    use tsmc_hil::sweep::{sweep, write_csv, Axis};
+    use tsmc_hil::study::compare::{compare, table};
+    use tsmc_hil::study::sweep::{sweep, write_csv, Axis};
     let text = chain_scenario(1);
     let axes = [Axis::parse("controller.rho=0.1:0.2:2").unwrap()];
     // 2 s: a 1 s run has no sample in the "t ≥ 1 s" window, hence no max error and
@@ -529,9 +533,9 @@ fn a_massless_tip_link_changes_nothing() {
 fn an_arm_of_ones_own_runs_through_the_library() {
     use indicatif::ProgressBar;
     use nalgebra::SMatrix;
-    use tsmc_hil::arm::Arm;
     use tsmc_hil::link::IdealLink;
-    use tsmc_hil::runner::run;
+    use tsmc_hil::run::run;
+    use tsmc_hil::scenario::arm::Arm;
     use tsmc_hil::scenario::{Each, Scenario};
     use tsmc_plant::Terms;
 

@@ -7,10 +7,9 @@
 #![allow(missing_docs)] // criterion_group! generates undocumented items
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use indicatif::ProgressBar;
 use std::hint::black_box;
-use tsmc_hil::runner::run_ideal;
 use tsmc_hil::scenario::{Precision, Scenario};
+use tsmc_hil::{simulate, LinkKind};
 
 fn closed_loop(c: &mut Criterion) {
     let mut g = c.benchmark_group("closed_loop_10s");
@@ -21,7 +20,7 @@ fn closed_loop(c: &mut Criterion) {
         s.decimate = 1000;
         s.precision = precision;
         g.bench_function(format!("{precision:?}").to_lowercase(), |b| {
-            b.iter(|| black_box(run_ideal(&s, &ProgressBar::hidden()).map(|r| r.summary.steps)))
+            b.iter(|| black_box(simulate(&s, LinkKind::Ideal).map(|r| r.summary.steps)))
         });
     }
     g.finish();

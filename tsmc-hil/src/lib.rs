@@ -1,27 +1,46 @@
 //! # tsmc-hil
 //!
 //! Runs the `tsmc-core` controller against the `tsmc-plant` arm: the paper's Section 4
-//! experiment end to end ([`runner`]), the baselines the paper argues against
-//! ([`compare`]), with reports ([`report`]) and the paper's figures ([`figures`]).
-//! Scenarios are TOML files ([`scenario`]) for the two-link arm of Section 4 or a planar
-//! chain of 1–6 links ([`arm`] turns the choice into the compile-time sizes); the path
-//! between sensor and controller is a [`link::Link`].
+//! experiment end to end, the baselines the paper argues against, sweeps, reports and
+//! the paper's figures. The modules follow the data:
+//!
+//! - [`scenario`]: a TOML file (or text, or JSON) → a validated [`Scenario`]; the key
+//!   table, the validation, the arms it can describe;
+//! - [`link`]: the path from sensor to controller: ideal, emulated UART, a serial port,
+//!   the firmware under QEMU; the `[link]` table and the link statistics;
+//! - [`run`]: a scenario and a [`Target`] set up once as an [`Experiment`], the closed
+//!   loop, the [`RunResult`] (trace, [`Summary`], [`Status`]);
+//! - [`report`]: the summary table, `trace.csv`, `summary.json`, the figures;
+//! - [`study`]: many runs: the comparison of laws, the sweep.
+//!
+//! Every fallible call returns [`Error`]; a scenario value refused names its field
+//! ([`ScenarioError::field`]). A run that starts and then fails is not an error: it
+//! returns what it has with its [`Status`].
+//!
+//! ```
+//! use tsmc_hil::{simulate, LinkKind, Scenario, Status};
+//!
+//! // the paper's Section 4, shortened to two seconds, through the emulated UART
+//! let scenario = Scenario::section4().with(&["duration = 2"])?;
+//! let run = simulate(&scenario, LinkKind::Uart)?;
+//! assert_eq!(run.summary.outcome.status, Status::Ok);
+//! let trace = run.trace();
+//! assert_eq!(trace.e.len(), trace.rows * 2); // rows × joints, row-major
+//! println!("{}", tsmc_hil::report::table(&run.summary));
+//! # Ok::<(), tsmc_hil::Error>(())
+//! ```
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
 
-pub mod arm;
-pub mod compare;
-pub mod emulated;
-pub mod figures;
-pub mod keys;
+pub mod error;
 pub mod link;
-pub mod metrics;
-pub mod plots;
-pub mod qemu;
 pub mod report;
-pub mod runner;
+pub mod run;
 pub mod scenario;
-pub mod serial;
-pub mod status;
-pub mod sweep;
-pub mod validate;
+pub mod study;
+
+pub use error::{Error, ScenarioError};
+pub use run::{
+    simulate, Experiment, LinkKind, Outcome, Row, RunResult, Status, Summary, Target, Trace, Watch,
+};
+pub use scenario::{Law, Precision, Scenario};

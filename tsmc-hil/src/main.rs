@@ -5,11 +5,11 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
-use tsmc_hil::compare::{compare, table as compare_table};
-use tsmc_hil::figures::{compare_figures, paper_figures};
+use tsmc_hil::report::figures::{compare_figures, paper_figures};
 use tsmc_hil::report::{table, write_json, write_trace};
-use tsmc_hil::runner::{LinkKind, RunResult};
+use tsmc_hil::run::{Experiment, LinkKind, RunResult, Target};
 use tsmc_hil::scenario::{Law, Precision, Scenario};
+use tsmc_hil::study::compare::{compare, table as compare_table};
 
 /// Runs the adaptive terminal sliding-mode controller of the paper on the simulated
 /// two-link arm (the paper's Section 4 by default) and writes the trace, a summary and
@@ -168,8 +168,8 @@ fn toml_f64(x: f64) -> String {
 }
 
 impl Common {
-    /// The overrides of the flags, for an arm of `joints` joints.
-    fn overrides(&self, joints: usize) -> Vec<String> {
+    /// The overrides of `--set` and of the flags, in that order.
+    fn overrides(&self) -> Vec<String> {
         let mut o = self.set.clone();
         let mut push = |k: &str, v: Option<String>| {
             if let Some(v) = v {
@@ -192,17 +192,9 @@ impl Common {
         push("controller.gamma", self.gamma.map(toml_f64));
         push(
             "plant.disturbance",
-            // joint i (from 0) at 2 + i rad/s
-            self.disturbance.map(|a| {
-                let omega: Vec<String> = (0..joints)
-                    .map(|i| format!("{:?}", 2.0 + i as f64))
-                    .collect();
-                format!(
-                    "{{ amplitude = {}, omega = [{}] }}",
-                    toml_f64(a),
-                    omega.join(", ")
-                )
-            }),
+            // joint i (from 0) at 2 + i rad/s: the table's default frequencies
+            self.disturbance
+                .map(|a| format!("{{ amplitude = {} }}", toml_f64(a))),
         );
         push("sensor.seed", self.seed.map(|x| x.to_string()));
         push("link.baud", self.baud.map(|x| x.to_string()));
@@ -351,7 +343,7 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
     let c = &cli.common;
     let command = cli.command.unwrap_or(Command::Run);
     if matches!(command, Command::Keys) {
-        print!("{}", tsmc_hil::keys::table());
+        print!("{}", tsmc_hil::scenario::keys::table());
         return Ok(ExitCode::SUCCESS);
     }
     if let Command::Node { max_idle } = command {
@@ -362,20 +354,26 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
     for w in warnings(c, &command) {
         eprintln!("{w}");
     }
-    // the flags' overrides depend on the number of joints (the disturbance's frequencies)
-    let joints = Scenario::load(c.scenario.as_deref(), &c.set)?.arm.joints();
-    let scenario = Scenario::load(c.scenario.as_deref(), &c.overrides(joints))?;
+    // the scenario, resolved and validated once, with every override
+    let scenario = Scenario::load(c.scenario.as_deref(), &c.overrides())?;
     let bar = c.progress();
     let mut code = ExitCode::SUCCESS;
     match command {
         Command::Keys => {}
         Command::Run => {
             bar.set_message(format!("{} ({})", scenario.name, scenario.controller.law));
-            if c.link == LinkKind::Uart {
-                // the warning before the run, from a link that is built only to check
-                if let Some(w) = tsmc_hil::runner::feasibility(&scenario)? {
-                    eprintln!("{w}");
-                }
+            let target = match (c.controller, c.link) {
+                (ControllerKind::Qemu, _) => Target::Qemu,
+                (ControllerKind::Host, LinkKind::Serial) => Target::Serial {
+                    port: c.port.clone().ok_or("--link serial needs --port PATH")?,
+                    baud: c.baud.unwrap_or(921_600),
+                },
+                (ControllerKind::Host, kind) => Target::of(kind)?,
+            };
+            let experiment = Experiment::new(scenario, target)?;
+            // the warning before the run, from a link that is built only to check
+            if let Some(w) = experiment.feasibility()? {
+                eprintln!("{w}");
             }
             // with --stream-trace the trace goes into the folder of the outputs being
             // written (renamed in with the rest at the end)
@@ -387,34 +385,12 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
             } else {
                 None
             };
-            let watch = tsmc_hil::runner::Watch {
+            let watch = tsmc_hil::run::Watch {
                 progress: &bar,
                 deadline: None,
-                trace: file.as_ref().map(|f| f as &dyn tsmc_hil::runner::TraceSink),
+                trace: file.as_ref().map(|f| f as &dyn tsmc_hil::run::TraceSink),
             };
-            let run = if c.controller == ControllerKind::Qemu {
-                tsmc_hil::qemu::run_pil_watched(&scenario, &watch)?
-            } else if c.link == LinkKind::Serial {
-                let path = c.port.as_deref().ok_or("--link serial needs --port PATH")?;
-                if scenario.precision != Precision::F32 {
-                    return Err("the node on the port runs f32: use --precision f32".into());
-                }
-                let arm = two_link(&scenario)?;
-                let port = tsmc_hil::serial::open_port(path, c.baud.unwrap_or(921_600))?;
-                let hello = tsmc_hil::emulated::hello_of(
-                    &scenario.config::<f32, 2, 7>()?,
-                    scenario.period,
-                    &scenario.link,
-                );
-                let mut link = tsmc_hil::serial::SerialLink::new(
-                    port,
-                    hello,
-                    std::time::Duration::from_secs(2),
-                )?;
-                tsmc_hil::runner::run_watched(&scenario, arm, &mut link, &watch)?
-            } else {
-                tsmc_hil::runner::run_watched_with(&scenario, c.link, &watch)?.0
-            };
+            let run = experiment.run(&watch)?;
             if let Some(f) = &file {
                 f.finish()?;
             }
@@ -437,9 +413,9 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
         }
         Command::Node { max_idle } => {
             let path = c.port.as_deref().ok_or("node needs --port PATH")?;
-            let mut port = tsmc_hil::serial::open_port(path, c.baud.unwrap_or(921_600))?;
+            let mut port = tsmc_hil::link::serial::open_port(path, c.baud.unwrap_or(921_600))?;
             let g = two_link(&scenario)?.g;
-            let stats = tsmc_hil::serial::serve(
+            let stats = tsmc_hil::link::serial::serve(
                 &mut port,
                 scenario.reference::<2>()?,
                 g,
@@ -454,7 +430,7 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
             resume,
             cell_limit,
         } => {
-            use tsmc_hil::sweep::{plot, sweep_to, Axis, MAX_RUNS, TRACKING_BOUND};
+            use tsmc_hil::study::sweep::{plot, sweep_to, Axis, MAX_RUNS, TRACKING_BOUND};
             let axes = vary
                 .iter()
                 .map(|v| Axis::parse(v))
@@ -495,7 +471,7 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
             let mut all_complete = true;
             let mut any_failed = false;
             for law in &laws {
-                let mut o = c.overrides(joints);
+                let mut o = c.overrides();
                 o.push(format!("controller.law=\"{}\"", law.name()));
                 bar.set_message(format!("sweep ({law})"));
                 let suffix = if named {
@@ -505,7 +481,7 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
                 };
                 let csv = c.out.join(format!("sweep{suffix}.csv"));
                 // the reason of every cell that failed, as it finishes
-                let report = |r: &tsmc_hil::sweep::SweepRow| {
+                let report = |r: &tsmc_hil::study::sweep::SweepRow| {
                     if r.status != "ok" {
                         bar.suspend(|| {
                             eprintln!(
@@ -513,7 +489,7 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
                                 r.index,
                                 r.values
                                     .iter()
-                                    .map(|x| tsmc_hil::sweep::short(*x))
+                                    .map(|x| tsmc_hil::study::sweep::short(*x))
                                     .collect::<Vec<_>>()
                                     .join(", "),
                                 r.status,
@@ -549,7 +525,7 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
                     let v: Vec<String> = r
                         .values
                         .iter()
-                        .map(|x| tsmc_hil::sweep::short(*x))
+                        .map(|x| tsmc_hil::study::sweep::short(*x))
                         .collect();
                     let joints = |x: &[Option<f64>]| {
                         x.iter()
@@ -592,7 +568,7 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
                 }
             );
             code = if !all_complete {
-                ExitCode::from(tsmc_hil::status::Status::Interrupted.exit_code())
+                ExitCode::from(tsmc_hil::run::status::Status::Interrupted.exit_code())
             } else if any_failed {
                 ExitCode::from(1)
             } else {
@@ -609,7 +585,7 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
             }
             write_json(&c.out.join("compare.json"), &cmp)?;
             if !c.no_plots {
-                let named: Vec<(String, &[tsmc_hil::runner::Row])> = runs
+                let named: Vec<(String, &[tsmc_hil::run::Row])> = runs
                     .iter()
                     .map(|r| (r.summary.law.name().to_owned(), r.rows.as_slice()))
                     .collect();
@@ -629,7 +605,7 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
 fn main() -> ExitCode {
     // Ctrl-C and SIGTERM ask every run and sweep to stop at its next check; what has
     // finished is written, marked `interrupted`
-    let _ = ctrlc::set_handler(tsmc_hil::status::request_interrupt);
+    let _ = ctrlc::set_handler(tsmc_hil::run::status::request_interrupt);
     let cli = Cli::parse();
     let out = cli.common.out.clone();
     match main_inner(cli) {

@@ -5,9 +5,9 @@ use std::path::Path;
 use std::process::{Command, Output};
 
 use indicatif::ProgressBar;
-use tsmc_hil::runner::{run_with, LinkKind};
+use tsmc_hil::run::status::Status;
+use tsmc_hil::run::{run_with, LinkKind};
 use tsmc_hil::scenario::Scenario;
-use tsmc_hil::status::Status;
 
 fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_tsmc-hil"))
@@ -474,8 +474,8 @@ fn late_command_policy() {
     );
     assert_eq!(la.drive_timeouts, 0);
     assert_eq!(apply.summary.outcome.status, Status::Ok);
-    let worst = |r: &tsmc_hil::runner::RunResult| {
-        tsmc_hil::metrics::worst(r.summary.joints.iter().map(|j| j.max_abs_error_after_1s))
+    let worst = |r: &tsmc_hil::run::RunResult| {
+        tsmc_hil::run::metrics::worst(r.summary.joints.iter().map(|j| j.max_abs_error_after_1s))
     };
     assert!(worst(&apply) < 0.05, "apply: {}", worst(&apply));
 }
@@ -485,8 +485,9 @@ fn late_command_policy() {
 /// the status `controller_refused`, the count and the first reason.
 #[test]
 fn controller_refusal_is_a_status_not_an_abort() {
-    use tsmc_hil::arm::Arm;
-    use tsmc_hil::link::{IdealLink, Link, LinkError, Reply, Sample};
+    use tsmc_hil::link::{IdealLink, Link, Reply, Sample};
+    use tsmc_hil::scenario::arm::Arm;
+    use tsmc_hil::Error;
     /// The ideal link with every 500th measurement made non-finite on its way.
     struct Faulty<L>(L);
     impl<L: Link<2, 7>> Link<2, 7> for Faulty<L> {
@@ -495,7 +496,7 @@ fn controller_refusal_is_a_status_not_an_abort() {
             sample: &Sample<2>,
             next_t: f64,
             replies: &mut Vec<Reply<2, 7>>,
-        ) -> Result<(), LinkError> {
+        ) -> Result<(), Error> {
             let mut s = *sample;
             if s.seq % 500 == 499 {
                 s.qd[1] = f64::NAN;
@@ -518,7 +519,7 @@ fn controller_refusal_is_a_status_not_an_abort() {
         s.period,
     )
     .unwrap();
-    let r = tsmc_hil::runner::run(&s, arm, &mut Faulty(ideal), &ProgressBar::hidden()).unwrap();
+    let r = tsmc_hil::run::run(&s, arm, &mut Faulty(ideal), &ProgressBar::hidden()).unwrap();
     let o = &r.summary.outcome;
     assert_eq!(o.status, Status::ControllerRefused);
     assert_eq!(r.summary.steps, 3000, "the run went on to the end");
@@ -609,9 +610,9 @@ fn streamed_trace_is_the_same_file() {
 /// the wrap as out of order).
 #[test]
 fn emulated_link_across_the_seq_wrap() {
-    use tsmc_hil::arm::Arm;
-    use tsmc_hil::emulated::EmulatedLink;
+    use tsmc_hil::link::emulated::EmulatedLink;
     use tsmc_hil::link::{Link, Sample};
+    use tsmc_hil::scenario::arm::Arm;
     let s = Scenario::section4();
     let arm = tsmc_plant::TwoLinkArm::section4();
     let mut link = EmulatedLink::new(

@@ -4,8 +4,8 @@
 //! runs them by name after installing both. Without QEMU they fail, never pass silently.
 
 use indicatif::ProgressBar;
-use tsmc_hil::qemu::run_pil;
-use tsmc_hil::runner::{run_with, LinkKind, RunResult};
+use tsmc_hil::run::{pil, Watch};
+use tsmc_hil::run::{run_with, LinkKind, RunResult};
 use tsmc_hil::scenario::Scenario;
 
 /// Runs `scenario` (3 s) through the firmware and through the host's ideal link and
@@ -16,7 +16,7 @@ use tsmc_hil::scenario::Scenario;
 /// bit.
 fn pil_matches_sil(mut scenario: Scenario) -> RunResult {
     scenario.duration = 3.0;
-    let pil = run_pil(&scenario, &ProgressBar::hidden()).expect("PIL run");
+    let pil = pil::run(&scenario, &Watch::new(&ProgressBar::hidden())).expect("PIL run");
     let l = pil.summary.link_stats.clone().unwrap();
     assert_eq!(l.periods_without_command, 0, "{l:?}");
     let p = l.firmware_profile.unwrap();
@@ -81,7 +81,10 @@ fn firmware_session_crosses_the_32_bit_microsecond_point() {
     s.initial.q = r.q.iter().copied().collect::<Vec<f64>>().into();
     s.initial.qd = r.qd.iter().copied().collect::<Vec<f64>>().into();
     let pil = pil_matches_sil(s);
-    assert_eq!(pil.summary.outcome.status, tsmc_hil::status::Status::Ok);
+    assert_eq!(
+        pil.summary.outcome.status,
+        tsmc_hil::run::status::Status::Ok
+    );
     let last = pil.rows.last().unwrap();
     assert!(last.t() > 4296.4, "{}", last.t());
 }

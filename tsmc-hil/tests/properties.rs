@@ -6,9 +6,9 @@ use std::time::{Duration, Instant};
 
 use indicatif::ProgressBar;
 use proptest::prelude::*;
-use tsmc_hil::runner::{run_watched_with, LinkKind, Watch};
+use tsmc_hil::run::status::Status;
+use tsmc_hil::run::{Experiment, LinkKind, Target, Watch};
 use tsmc_hil::scenario::{Scenario, SECTION4};
-use tsmc_hil::status::Status;
 
 /// Numeric keys of the Section 4 scenario (one value for all joints where per-joint).
 const KEYS: &[&str] = &[
@@ -89,11 +89,11 @@ proptest! {
                 let watch = Watch { progress: &bar, deadline: Some(Instant::now() + Duration::from_secs(20)), trace: None };
                 let link = if uart { LinkKind::Uart } else { LinkKind::Ideal };
                 let t0 = Instant::now();
-                let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| run_watched_with(&s, link, &watch)));
+                let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| Experiment::new(s.clone(), Target::of(link).unwrap()).and_then(|x| x.run(&watch))));
                 prop_assert!(r.is_ok(), "panicked on {o:?}");
                 // bounded: the deadline plus one check interval at the worst substep rate
                 prop_assert!(t0.elapsed() < Duration::from_secs(60), "{o:?}");
-                if let Ok(Ok((run, _))) = r {
+                if let Ok(Ok(run)) = r {
                     let st = run.summary.outcome.status;
                     prop_assert!(matches!(st, Status::Ok | Status::Diverged | Status::ControllerRefused | Status::TimedOut), "{st:?}");
                     if st != Status::Ok {

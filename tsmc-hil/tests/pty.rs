@@ -5,10 +5,10 @@ use std::process::{Command, Stdio};
 use std::time::Duration;
 
 use indicatif::ProgressBar;
-use tsmc_hil::emulated::hello_of;
-use tsmc_hil::runner::run;
+use tsmc_hil::link::emulated::hello_of;
+use tsmc_hil::link::serial::SerialLink;
+use tsmc_hil::run::run;
 use tsmc_hil::scenario::Scenario;
-use tsmc_hil::serial::SerialLink;
 use tsmc_plant::TwoLinkArm;
 
 #[test]
@@ -77,7 +77,7 @@ fn command_line_host_over_a_pty() {
     let _keep = slave;
     let server = std::thread::spawn(move || {
         let s = Scenario::section4();
-        tsmc_hil::serial::serve(
+        tsmc_hil::link::serial::serve(
             &mut master,
             s.reference::<2>().unwrap(),
             s.arm.g(),
@@ -205,7 +205,7 @@ fn serial_host_recovers_from_a_latched_fault() {
     // the faulted period got the safe torque; the next ones are controlled again
     assert_eq!(r.rows[999].tau(), [0.0, 0.0]);
     assert!(r.rows[1001].tau()[0] != 0.0);
-    assert_eq!(r.summary.outcome.status, tsmc_hil::status::Status::Ok);
+    assert_eq!(r.summary.outcome.status, tsmc_hil::run::status::Status::Ok);
     let e_end = r.rows.last().unwrap().e();
     assert!(e_end[0].abs() < 5e-3 && e_end[1].abs() < 5e-3, "{e_end:?}");
 }

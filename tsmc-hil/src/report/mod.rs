@@ -1,30 +1,23 @@
-//! Writing a run: `trace.csv`, `summary.json`, and the terminal table.
+//! Writing a run: `trace.csv`, `summary.json`, the terminal table, and the paper's
+//! figures ([`figures`], drawn with [`plots`]).
+
+pub mod figures;
+pub mod plots;
 
 use std::fmt::Write as _;
 use std::fs;
 use std::path::Path;
 
-use crate::metrics::{or_na, JointMetrics};
-use crate::runner::{Row, Summary, TraceSink};
+use crate::run::metrics::{or_na, JointMetrics};
+use crate::run::{Row, Summary, TraceSink};
+use crate::Error;
 
-/// An output that could not be written.
-#[derive(Debug)]
-pub struct ReportError(pub String);
-
-impl std::fmt::Display for ReportError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for ReportError {}
-
-fn io_err(path: &Path, e: impl std::fmt::Display) -> ReportError {
-    ReportError(format!("{}: {e}", path.display()))
+fn io_err(path: &Path, e: impl std::fmt::Display) -> Error {
+    Error::Output(format!("{}: {e}", path.display()))
 }
 
 /// Writes `rows` as CSV with a header row.
-pub fn write_trace(path: &Path, rows: &[Row]) -> Result<(), ReportError> {
+pub fn write_trace(path: &Path, rows: &[Row]) -> Result<(), Error> {
     let file = TraceFile::create(path)?;
     for row in rows {
         file.write(row)?;
@@ -41,7 +34,7 @@ pub struct TraceFile {
 
 impl TraceFile {
     /// Creates (or truncates) `path`.
-    pub fn create(path: &Path) -> Result<TraceFile, ReportError> {
+    pub fn create(path: &Path) -> Result<TraceFile, Error> {
         let w = csv::Writer::from_path(path).map_err(|e| io_err(path, e))?;
         Ok(TraceFile {
             path: path.to_owned(),
@@ -49,7 +42,7 @@ impl TraceFile {
         })
     }
 
-    fn write(&self, row: &Row) -> Result<(), ReportError> {
+    fn write(&self, row: &Row) -> Result<(), Error> {
         let path = &self.path;
         let mut g = self
             .writer
@@ -67,7 +60,7 @@ impl TraceFile {
     }
 
     /// Flushes what is buffered (an empty trace gets an empty file).
-    pub fn finish(&self) -> Result<(), ReportError> {
+    pub fn finish(&self) -> Result<(), Error> {
         let path = &self.path;
         let mut g = self
             .writer
@@ -84,7 +77,7 @@ impl TraceSink for TraceFile {
 }
 
 /// Writes any serialisable value as pretty JSON.
-pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<(), ReportError> {
+pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<(), Error> {
     let text = serde_json::to_string_pretty(value).map_err(|e| io_err(path, e))?;
     fs::write(path, text + "\n").map_err(|e| io_err(path, e))
 }

@@ -437,7 +437,7 @@ pub const KEYS: &[Key] = &[
     key!(
         "plant.disturbance.omega",
         "rad/s",
-        "off",
+        "2 + i for joint i from 0",
         Rule::Magnitude(1e6),
         "disturbance angular frequencies, one a joint"
     ),

@@ -1,9 +1,9 @@
-//! Validation of a scenario: every number against its row of [`crate::keys::KEYS`], then
+//! Validation of a scenario: every number against its row of [`crate::scenario::keys::KEYS`], then
 //! the rules that tie fields together (a period within the duration, a centre of mass
 //! on its link, the limits that protect the machine). The first failure is returned,
 //! naming the field as the user wrote it, the value and the rule.
 
-use crate::keys::{self, MAX_SUBSTEPS, MAX_SUBSTEPS_PER_PERIOD, MAX_TRACE_BYTES};
+use crate::scenario::keys::{self, MAX_SUBSTEPS, MAX_SUBSTEPS_PER_PERIOD, MAX_TRACE_BYTES};
 use crate::scenario::{ArmSpec, Each, Scenario, ScenarioError};
 
 /// Walks the fields; stops at the first bad one.
@@ -109,7 +109,9 @@ pub fn fields(s: &Scenario) -> Result<(), ScenarioError> {
     c.num("plant.max_substep", p.max_substep)?;
     if let Some(d) = &p.disturbance {
         c.each("plant.disturbance.amplitude", &d.amplitude)?;
-        c.each("plant.disturbance.omega", &d.omega)?;
+        if let Some(w) = &d.omega {
+            c.each("plant.disturbance.omega", w)?;
+        }
         c.each("plant.disturbance.phase", &d.phase)?;
     }
     c.each("plant.coulomb", &p.coulomb)?;
@@ -172,12 +174,12 @@ fn arm(c: &Checker, a: &ArmSpec) -> Result<(), ScenarioError> {
         }
         ArmSpec::Planar(p) => {
             c.num("arm.g", p.g)?;
-            if p.links.is_empty() || p.links.len() > crate::arm::MAX_PLANAR_LINKS {
+            if p.links.is_empty() || p.links.len() > crate::scenario::arm::MAX_PLANAR_LINKS {
                 return Err(ScenarioError::field(
                     "arm.links",
                     format!(
                         "1 to {} links supported, {} given",
-                        crate::arm::MAX_PLANAR_LINKS,
+                        crate::scenario::arm::MAX_PLANAR_LINKS,
                         p.links.len()
                     ),
                 ));

@@ -15,17 +15,18 @@ use nalgebra::SVector;
 use tsmc_core::{SumOfSines, TwoLink};
 use tsmc_proto::{status, Decoder, Hello, Message, Node, Outbox};
 
-use crate::emulated::LinkStats;
-use crate::link::{frame_bytes, hello_bytes, Link, LinkError, Reply, Sample, Telemetry};
+use crate::link::{frame_bytes, hello_bytes, Link, Reply, Sample, Telemetry};
+use crate::link::{LinkStats, StepProfile};
+use crate::Error;
 
 /// Opens a serial port (or pty) by path: 8N1, no flow control, reads time out after
 /// 10 ms. Built without `libudev`, so it needs no system library and cannot enumerate
 /// ports, only open them by path.
-pub fn open_port(path: &str, baud: u32) -> Result<Box<dyn serialport::SerialPort>, LinkError> {
+pub fn open_port(path: &str, baud: u32) -> Result<Box<dyn serialport::SerialPort>, Error> {
     serialport::new(path, baud)
         .timeout(Duration::from_millis(10))
         .open()
-        .map_err(|e| LinkError(format!("{path}: {e}")))
+        .map_err(|e| Error::Link(format!("{path}: {e}")))
 }
 
 /// The host side of a real serial link.
@@ -46,7 +47,7 @@ pub struct SerialLink<P: Read + Write, const N: usize = 2, const Q: usize = 7> {
 
 impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
     /// Handshakes over `port`; `timeout` bounds every wait for an answer.
-    pub fn new(port: P, hello: Hello<N, Q>, timeout: Duration) -> Result<Self, LinkError> {
+    pub fn new(port: P, hello: Hello<N, Q>, timeout: Duration) -> Result<Self, Error> {
         let mut link = SerialLink {
             port,
             decoder: Decoder::new(),
@@ -66,7 +67,7 @@ impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
     }
 
     /// Sends the `Hello` and waits for its answer.
-    fn handshake(&mut self) -> Result<(), LinkError> {
+    fn handshake(&mut self) -> Result<(), Error> {
         self.send(&hello_bytes(self.hello)?)?;
         self.stats.handshakes += 1;
         let deadline = Instant::now() + self.timeout;
@@ -74,13 +75,13 @@ impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
             match self.next_message(deadline)? {
                 Some(Message::HelloAck) => return Ok(()),
                 Some(Message::HelloReject(r)) => {
-                    return Err(LinkError(format!(
+                    return Err(Error::Link(format!(
                         "node refused the handshake: {:?}",
                         r.reason
                     )))
                 }
                 Some(_) => {}
-                None => return Err(LinkError("no answer to the handshake".into())),
+                None => return Err(Error::Link("no answer to the handshake".into())),
             }
         }
     }
@@ -92,25 +93,25 @@ impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
         self
     }
 
-    fn send(&mut self, bytes: &[u8]) -> Result<(), LinkError> {
+    fn send(&mut self, bytes: &[u8]) -> Result<(), Error> {
         self.stats.frames_up += 1;
         self.stats.bytes_up += bytes.len() as u64;
         self.port
             .write_all(bytes)
             .and_then(|_| self.port.flush())
-            .map_err(|e| LinkError(format!("write: {e}")))
+            .map_err(|e| Error::Link(format!("write: {e}")))
     }
 
     /// The next decoded message (`None` at the deadline); counts bad frames.
-    fn next_message(&mut self, deadline: Instant) -> Result<Option<Message<N, Q>>, LinkError> {
+    fn next_message(&mut self, deadline: Instant) -> Result<Option<Message<N, Q>>, Error> {
         Ok(self.next_frame(deadline)?.map(|(_, m)| m))
     }
 
-    fn next_frame(&mut self, deadline: Instant) -> Result<Option<(u32, Message<N, Q>)>, LinkError> {
+    fn next_frame(&mut self, deadline: Instant) -> Result<Option<(u32, Message<N, Q>)>, Error> {
         let mut byte = [0u8; 1];
         while Instant::now() < deadline {
             match self.port.read(&mut byte) {
-                Ok(0) => return Err(LinkError("port closed".into())),
+                Ok(0) => return Err(Error::Link("port closed".into())),
                 Ok(_) => {
                     self.stats.bytes_down += 1;
                     match self.decoder.feed(byte[0]) {
@@ -124,7 +125,7 @@ impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
                 }
                 Err(e) if e.kind() == ErrorKind::TimedOut || e.kind() == ErrorKind::WouldBlock => {}
                 Err(e) if e.kind() == ErrorKind::Interrupted => {}
-                Err(e) => return Err(LinkError(format!("read: {e}"))),
+                Err(e) => return Err(Error::Link(format!("read: {e}"))),
             }
         }
         Ok(None)
@@ -137,7 +138,7 @@ impl<P: Read + Write, const N: usize, const Q: usize> Link<N, Q> for SerialLink<
         sample: &Sample<N>,
         _next_t: f64,
         replies: &mut Vec<Reply<N, Q>>,
-    ) -> Result<(), LinkError> {
+    ) -> Result<(), Error> {
         if self.need_hello {
             // the node latched a fault (watchdog or another): a new handshake clears it
             self.need_hello = false;
@@ -202,7 +203,7 @@ impl<P: Read + Write, const N: usize, const Q: usize> Link<N, Q> for SerialLink<
             let mut t = self.step_ticks.clone();
             t.sort_unstable();
             let q = |p: f64| crate::link::quantile(&t, p) * f;
-            s.firmware_profile = Some(crate::emulated::StepProfile {
+            s.firmware_profile = Some(StepProfile {
                 steps: t.len(),
                 min: t.first().copied().unwrap_or(0) * f,
                 median: q(0.5),
@@ -226,7 +227,7 @@ pub fn serve<P: Read + Write>(
     reference: SumOfSines<f64, 2, 2>,
     g: f64,
     max_idle: Duration,
-) -> Result<tsmc_proto::NodeStats, LinkError> {
+) -> Result<tsmc_proto::NodeStats, Error> {
     let mut node: Node<f32, TwoLink<f32>, _, 2, 7> = Node::new(TwoLink { g: g as f32 }, reference);
     let mut buf = [0u8; 256];
     let mut last_byte = Instant::now();

@@ -10,10 +10,10 @@ use plotters::prelude::*;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::plots::{draw, Panel, Series, PALETTE};
-use crate::report::ReportError;
-use crate::runner::{run_watched_with, LinkKind, Summary, Watch};
+use crate::report::plots::{draw, Panel, Series, PALETTE};
+use crate::run::{Experiment, LinkKind, Summary, Target, Watch};
 use crate::scenario::{Scenario, ScenarioError};
+use crate::Error;
 
 /// Tracking counts as held when the worse joint's max |e| over t ≥ 1 s stays below this
 /// (rad, about 3°): the level at which a pick-and-place task on this arm (1.7 m reach)
@@ -91,7 +91,7 @@ pub struct SweepRow {
     pub index: usize,
     /// The axis values of this run, in axis order.
     pub values: Vec<f64>,
-    /// How the run ended ([`crate::status::Status`] name), or `failed` when it could
+    /// How the run ended ([`crate::run::status::Status`] name), or `failed` when it could
     /// not be made (a bad value, a panic).
     pub status: String,
     /// RMS error over t ≥ 5 s, per joint (rad); `None` without data.
@@ -123,7 +123,7 @@ pub struct SweepRow {
 impl SweepRow {
     fn of(index: usize, values: Vec<f64>, s: &Summary) -> SweepRow {
         let l = s.link_stats.clone().unwrap_or_default();
-        let per_joint = |f: fn(&crate::metrics::JointMetrics) -> Option<f64>| {
+        let per_joint = |f: fn(&crate::run::metrics::JointMetrics) -> Option<f64>| {
             s.joints.iter().map(f).collect::<Vec<_>>()
         };
         let max_error = per_joint(|j| j.max_abs_error_after_1s);
@@ -140,7 +140,7 @@ impl SweepRow {
             corrupted_accepted: l.corrupted_accepted,
             watchdog_trips: l.watchdog_trips,
             non_finite: s.non_finite_samples,
-            tracked: s.outcome.status == crate::status::Status::Ok
+            tracked: s.outcome.status == crate::run::status::Status::Ok
                 && max_error
                     .iter()
                     .all(|e| e.is_some_and(|e| e < TRACKING_BOUND))
@@ -216,10 +216,10 @@ pub fn cell(
     let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         let mut s = Scenario::parse(text, &o)?;
         s.decimate = u32::MAX; // no trace needed
-        run_watched_with(&s, link, &watch).map_err(|e| ScenarioError::new(e.to_string()))
+        Experiment::new(s, Target::of(link)?)?.run(&watch)
     }));
     match run {
-        Ok(Ok((r, _))) => SweepRow::of(index, values, &r.summary),
+        Ok(Ok(r)) => SweepRow::of(index, values, &r.summary),
         Ok(Err(e)) => SweepRow::failed(index, values, e.to_string()),
         Err(p) => {
             let why = p
@@ -319,7 +319,7 @@ pub struct SweepOutcome {
 /// Runs the grid into `csv` durably: each row is appended and flushed as its run
 /// finishes, the sidecar `<csv stem>.json` identifies the sweep and says whether it
 /// is `running`, `complete` or `interrupted`; an interrupt
-/// ([`crate::status::request_interrupt`]) lets the runs under way stop, keeps every
+/// ([`crate::run::status::request_interrupt`]) lets the runs under way stop, keeps every
 /// finished row and marks the sweep `interrupted`. With `resume`, the rows already
 /// in `csv` are kept (the sidecar must name the same sweep) and only the missing runs
 /// are made. When complete, the file is rewritten in index order: the same bytes as
@@ -336,21 +336,21 @@ pub fn sweep_to(
     limit: Option<Duration>,
     progress: &ProgressBar,
     on_row: &(dyn Fn(&SweepRow) + Sync),
-) -> Result<SweepOutcome, ReportError> {
-    let io = |e: &dyn std::fmt::Display| ReportError(format!("{}: {e}", csv_path.display()));
+) -> Result<SweepOutcome, Error> {
+    let io = |e: &dyn std::fmt::Display| Error::Output(format!("{}: {e}", csv_path.display()));
     let side = csv_path.with_extension("json");
     let mut id = SweepId::of(text, overrides, axes);
     let joints = joints_of(text, overrides);
     let mut done: Vec<SweepRow> = Vec::new();
     if resume {
         let old: SweepId = std::fs::read_to_string(&side)
-            .map_err(|e| ReportError(format!("--resume: {}: {e}", side.display())))
+            .map_err(|e| Error::Output(format!("--resume: {}: {e}", side.display())))
             .and_then(|t| {
                 serde_json::from_str(&t)
-                    .map_err(|e| ReportError(format!("--resume: {}: {e}", side.display())))
+                    .map_err(|e| Error::Output(format!("--resume: {}: {e}", side.display())))
             })?;
         if old.hash != id.hash {
-            return Err(ReportError(format!(
+            return Err(Error::Output(format!(
                 "--resume: {} describes another sweep (hash {} against {}): same scenario, flags and --vary needed",
                 side.display(),
                 old.hash,
@@ -382,14 +382,14 @@ pub fn sweep_to(
     progress.set_length(id.runs as u64);
     progress.set_position(resumed as u64);
     let count = AtomicU64::new(resumed as u64);
-    let fresh: Vec<Result<Option<SweepRow>, ReportError>> = todo
+    let fresh: Vec<Result<Option<SweepRow>, Error>> = todo
         .into_par_iter()
         .map(|(i, values)| {
-            if crate::status::interrupted() {
+            if crate::run::status::interrupted() {
                 return Ok(None);
             }
             let row = cell(text, overrides, axes, link, i, values, limit);
-            if row.status == crate::status::Status::Interrupted.name() {
+            if row.status == crate::run::status::Status::Interrupted.name() {
                 return Ok(None); // not finished: a resume runs it again
             }
             {
@@ -425,7 +425,7 @@ pub fn sweep_to(
     })
 }
 
-fn write_sidecar(path: &Path, id: &SweepId) -> Result<(), ReportError> {
+fn write_sidecar(path: &Path, id: &SweepId) -> Result<(), Error> {
     crate::report::write_json(path, id)
 }
 
@@ -492,8 +492,8 @@ fn write_csv_rows(
     axes: &[Axis],
     joints: usize,
     rows: &[SweepRow],
-) -> Result<(), ReportError> {
-    let err = |e: &dyn std::fmt::Display| ReportError(format!("{}: {e}", path.display()));
+) -> Result<(), Error> {
+    let err = |e: &dyn std::fmt::Display| Error::Output(format!("{}: {e}", path.display()));
     let mut w = csv::Writer::from_path(path).map_err(|e| err(&e))?;
     w.write_record(header(axes, joints)).map_err(|e| err(&e))?;
     for r in rows {
@@ -505,8 +505,8 @@ fn write_csv_rows(
 
 /// Reads back the rows of a sweep CSV written by [`sweep_to`] (for `--resume`); a
 /// last line cut short by a crash is left out, to be run again.
-pub fn read_csv(path: &Path, axes: &[Axis]) -> Result<Vec<SweepRow>, ReportError> {
-    let err = |e: &dyn std::fmt::Display| ReportError(format!("{}: {e}", path.display()));
+pub fn read_csv(path: &Path, axes: &[Axis]) -> Result<Vec<SweepRow>, Error> {
+    let err = |e: &dyn std::fmt::Display| Error::Output(format!("{}: {e}", path.display()));
     let mut rd = csv::ReaderBuilder::new()
         .flexible(true)
         .from_path(path)
@@ -564,7 +564,7 @@ pub fn read_csv(path: &Path, axes: &[Axis]) -> Result<Vec<SweepRow>, ReportError
 }
 
 /// Writes `sweep.csv` from rows in memory.
-pub fn write_csv(path: &Path, axes: &[Axis], rows: &[SweepRow]) -> Result<(), ReportError> {
+pub fn write_csv(path: &Path, axes: &[Axis], rows: &[SweepRow]) -> Result<(), Error> {
     let joints = rows.iter().map(|r| r.rms_error.len()).max().unwrap_or(0);
     write_csv_rows(path, axes, joints, rows)
 }
@@ -582,7 +582,7 @@ pub fn short(v: f64) -> String {
 
 /// The largest of per-joint values (NaN when there are none, or any is missing).
 pub fn worst(v: &[Option<f64>]) -> f64 {
-    crate::metrics::worst(v.iter().copied())
+    crate::run::metrics::worst(v.iter().copied())
 }
 
 type Metric = (&'static str, fn(&SweepRow) -> f64, bool);
@@ -609,7 +609,7 @@ const METRICS: [Metric; 4] = [
 ];
 
 /// One axis: line plots of the four metrics; two axes: heat maps. Returns the file.
-pub fn plot(dir: &Path, axes: &[Axis], rows: &[SweepRow]) -> Result<PathBuf, ReportError> {
+pub fn plot(dir: &Path, axes: &[Axis], rows: &[SweepRow]) -> Result<PathBuf, Error> {
     let path = dir.join("sweep.png");
     match axes {
         [a] => {
@@ -637,14 +637,14 @@ pub fn plot(dir: &Path, axes: &[Axis], rows: &[SweepRow]) -> Result<PathBuf, Rep
             draw(&path, &panels)?;
         }
         [a, b] => heat_maps(&path, a, b, rows)?,
-        _ => return Err(ReportError("plots are drawn for one or two axes".into())),
+        _ => return Err(Error::Output("plots are drawn for one or two axes".into())),
     }
     Ok(path)
 }
 
-fn heat_maps(path: &Path, a: &Axis, b: &Axis, rows: &[SweepRow]) -> Result<(), ReportError> {
-    crate::plots::ensure_font();
-    let e = |x: DrawingAreaErrorKind<_>| ReportError(format!("{}: {x}", path.display()));
+fn heat_maps(path: &Path, a: &Axis, b: &Axis, rows: &[SweepRow]) -> Result<(), Error> {
+    crate::report::plots::ensure_font();
+    let e = |x: DrawingAreaErrorKind<_>| Error::Output(format!("{}: {x}", path.display()));
     let root = BitMapBackend::new(path, (1400, 1000)).into_drawing_area();
     root.fill(&WHITE).map_err(e)?;
     let (na, nb) = (a.values.len(), b.values.len());

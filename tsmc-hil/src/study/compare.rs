@@ -3,10 +3,10 @@
 use indicatif::ProgressBar;
 use serde::Serialize;
 
-use crate::link::LinkError;
-use crate::metrics::or_na;
-use crate::runner::{run_ideal, RunResult, Summary};
+use crate::run::metrics::or_na;
+use crate::run::{Experiment, RunResult, Summary, Target, Watch};
 use crate::scenario::{Each, Law, Scenario};
+use crate::Error;
 
 /// The switching gains tried for the no-adaptation baseline, in order.
 pub const RHO_LADDER: [f64; 10] = [0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0];
@@ -32,7 +32,7 @@ pub struct Comparison {
 }
 
 fn worst_rms(s: &Summary) -> f64 {
-    crate::metrics::worst(s.joints.iter().map(|j| j.rms_error_after_5s))
+    crate::run::metrics::worst(s.joints.iter().map(|j| j.rms_error_after_5s))
 }
 
 /// Runs every law on `scenario`; returns the comparison and the runs (for plots).
@@ -43,22 +43,22 @@ fn worst_rms(s: &Summary) -> f64 {
 pub fn compare(
     scenario: &Scenario,
     progress: &ProgressBar,
-) -> Result<(Comparison, Vec<RunResult>), LinkError> {
+) -> Result<(Comparison, Vec<RunResult>), Error> {
     let with_law = |law: Law| {
         let mut s = scenario.clone();
         s.controller.law = law;
         s
     };
-    let paper = run_ideal(&with_law(Law::Paper), progress)?;
+    let paper = ideal(&with_law(Law::Paper), progress)?;
     let target = worst_rms(&paper.summary);
-    let linear = run_ideal(&with_law(Law::Linear), progress)?;
-    let tracking = run_ideal(&with_law(Law::TrackingOnly), progress)?;
+    let linear = ideal(&with_law(Law::Linear), progress)?;
+    let tracking = ideal(&with_law(Law::TrackingOnly), progress)?;
     let mut tries = Vec::new();
     let mut best: Option<RunResult> = None;
     for rho in RHO_LADDER {
         let mut s = with_law(Law::NoAdaptation);
         s.controller.rho = Each::All(rho);
-        let r = run_ideal(&s, progress)?;
+        let r = ideal(&s, progress)?;
         let rms = worst_rms(&r.summary);
         tries.push(RhoTry {
             rho,
@@ -83,6 +83,11 @@ pub fn compare(
         runs: runs.iter().map(|r| r.summary.clone()).collect(),
     };
     Ok((comparison, runs))
+}
+
+/// Runs `s` through the ideal link, ticking `progress`.
+fn ideal(s: &Scenario, progress: &ProgressBar) -> Result<RunResult, Error> {
+    Experiment::new(s.clone(), Target::Ideal)?.run(&Watch::new(progress))
 }
 
 /// The comparison as a terminal table.

@@ -3,9 +3,9 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::plots::{draw, thin, Panel, Series, PALETTE};
-use crate::report::ReportError;
-use crate::runner::Row;
+use crate::report::plots::{draw, thin, Panel, Series, PALETTE};
+use crate::report::Error;
+use crate::run::Row;
 
 const MAX_POINTS: usize = 4000;
 
@@ -63,11 +63,7 @@ fn joints(rows: &[Row], part: fn(&Row) -> &[f64]) -> Vec<Vec<(f64, f64)>> {
 
 /// Writes `fig2_tracking_errors.png`, `fig3_torques.png`, `fig4_parameters.png` into
 /// `dir` and returns their paths.
-pub fn paper_figures(
-    dir: &Path,
-    rows: &[Row],
-    a_true: &[f64],
-) -> Result<Vec<PathBuf>, ReportError> {
+pub fn paper_figures(dir: &Path, rows: &[Row], a_true: &[f64]) -> Result<Vec<PathBuf>, Error> {
     let e = joints(rows, Row::e);
     let tau = joints(rows, Row::tau);
     let fig2 = dir.join("fig2_tracking_errors.png");
@@ -140,7 +136,7 @@ pub fn paper_figures(
 
 /// Overlays of several runs: `compare_errors.png` (log |e| per joint) and
 /// `compare_torques.png`.
-pub fn compare_figures(dir: &Path, runs: &[(String, &[Row])]) -> Result<Vec<PathBuf>, ReportError> {
+pub fn compare_figures(dir: &Path, runs: &[(String, &[Row])]) -> Result<Vec<PathBuf>, Error> {
     let e: Vec<Vec<Vec<(f64, f64)>>> = runs.iter().map(|(_, r)| joints(r, Row::e)).collect();
     let tau: Vec<Vec<Vec<(f64, f64)>>> = runs.iter().map(|(_, r)| joints(r, Row::tau)).collect();
     let names: Vec<String> = runs.iter().map(|(n, _)| n.clone()).collect();

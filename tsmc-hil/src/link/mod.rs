@@ -5,12 +5,23 @@
 //! put framing, a baud rate and faults in between. Each returns the commands that
 //! reach the plant, with the instant they arrive.
 
+pub mod config;
+pub mod emulated;
+pub mod ideal;
+pub mod qemu;
+pub mod serial;
+pub mod stats;
+
+pub use config::{LatePolicy, LinkConfig};
+pub use emulated::EmulatedLink;
+pub use ideal::IdealLink;
+pub use serial::SerialLink;
+pub use stats::{LinkStats, StepProfile};
+
 use nalgebra::{SMatrix, SVector};
-use tsmc_core::{
-    ArmModel, Config, Controller, Measurement, Output, Real, ReferencePoint, SumOfSines,
-};
-use tsmc_proto::node::Reference;
 use tsmc_proto::{encode, Hello, Message, MAX_FRAME};
+
+use crate::Error;
 
 /// What the plant side sends each period.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -122,25 +133,6 @@ pub struct Telemetry<const N: usize, const Q: usize> {
     pub a_hat: SVector<f64, Q>,
 }
 
-/// An error that ends a run.
-#[derive(Debug, Clone, PartialEq)]
-pub struct LinkError(pub String);
-
-impl std::fmt::Display for LinkError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for LinkError {}
-
-/// A scenario value that turned out unusable for the run (a field of the wrong length).
-impl From<crate::scenario::ScenarioError> for LinkError {
-    fn from(e: crate::scenario::ScenarioError) -> Self {
-        LinkError(e.to_string())
-    }
-}
-
 /// Bytes of a frame on the wire; empty when the message does not fit [`MAX_FRAME`].
 pub fn frame_bytes<const N: usize, const Q: usize>(seq: u32, msg: &Message<N, Q>) -> Vec<u8> {
     let mut buf = [0u8; MAX_FRAME];
@@ -151,12 +143,10 @@ pub fn frame_bytes<const N: usize, const Q: usize>(seq: u32, msg: &Message<N, Q>
 }
 
 /// The bytes of the opening `Hello`, or why it cannot be framed.
-pub fn hello_bytes<const N: usize, const Q: usize>(
-    hello: Hello<N, Q>,
-) -> Result<Vec<u8>, LinkError> {
+pub fn hello_bytes<const N: usize, const Q: usize>(hello: Hello<N, Q>) -> Result<Vec<u8>, Error> {
     let bytes = frame_bytes(0, &Message::Hello(hello));
     if bytes.is_empty() {
-        return Err(LinkError(format!(
+        return Err(Error::Link(format!(
             "the Hello for {N} joints and {Q} parameters does not fit a {MAX_FRAME}-byte frame"
         )));
     }
@@ -173,13 +163,13 @@ pub trait Link<const N: usize, const Q: usize> {
         sample: &Sample<N>,
         next_t: f64,
         replies: &mut Vec<Reply<N, Q>>,
-    ) -> Result<(), LinkError>;
+    ) -> Result<(), Error>;
 
     /// A short name for reports.
     fn name(&self) -> &'static str;
 
     /// Link statistics for the report, where the link has any.
-    fn stats(&self) -> Option<crate::emulated::LinkStats> {
+    fn stats(&self) -> Option<LinkStats> {
         None
     }
 
@@ -187,40 +177,6 @@ pub trait Link<const N: usize, const Q: usize> {
     /// see it (the ideal link; a wire carries only the `REJECTED` bit).
     fn refusal(&self) -> Option<String> {
         None
-    }
-}
-
-/// The controller stepped in place: the command arrives at the sample instant.
-#[derive(Debug, Clone)]
-pub struct IdealLink<T: Real, M, const N: usize, const Q: usize> {
-    controller: Controller<T, M, N, Q>,
-    reference: SumOfSines<f64, N, 2>,
-    last_us: Option<u64>,
-    period_us: u64,
-    last_refusal: Option<tsmc_core::Error>,
-}
-
-impl<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize> IdealLink<T, M, N, Q> {
-    /// A link around a new controller for `model`.
-    pub fn new(
-        model: M,
-        config: Config<T, N, Q>,
-        reference: SumOfSines<f64, N, 2>,
-        period: f64,
-    ) -> Result<Self, LinkError> {
-        let controller = Controller::new(model, config).map_err(|e| LinkError(e.to_string()))?;
-        Ok(IdealLink {
-            controller,
-            reference,
-            last_us: None,
-            period_us: time_us(period),
-            last_refusal: None,
-        })
-    }
-
-    /// The controller.
-    pub fn controller(&self) -> &Controller<T, M, N, Q> {
-        &self.controller
     }
 }
 
@@ -236,93 +192,4 @@ pub fn time_us(t: f64) -> u64 {
 /// saturates).
 pub fn period_us(period: f64) -> u32 {
     (period * 1e6).round() as u32
-}
-
-/// Steps `controller` on a sample exactly as the node does (tsmc-proto): time in whole
-/// microseconds, `dt` from their difference, the reference evaluated by the node's
-/// [`Reference`] rule; converts the output to a reply arriving at `arrival`.
-pub fn step_controller<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize>(
-    controller: &mut Controller<T, M, N, Q>,
-    reference: &SumOfSines<f64, N, 2>,
-    sample: &Sample<N>,
-    dt_us: u64,
-    arrival: f64,
-) -> Result<Reply<N, Q>, tsmc_core::Error> {
-    let rt: ReferencePoint<T, N> = reference.at(time_us(sample.t));
-    let to_t = |v: &SVector<f64, N>| v.map(T::of);
-    let to_f = |v: &SVector<T, N>| v.map(|x| x.to_f64());
-    let m = Measurement {
-        q: to_t(&sample.q),
-        qd: to_t(&sample.qd),
-    };
-    let out = controller.step(&m, &rt, T::of(dt_us as f64 * 1e-6))?;
-    Ok(Reply {
-        seq: sample.seq,
-        arrival,
-        torque: to_f(&out.torque),
-        diagnostics: Some(diagnostics_of(&out, &controller.a_hat())),
-        telemetry: None,
-        status: 0,
-    })
-}
-
-/// The diagnostics of a controller output, in `f64`.
-pub fn diagnostics_of<T: Real, const N: usize, const Q: usize>(
-    out: &Output<T, N, Q>,
-    a_hat: &SVector<T, Q>,
-) -> Diagnostics<N, Q> {
-    let to_f = |v: &SVector<T, N>| v.map(|x| x.to_f64());
-    Diagnostics {
-        s: to_f(&out.s),
-        e_f: out.e_f.to_f64(),
-        a_hat: a_hat.map(|x| x.to_f64()),
-        equivalent: to_f(&out.equivalent),
-        qdd_r: to_f(&out.qdd_r),
-        w: out.w.map(|x| x.to_f64()),
-        regressor: out.regressor.map(|x| x.to_f64()),
-        guarded: out.flags.guarded,
-    }
-}
-
-impl<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize> Link<N, Q>
-    for IdealLink<T, M, N, Q>
-{
-    fn exchange(
-        &mut self,
-        sample: &Sample<N>,
-        _next_t: f64,
-        replies: &mut Vec<Reply<N, Q>>,
-    ) -> Result<(), LinkError> {
-        let now = time_us(sample.t);
-        let dt_us = self
-            .last_us
-            .map_or(self.period_us, |t0| now.saturating_sub(t0));
-        match step_controller(
-            &mut self.controller,
-            &self.reference,
-            sample,
-            dt_us,
-            sample.t,
-        ) {
-            Ok(reply) => {
-                self.last_us = Some(now);
-                replies.push(reply);
-            }
-            // as the node does: the safe torque, flagged REJECTED, the controller's
-            // state unchanged; the runner counts it and reports the reason
-            Err(e) => {
-                self.last_refusal = Some(e);
-                replies.push(Reply::zero_torque(sample, tsmc_proto::status::REJECTED));
-            }
-        }
-        Ok(())
-    }
-
-    fn name(&self) -> &'static str {
-        "ideal"
-    }
-
-    fn refusal(&self) -> Option<String> {
-        self.last_refusal.map(|e| e.to_string())
-    }
 }

@@ -14,177 +14,15 @@ use std::collections::VecDeque;
 use nalgebra::SVector;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use serde::{Deserialize, Serialize};
 use tsmc_core::{ArmModel, Config, Real, SumOfSines};
 use tsmc_proto::{status, Decoder, Hello, Measurement, Message, Node, Outbox};
 
-use crate::link::{
-    diagnostics_of, frame_bytes, hello_bytes, period_us, Link, LinkError, Reply, Sample, Telemetry,
+use super::ideal::diagnostics_of;
+use super::{
+    frame_bytes, hello_bytes, period_us, LatePolicy, Link, LinkConfig, LinkStats, Reply, Sample,
+    Telemetry,
 };
-
-/// The link's configuration (the scenario's `[link]` table).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct LinkConfig {
-    /// Baud rate (bit/s); 0: instantaneous.
-    pub baud: u32,
-    /// Bits on the wire a byte: 10 for 8N1.
-    pub bits_per_byte: u32,
-    /// One-way latency after the last bit (s).
-    pub latency: f64,
-    /// Extra one-way delay, uniform in `[0, jitter]` (s), seeded.
-    pub jitter: f64,
-    /// The node's compute time from measurement to command (s).
-    pub compute: f64,
-    /// Probability that a frame is lost.
-    pub drop: f64,
-    /// Probability that a frame has bytes corrupted.
-    pub corrupt: f64,
-    /// Probability that a frame is sent twice.
-    pub duplicate: f64,
-    /// Probability that a frame is held back by `delay_time`.
-    pub delay: f64,
-    /// How long a delayed frame is held back (s).
-    pub delay_time: f64,
-    /// Link cut: every byte in `[outage_start, outage_start + outage_length)` is lost.
-    pub outage_start: f64,
-    /// Length of the cut (s); 0: none.
-    pub outage_length: f64,
-    /// The node's watchdog, in periods.
-    pub watchdog_periods: u16,
-    /// The drive's own timeout: with no command for this many periods it applies zero
-    /// torque (0: hold the last torque forever).
-    pub drive_timeout_periods: u32,
-    /// A telemetry frame every this many measurements.
-    pub telemetry_every: u16,
-    /// What the host does with a command that arrives after its period's deadline.
-    pub late_policy: LatePolicy,
-    /// Seed of the fault and jitter generator.
-    pub seed: u64,
-}
-
-/// What becomes of a command that reaches the plant after the next sample instant.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum LatePolicy {
-    /// Dropped and counted; the previous torque is held (the drive's timeout applies
-    /// zero torque after `drive_timeout_periods` periods without a command). With a
-    /// round trip longer than the period every command is dropped.
-    #[default]
-    Drop,
-    /// Applied when it arrives, if it answers a newer measurement than the torque
-    /// being held; still counted as a deadline miss. The loop then runs with one period
-    /// more of delay instead of none at all.
-    Apply,
-}
-
-impl Default for LinkConfig {
-    fn default() -> Self {
-        LinkConfig {
-            baud: 921_600,
-            bits_per_byte: 10,
-            latency: 50e-6,
-            jitter: 0.0,
-            compute: 20e-6,
-            drop: 0.0,
-            corrupt: 0.0,
-            duplicate: 0.0,
-            delay: 0.0,
-            delay_time: 2e-3,
-            outage_start: 0.0,
-            outage_length: 0.0,
-            watchdog_periods: 10,
-            drive_timeout_periods: 20,
-            telemetry_every: 10,
-            late_policy: LatePolicy::Drop,
-            seed: 1,
-        }
-    }
-}
-
-/// What crossed the link, for the report.
-#[derive(Debug, Clone, PartialEq, Default, Serialize)]
-pub struct LinkStats {
-    /// Frames sent host → node.
-    pub frames_up: u64,
-    /// Frames sent node → host.
-    pub frames_down: u64,
-    /// Bytes sent host → node.
-    pub bytes_up: u64,
-    /// Bytes sent node → host.
-    pub bytes_down: u64,
-    /// Frames the node rejected (CRC, COBS, length, kind, version).
-    pub node_decode_errors: u64,
-    /// Of which CRC mismatches.
-    pub node_crc_errors: u64,
-    /// Frames the host rejected.
-    pub host_decode_errors: u64,
-    /// Frames lost by injection.
-    pub dropped: u64,
-    /// Frames corrupted by injection.
-    pub corrupted: u64,
-    /// Corrupted frames that a decoder nevertheless accepted (must stay 0).
-    pub corrupted_accepted: u64,
-    /// Frames duplicated by injection.
-    pub duplicated: u64,
-    /// Frames delayed by injection.
-    pub delayed: u64,
-    /// Frames lost to the link cut.
-    pub lost_in_outage: u64,
-    /// Duplicate measurements the node dropped.
-    pub node_duplicates: u64,
-    /// Out-of-order measurements the node dropped.
-    pub node_out_of_order: u64,
-    /// Commands that arrived after their period's deadline.
-    pub deadline_misses: u64,
-    /// Of those, the ones applied on arrival (`late_policy = "apply"`).
-    pub late_applied: u64,
-    /// Periods that ended without a new command.
-    pub periods_without_command: u64,
-    /// Node watchdog trips.
-    pub watchdog_trips: u64,
-    /// Handshakes (the first included).
-    pub handshakes: u64,
-    /// Times the drive's own timeout set zero torque.
-    pub drive_timeouts: u64,
-    /// Measurement-to-command latency, median (s).
-    pub latency_p50: f64,
-    /// 99th percentile (s).
-    pub latency_p99: f64,
-    /// Maximum (s).
-    pub latency_max: f64,
-    /// Fraction of the run the up direction was transmitting.
-    pub utilisation_up: f64,
-    /// Fraction of the run the down direction was transmitting.
-    pub utilisation_down: f64,
-    /// The firmware's own time per controller step (processor in the loop only).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub firmware_profile: Option<StepProfile>,
-}
-
-/// Time per controller step as the firmware measured it, in instructions.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
-pub struct StepProfile {
-    /// Steps measured.
-    pub steps: usize,
-    /// Minimum.
-    pub min: u32,
-    /// Median.
-    pub median: u32,
-    /// 99th percentile.
-    pub p99: u32,
-    /// Maximum.
-    pub max: u32,
-    /// Mean. Each step's count is whole ticks, and where a step starts within a tick
-    /// varies from step to step, so the mean resolves what the quantiles cannot: a
-    /// change smaller than one tick (the median of one binary moved by a tick between
-    /// runs).
-    pub mean: f64,
-    /// How the count was made.
-    pub unit: &'static str,
-    /// The firmware's stack high-water mark (bytes), by stack painting.
-    pub stack_bytes: u32,
-}
+use crate::Error;
 
 /// A frame in flight.
 #[derive(Debug, Clone)]
@@ -261,7 +99,7 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize>
         period: f64,
         duration: f64,
         cfg: LinkConfig,
-    ) -> Result<Self, LinkError> {
+    ) -> Result<Self, Error> {
         let hello = hello_of(config, period, &cfg);
         let node = Node::new(model, reference);
         let mut link = EmulatedLink {
@@ -297,7 +135,7 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize>
             match r {
                 Ok((_, Message::HelloAck)) => acked = true,
                 Ok((_, Message::HelloReject(why))) => {
-                    return Err(LinkError(format!(
+                    return Err(Error::Link(format!(
                         "node refused the handshake: {:?}",
                         why.reason
                     )));
@@ -306,7 +144,7 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize>
             }
         }
         if !acked {
-            return Err(LinkError("node did not acknowledge the handshake".into()));
+            return Err(Error::Link("node did not acknowledge the handshake".into()));
         }
         Ok(link)
     }
@@ -585,7 +423,7 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize> Link
         sample: &Sample<N>,
         next_t: f64,
         replies: &mut Vec<Reply<N, Q>>,
-    ) -> Result<(), LinkError> {
+    ) -> Result<(), Error> {
         self.period_index = u64::from(sample.seq) + 1;
         // the node's timer fires at the period's start
         let mut out = Outbox::new();

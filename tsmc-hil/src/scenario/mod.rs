@@ -1,4 +1,10 @@
-//! Scenarios: TOML files describing one experiment, with command-line overrides.
+//! Scenarios: TOML files describing one experiment, with command-line overrides; the
+//! table of their keys ([`keys`]), the validation of every value ([`validate`]), and
+//! the arms they describe ([`arm`]).
+
+pub mod arm;
+pub mod keys;
+pub mod validate;
 
 use std::fmt;
 use std::path::Path;
@@ -11,10 +17,10 @@ use tsmc_plant::{
 };
 
 /// The paper's Section 4 scenario, shipped in the repository and built into the binary.
-pub const SECTION4: &str = include_str!("../../scenarios/section4.toml");
+pub const SECTION4: &str = include_str!("../../../scenarios/section4.toml");
 
 /// The shipped three-link scenario (planar model, emulated link).
-pub const THREE_LINK: &str = include_str!("../../scenarios/three_link.toml");
+pub const THREE_LINK: &str = include_str!("../../../scenarios/three_link.toml");
 
 /// A per-joint (or per-parameter) value: one number for all, or one each.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -192,8 +198,10 @@ pub struct ReferenceSpec {
 pub struct DisturbanceSpec {
     /// Amplitudes (N m).
     pub amplitude: Each,
-    /// Angular frequencies (rad/s).
-    pub omega: Each,
+    /// Angular frequencies (rad/s); absent: `2 + i` rad/s on joint `i` (from 0), the
+    /// frequencies of the CLI's `--disturbance`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub omega: Option<Each>,
     /// Phases (rad).
     #[serde(default = "zero")]
     pub phase: Each,
@@ -324,57 +332,10 @@ pub struct Scenario {
     pub sensor: SensorConfig,
     /// The emulated serial link (used unless the ideal link is asked for).
     #[serde(default)]
-    pub link: crate::emulated::LinkConfig,
+    pub link: crate::link::LinkConfig,
 }
 
-/// A scenario that cannot be used, with the field at fault where there is one.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ScenarioError {
-    /// The field as the user wrote it (`arm.m1`, `controller.k[1]`,
-    /// `arm.links[2].mass`), where one is at fault.
-    pub field: Option<String>,
-    /// What is wrong: the value given and the rule it breaks.
-    pub message: String,
-}
-
-impl ScenarioError {
-    /// An error not tied to one field (a TOML syntax error, say).
-    pub fn new(message: impl Into<String>) -> Self {
-        ScenarioError {
-            field: None,
-            message: message.into(),
-        }
-    }
-
-    /// An error at `field`.
-    pub fn field(field: &str, message: impl Into<String>) -> Self {
-        ScenarioError {
-            field: Some(field.to_owned()),
-            message: message.into(),
-        }
-    }
-
-    /// `value` (in `unit`) at `field` breaks `rule`.
-    pub fn value(field: &str, value: f64, unit: &str, rule: impl fmt::Display) -> Self {
-        let unit = if unit == "-" {
-            String::new()
-        } else {
-            format!(" {unit}")
-        };
-        Self::field(field, format!("{value}{unit} given, {rule}"))
-    }
-}
-
-impl fmt::Display for ScenarioError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match &self.field {
-            Some(field) => write!(f, "scenario field `{field}`: {}", self.message),
-            None => f.write_str(&self.message),
-        }
-    }
-}
-
-impl std::error::Error for ScenarioError {}
+pub use crate::error::ScenarioError;
 
 /// Sets `path.to.field = value` in a TOML tree; `value` is parsed as TOML (a number, a
 /// string in quotes or a bare word, an array `[1, 2]`).
@@ -437,6 +398,47 @@ impl Scenario {
         Ok(s)
     }
 
+    /// A copy with `overrides` applied (`key=value`, the CLI's `--set`), validated.
+    ///
+    /// ```
+    /// use tsmc_hil::Scenario;
+    ///
+    /// let s = Scenario::section4().with(&["controller.rho = 2.0", "duration = 1"])?;
+    /// assert_eq!(s.duration, 1.0);
+    /// let bad = Scenario::section4().with(&["arm.m1 = -2"]).unwrap_err();
+    /// assert_eq!(bad.field.as_deref(), Some("arm.m1"));
+    /// # Ok::<(), tsmc_hil::ScenarioError>(())
+    /// ```
+    pub fn with<S: AsRef<str>>(&self, overrides: &[S]) -> Result<Self, ScenarioError> {
+        let o: Vec<String> = overrides.iter().map(|x| x.as_ref().to_owned()).collect();
+        Self::parse(&self.to_toml()?, &o)
+    }
+
+    /// The scenario as TOML text; [`Scenario::parse`] of it gives the same scenario.
+    pub fn to_toml(&self) -> Result<String, ScenarioError> {
+        toml::to_string(self).map_err(|e| ScenarioError::new(format!("scenario: {e}")))
+    }
+
+    /// The scenario as JSON text (the same tree as the TOML).
+    pub fn to_json(&self) -> Result<String, ScenarioError> {
+        serde_json::to_string(self).map_err(|e| ScenarioError::new(format!("scenario: {e}")))
+    }
+
+    /// Parses JSON text of the same tree as the TOML (a Python `dict`, say), applies
+    /// `overrides` and validates, as [`Scenario::parse`] does.
+    pub fn from_json(text: &str, overrides: &[String]) -> Result<Self, ScenarioError> {
+        let value: serde_json::Value = serde_json::from_str(text)
+            .map_err(|e| ScenarioError::new(format!("scenario (JSON): {e}")))?;
+        let table = toml::Table::try_from(value).map_err(|e| {
+            ScenarioError::new(format!(
+                "scenario (JSON): not a table of TOML values (null is not one): {e}"
+            ))
+        })?;
+        let text =
+            toml::to_string(&table).map_err(|e| ScenarioError::new(format!("scenario: {e}")))?;
+        Self::parse(&text, overrides)
+    }
+
     /// Reads a file (or the shipped scenario when `path` is `None`).
     pub fn load(path: Option<&Path>, overrides: &[String]) -> Result<Self, ScenarioError> {
         match path {
@@ -450,14 +452,14 @@ impl Scenario {
     }
 
     fn validate(&self) -> Result<(), ScenarioError> {
-        crate::validate::fields(self)?;
+        crate::scenario::validate::fields(self)?;
         self.check_ratios()?;
         // every per-joint field has the arm's length, and the controller's own
         // validation names the core field
         struct Check;
-        impl crate::arm::Visit for Check {
+        impl crate::scenario::arm::Visit for Check {
             type Out = Result<(), ScenarioError>;
-            fn visit<A: crate::arm::Arm<N, Q>, const N: usize, const Q: usize>(
+            fn visit<A: crate::scenario::arm::Arm<N, Q>, const N: usize, const Q: usize>(
                 self,
                 s: &Scenario,
                 arm: A,
@@ -470,7 +472,7 @@ impl Scenario {
                         index,
                         expected,
                     } => {
-                        let f = crate::validate::scenario_field(field);
+                        let f = crate::scenario::validate::scenario_field(field);
                         let f = index.map_or(f.to_owned(), |i| format!("{f}[{i}]"));
                         ScenarioError::field(&f, format!("must be {expected}"))
                     }
@@ -478,7 +480,7 @@ impl Scenario {
                 })
             }
         }
-        crate::arm::visit(self, Check)?
+        crate::scenario::arm::visit(self, Check)?
     }
 
     /// Number of control periods.
@@ -588,7 +590,10 @@ impl Scenario {
                 None => None,
                 Some(d) => Some(Disturbance {
                     amplitude: d.amplitude.vector::<N>("plant.disturbance.amplitude")?,
-                    omega: d.omega.vector::<N>("plant.disturbance.omega")?,
+                    omega: match &d.omega {
+                        Some(w) => w.vector::<N>("plant.disturbance.omega")?,
+                        None => SVector::from_fn(|i, _| 2.0 + i as f64),
+                    },
                     phase: d.phase.vector::<N>("plant.disturbance.phase")?,
                 }),
             },

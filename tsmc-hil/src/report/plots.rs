@@ -9,9 +9,9 @@ use std::sync::Once;
 use plotters::prelude::*;
 use plotters::style::{register_font, FontStyle};
 
-use crate::report::ReportError;
+use crate::report::Error;
 
-const FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+const FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 const SIZE: (u32, u32) = (1200, 800);
 
 /// One curve.
@@ -61,12 +61,12 @@ pub fn ensure_font() {
     });
 }
 
-fn err(path: &Path, e: impl std::fmt::Display) -> ReportError {
-    ReportError(format!("{}: {e}", path.display()))
+fn err(path: &Path, e: impl std::fmt::Display) -> Error {
+    Error::Output(format!("{}: {e}", path.display()))
 }
 
 /// Draws `panels` stacked vertically into a PNG at `path`.
-pub fn draw(path: &Path, panels: &[Panel<'_>]) -> Result<(), ReportError> {
+pub fn draw(path: &Path, panels: &[Panel<'_>]) -> Result<(), Error> {
     ensure_font();
     let root = BitMapBackend::new(path, SIZE).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(path, e))?;

@@ -1,0 +1,88 @@
+//! What crossed a serial link, for the report: the same counters whether the link is
+//! emulated, a real port, or the firmware under QEMU.
+
+use serde::Serialize;
+
+/// What crossed the link, for the report.
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+pub struct LinkStats {
+    /// Frames sent host → node.
+    pub frames_up: u64,
+    /// Frames sent node → host.
+    pub frames_down: u64,
+    /// Bytes sent host → node.
+    pub bytes_up: u64,
+    /// Bytes sent node → host.
+    pub bytes_down: u64,
+    /// Frames the node rejected (CRC, COBS, length, kind, version).
+    pub node_decode_errors: u64,
+    /// Of which CRC mismatches.
+    pub node_crc_errors: u64,
+    /// Frames the host rejected.
+    pub host_decode_errors: u64,
+    /// Frames lost by injection.
+    pub dropped: u64,
+    /// Frames corrupted by injection.
+    pub corrupted: u64,
+    /// Corrupted frames that a decoder nevertheless accepted (must stay 0).
+    pub corrupted_accepted: u64,
+    /// Frames duplicated by injection.
+    pub duplicated: u64,
+    /// Frames delayed by injection.
+    pub delayed: u64,
+    /// Frames lost to the link cut.
+    pub lost_in_outage: u64,
+    /// Duplicate measurements the node dropped.
+    pub node_duplicates: u64,
+    /// Out-of-order measurements the node dropped.
+    pub node_out_of_order: u64,
+    /// Commands that arrived after their period's deadline.
+    pub deadline_misses: u64,
+    /// Of those, the ones applied on arrival (`late_policy = "apply"`).
+    pub late_applied: u64,
+    /// Periods that ended without a new command.
+    pub periods_without_command: u64,
+    /// Node watchdog trips.
+    pub watchdog_trips: u64,
+    /// Handshakes (the first included).
+    pub handshakes: u64,
+    /// Times the drive's own timeout set zero torque.
+    pub drive_timeouts: u64,
+    /// Measurement-to-command latency, median (s).
+    pub latency_p50: f64,
+    /// 99th percentile (s).
+    pub latency_p99: f64,
+    /// Maximum (s).
+    pub latency_max: f64,
+    /// Fraction of the run the up direction was transmitting.
+    pub utilisation_up: f64,
+    /// Fraction of the run the down direction was transmitting.
+    pub utilisation_down: f64,
+    /// The firmware's own time per controller step (processor in the loop only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub firmware_profile: Option<StepProfile>,
+}
+
+/// Time per controller step as the firmware measured it, in instructions.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct StepProfile {
+    /// Steps measured.
+    pub steps: usize,
+    /// Minimum.
+    pub min: u32,
+    /// Median.
+    pub median: u32,
+    /// 99th percentile.
+    pub p99: u32,
+    /// Maximum.
+    pub max: u32,
+    /// Mean. Each step's count is whole ticks, and where a step starts within a tick
+    /// varies from step to step, so the mean resolves what the quantiles cannot: a
+    /// change smaller than one tick (the median of one binary moved by a tick between
+    /// runs).
+    pub mean: f64,
+    /// How the count was made.
+    pub unit: &'static str,
+    /// The firmware's stack high-water mark (bytes), by stack painting.
+    pub stack_bytes: u32,
+}

@@ -1,0 +1,221 @@
+//! A run set up once: a validated [`Scenario`] and the [`Target`] its controller runs
+//! on, checked together before anything starts, so that every client (the CLI, the
+//! sweep, the Python package, the tests) runs the same value the same way.
+
+use std::time::Duration;
+
+use indicatif::ProgressBar;
+use serde::Serialize;
+use tsmc_core::Real;
+
+use super::{run_watched, RunResult, Watch};
+use crate::link::{emulated::hello_of, EmulatedLink, IdealLink, SerialLink};
+use crate::scenario::arm::{visit, Arm, Visit};
+use crate::scenario::{ArmSpec, Precision, Scenario};
+use crate::Error;
+
+/// Which path the runner uses between sensor and controller (the CLI's `--link`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LinkKind {
+    /// The controller stepped in place: no delay, no loss.
+    Ideal,
+    /// The controller node behind the emulated UART of the scenario's `[link]`.
+    Uart,
+    /// A real serial port or pty (`--port`), in lock step.
+    Serial,
+}
+
+/// Where the controller runs, and the path to it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Target {
+    /// In this process, stepped in place (no delay, no loss).
+    Ideal,
+    /// In this process, the node behind the emulated UART of the scenario's `[link]`.
+    Uart,
+    /// The node (a board, or `tsmc-hil node`) at the far end of a serial port or pty,
+    /// in lock step.
+    Serial {
+        /// The port's path.
+        port: String,
+        /// Its baud rate.
+        baud: u32,
+    },
+    /// The real firmware (`tsmc-fw`) under `qemu-system-arm`, in lock step.
+    Qemu,
+}
+
+impl Target {
+    /// The target of a [`LinkKind`] that needs no port; `Serial` needs one.
+    pub fn of(kind: LinkKind) -> Result<Target, Error> {
+        match kind {
+            LinkKind::Ideal => Ok(Target::Ideal),
+            LinkKind::Uart => Ok(Target::Uart),
+            LinkKind::Serial => Err(Error::Link(
+                "the serial link needs a port: use --port PATH".into(),
+            )),
+        }
+    }
+}
+
+/// A scenario and its target, checked together: the one value every client runs.
+#[derive(Debug, Clone)]
+pub struct Experiment {
+    scenario: Scenario,
+    target: Target,
+}
+
+/// How long a lock-step host waits for a serial node's answer.
+const SERIAL_TIMEOUT: Duration = Duration::from_secs(2);
+
+impl Experiment {
+    /// Checks that `target` can run `scenario`: the node on a port and the firmware run
+    /// `f32` and the two-link model of Section 4 (the firmware also a planar two-link
+    /// chain, and only Section 4's reference). The scenario itself was validated when
+    /// it was made.
+    pub fn new(scenario: Scenario, target: Target) -> Result<Experiment, Error> {
+        match &target {
+            Target::Ideal | Target::Uart => {}
+            Target::Serial { .. } => {
+                if scenario.precision != Precision::F32 {
+                    return Err(Error::Link(
+                        "the node on the port runs f32: use --precision f32".into(),
+                    ));
+                }
+                if !matches!(scenario.arm, ArmSpec::TwoLink(_)) {
+                    return Err(Error::Link(NOT_TWO_LINK.into()));
+                }
+            }
+            Target::Qemu => super::pil::check(&scenario)?,
+        }
+        Ok(Experiment { scenario, target })
+    }
+
+    /// The scenario.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// The target.
+    pub fn target(&self) -> &Target {
+        &self.target
+    }
+
+    /// Why the scenario's emulated link cannot carry a round trip in one period, if it
+    /// cannot (see [`EmulatedLink::feasibility`]); `None` on the other targets.
+    pub fn feasibility(&self) -> Result<Option<String>, Error> {
+        if self.target != Target::Uart {
+            return Ok(None);
+        }
+        struct Probe;
+        impl Visit for Probe {
+            type Out = Result<Option<String>, Error>;
+            fn visit<A: Arm<N, Q>, const N: usize, const Q: usize>(
+                self,
+                s: &Scenario,
+                arm: A,
+            ) -> Self::Out {
+                let link = EmulatedLink::new(
+                    arm.model::<f32>(),
+                    &s.config::<f32, N, Q>()?,
+                    s.reference::<N>()?,
+                    s.period,
+                    s.duration,
+                    s.link.clone(),
+                )?;
+                Ok(link.feasibility())
+            }
+        }
+        visit(&self.scenario, Probe)?
+    }
+
+    /// Runs it. A run that starts and then fails returns `Ok` with its
+    /// [`crate::Status`]; `Err` is what stops it before it starts.
+    pub fn run(&self, watch: &Watch<'_>) -> Result<RunResult, Error> {
+        let s = &self.scenario;
+        match &self.target {
+            Target::Qemu => super::pil::run(s, watch),
+            Target::Serial { port, baud } => {
+                let ArmSpec::TwoLink(arm) = &s.arm else {
+                    return Err(Error::Link(NOT_TWO_LINK.into()));
+                };
+                let port = crate::link::serial::open_port(port, *baud)?;
+                let hello = hello_of(&s.config::<f32, 2, 7>()?, s.period, &s.link);
+                let mut link = SerialLink::new(port, hello, SERIAL_TIMEOUT)?;
+                run_watched(s, *arm, &mut link, watch)
+            }
+            Target::Ideal | Target::Uart => {
+                struct Go<'a>(bool, &'a Watch<'a>);
+                impl Visit for Go<'_> {
+                    type Out = Result<RunResult, Error>;
+                    fn visit<A: Arm<N, Q>, const N: usize, const Q: usize>(
+                        self,
+                        s: &Scenario,
+                        arm: A,
+                    ) -> Self::Out {
+                        match s.precision {
+                            Precision::F32 => in_process::<f32, A, N, Q>(s, arm, self.0, self.1),
+                            Precision::F64 => in_process::<f64, A, N, Q>(s, arm, self.0, self.1),
+                        }
+                    }
+                }
+                visit(s, Go(self.target == Target::Uart, watch))?
+            }
+        }
+    }
+}
+
+const NOT_TWO_LINK: &str = "the firmware and `tsmc-hil node` run the two-link model of \
+     Section 4; run other arms with --link ideal or --link uart";
+
+/// Runs `scenario` on `arm` in this process, the controller in `T`: stepped in place,
+/// or behind the emulated UART when `uart`.
+fn in_process<T: Real, A: Arm<N, Q>, const N: usize, const Q: usize>(
+    scenario: &Scenario,
+    arm: A,
+    uart: bool,
+    watch: &Watch<'_>,
+) -> Result<RunResult, Error> {
+    let config = scenario.config::<T, N, Q>()?;
+    let reference = scenario.reference::<N>()?;
+    let model = arm.model::<T>();
+    let (p, d) = (scenario.period, scenario.duration);
+    if uart {
+        let mut l = EmulatedLink::new(model, &config, reference, p, d, scenario.link.clone())?;
+        run_watched(scenario, arm, &mut l, watch)
+    } else {
+        let mut l = IdealLink::new(model, config, reference, p)?;
+        run_watched(scenario, arm, &mut l, watch)
+    }
+}
+
+/// Runs `scenario` through `link` in this process, without a progress bar: the
+/// library's one-call entry.
+///
+/// ```
+/// use tsmc_hil::{simulate, LinkKind, Scenario, Status};
+///
+/// let scenario = Scenario::section4().with(&["duration = 0.5"])?;
+/// let run = simulate(&scenario, LinkKind::Ideal)?;
+/// assert_eq!(run.summary.outcome.status, Status::Ok);
+/// assert_eq!(run.summary.steps, 500); // Ts = 1 ms
+/// let trace = run.trace();
+/// assert_eq!(trace.t.len(), trace.rows);
+/// # Ok::<(), tsmc_hil::Error>(())
+/// ```
+pub fn simulate(scenario: &Scenario, link: LinkKind) -> Result<RunResult, Error> {
+    let hidden = ProgressBar::hidden();
+    Experiment::new(scenario.clone(), Target::of(link)?)?.run(&Watch::new(&hidden))
+}
+
+/// Runs `scenario` through `kind` of link, ticking `progress`; returns the run and the
+/// emulated link's feasibility warning, if any.
+pub fn run_with(
+    scenario: &Scenario,
+    kind: LinkKind,
+    progress: &ProgressBar,
+) -> Result<(RunResult, Option<String>), Error> {
+    let x = Experiment::new(scenario.clone(), Target::of(kind)?)?;
+    let warning = x.feasibility()?;
+    Ok((x.run(&Watch::new(progress))?, warning))
+}
