@@ -24,6 +24,14 @@ pub enum Error {
     Firmware(String),
     /// An output (trace, summary, figure, sweep file) could not be written or read.
     Output(String),
+    /// An argument of a call refused (a step's measurement that is not finite, of the
+    /// wrong length, beyond the input limit; a `dt` out of range); nothing changed.
+    Input {
+        /// The argument (`q[1]`, `dt`, `tau`).
+        field: String,
+        /// The value and the rule.
+        message: String,
+    },
 }
 
 impl Error {
@@ -31,6 +39,7 @@ impl Error {
     pub fn field(&self) -> Option<&str> {
         match self {
             Error::Scenario(e) => e.field.as_deref(),
+            Error::Input { field, .. } if !field.is_empty() => Some(field),
             _ => None,
         }
     }
@@ -41,6 +50,13 @@ impl fmt::Display for Error {
         match self {
             Error::Scenario(e) => e.fmt(f),
             Error::Link(m) | Error::Firmware(m) | Error::Output(m) => f.write_str(m),
+            // a message that names its field already (the core's) is not prefixed again
+            Error::Input { field, message }
+                if field.is_empty() || message.contains(field.as_str()) =>
+            {
+                f.write_str(message)
+            }
+            Error::Input { field, message } => write!(f, "`{field}`: {message}"),
         }
     }
 }

@@ -11,7 +11,9 @@
 //! - [`run`]: a scenario and a [`Target`] set up once as an [`Experiment`], the closed
 //!   loop, the [`RunResult`] (trace, [`Summary`], [`Status`]);
 //! - [`report`]: the summary table, `trace.csv`, `summary.json`, the figures;
-//! - [`study`]: many runs: the comparison of laws, the sweep.
+//! - [`study`]: many runs: the comparison of laws, the sweep;
+//! - [`dynamic`]: the scenario's controller and plant, sized at run time, for callers
+//!   that step them themselves (the Python package).
 //!
 //! Every fallible call returns [`Error`]; a scenario value refused names its field
 //! ([`ScenarioError::field`]). A run that starts and then fails is not an error: it
@@ -32,6 +34,7 @@
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
 
+pub mod dynamic;
 pub mod error;
 pub mod link;
 pub mod report;

@@ -26,6 +26,23 @@ pub enum LinkKind {
     Serial,
 }
 
+impl std::str::FromStr for LinkKind {
+    type Err = Error;
+
+    /// `ideal`, `uart` (or its alias `emulated`), `serial`.
+    fn from_str(name: &str) -> Result<LinkKind, Error> {
+        match name {
+            "ideal" => Ok(LinkKind::Ideal),
+            "uart" | "emulated" => Ok(LinkKind::Uart),
+            "serial" => Ok(LinkKind::Serial),
+            other => Err(Error::Input {
+                field: "link".into(),
+                message: format!("`{other}` given, must be one of ideal, emulated (uart), serial"),
+            }),
+        }
+    }
+}
+
 /// Where the controller runs, and the path to it.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Target {

@@ -10,9 +10,9 @@ use crate::scenario::{ArmSpec, Scenario, ScenarioError};
 
 /// An arm as the closed loop needs it: plant dynamics, the controller's model, the true
 /// parameter vector.
-pub trait Arm<const N: usize, const Q: usize>: Dynamics<N> + Clone {
+pub trait Arm<const N: usize, const Q: usize>: Dynamics<N> + Clone + Send + Sync + 'static {
     /// The controller's model in scalar type `T`.
-    type Model<T: Real>: ArmModel<T, N, Q> + Clone;
+    type Model<T: Real>: ArmModel<T, N, Q> + Clone + Send + Sync + 'static;
     /// The controller's model (what it knows: kinematics and gravity).
     fn model<T: Real>(&self) -> Self::Model<T>;
     /// The true parameter vector `A`, from the physical parameters.

@@ -349,6 +349,18 @@ pub fn set_field(root: &mut toml::Table, assignment: &str) -> Result<(), Scenari
         Ok(mut t) => t.remove("v").unwrap_or(toml::Value::String(raw.to_owned())),
         Err(_) => toml::Value::String(raw.to_owned()),
     };
+    set_path(root, path, value)
+}
+
+/// Sets the value at the dotted `path` of a TOML tree, making the tables on the way.
+pub fn set_path(
+    root: &mut toml::Table,
+    path: &str,
+    value: toml::Value,
+) -> Result<(), ScenarioError> {
+    if path.is_empty() || path.split('.').any(str::is_empty) {
+        return Err(ScenarioError::new(format!("override `{path}`: empty key")));
+    }
     let mut keys = path.split('.').peekable();
     let mut table = root;
     while let Some(key) = keys.next() {
@@ -363,9 +375,7 @@ pub fn set_field(root: &mut toml::Table, assignment: &str) -> Result<(), Scenari
             .as_table_mut()
             .ok_or_else(|| ScenarioError::field(path, format!("`{key}` is not a table")))?;
     }
-    Err(ScenarioError::new(format!(
-        "override `{assignment}`: empty key"
-    )))
+    Err(ScenarioError::new(format!("override `{path}`: empty key")))
 }
 
 impl Scenario {
@@ -412,6 +422,26 @@ impl Scenario {
     pub fn with<S: AsRef<str>>(&self, overrides: &[S]) -> Result<Self, ScenarioError> {
         let o: Vec<String> = overrides.iter().map(|x| x.as_ref().to_owned()).collect();
         Self::parse(&self.to_toml()?, &o)
+    }
+
+    /// A copy with each `(key, value)` set (the value as JSON: a number, a string, a
+    /// list, a table), validated: [`Scenario::with`] for callers that hold values
+    /// rather than TOML text (the Python package).
+    pub fn with_values(
+        &self,
+        values: &[(String, serde_json::Value)],
+    ) -> Result<Self, ScenarioError> {
+        let mut table: toml::Table = toml::from_str(&self.to_toml()?)
+            .map_err(|e| ScenarioError::new(format!("scenario: {e}")))?;
+        for (key, value) in values {
+            let v = toml::Value::try_from(value).map_err(|e| {
+                ScenarioError::field(key, format!("{value} is not a TOML value ({e})"))
+            })?;
+            set_path(&mut table, key.trim(), v)?;
+        }
+        let text =
+            toml::to_string(&table).map_err(|e| ScenarioError::new(format!("scenario: {e}")))?;
+        Self::parse(&text, &[])
     }
 
     /// The scenario as TOML text; [`Scenario::parse`] of it gives the same scenario.

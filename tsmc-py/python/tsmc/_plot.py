@@ -1,0 +1,42 @@
+"""The paper's Figures 2–4 of a :class:`tsmc.Result`, with matplotlib."""
+
+from __future__ import annotations
+
+from typing import Any, List, Sequence
+
+
+def figures(r: Any, what: Sequence[str]) -> List[Any]:
+    try:
+        import matplotlib.pyplot as plt
+    except ImportError as e:  # pragma: no cover - depends on the environment
+        raise ImportError("Result.plot needs matplotlib: pip install matplotlib") from e
+    out = []
+    joints = r.e.shape[1]
+    for name in what:
+        if name == "errors":
+            fig, axes = plt.subplots(joints, 1, sharex=True, squeeze=False)
+            for j in range(joints):
+                axes[j, 0].plot(r.t, r.e[:, j])
+                axes[j, 0].set_ylabel(f"e{j + 1} (rad)")
+            axes[-1, 0].set_xlabel("t (s)")
+            fig.suptitle("Fig. 2: tracking errors")
+        elif name == "torques":
+            fig, axes = plt.subplots(joints, 1, sharex=True, squeeze=False)
+            for j in range(joints):
+                axes[j, 0].plot(r.t, r.tau[:, j])
+                axes[j, 0].set_ylabel(f"tau{j + 1} (N m)")
+            axes[-1, 0].set_xlabel("t (s)")
+            fig.suptitle("Fig. 3: control torques")
+        elif name == "parameters":
+            fig, ax = plt.subplots()
+            truth = r.summary["true_parameters"]
+            for i in range(r.a_hat.shape[1]):
+                (line,) = ax.plot(r.t, r.a_hat[:, i], label=f"a{i + 1}")
+                ax.axhline(truth[i], color=line.get_color(), linestyle="--", linewidth=0.8)
+            ax.set_xlabel("t (s)")
+            ax.legend(ncol=4, fontsize="small")
+            fig.suptitle("Fig. 4: estimates (dashed: true values)")
+        else:
+            raise ValueError(f"`what`: {name!r} given, must be 'errors', 'torques' or 'parameters'")
+        out.append(fig)
+    return out

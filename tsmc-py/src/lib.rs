@@ -1,0 +1,504 @@
+//! `tsmc._tsmc`: the Python extension module of the `tsmc` package.
+//!
+//! Conversions only: every call is one of `tsmc-hil`'s library API ([`tsmc_hil::Scenario`],
+//! [`tsmc_hil::simulate`], [`tsmc_hil::dynamic`]); arrays leave as numpy arrays that own
+//! the Rust buffers (no copy); errors become the exceptions of `tsmc.errors`, with the
+//! field. The Python layer (`python/tsmc`) adds the dataclass of a result, pandas and
+//! matplotlib conveniences, and the adapters.
+
+use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArrayLike1, PyArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use tsmc_hil::dynamic::StepOutput;
+use tsmc_hil::{Error, LinkKind, Precision};
+
+/// A library error as the exception of `tsmc.errors` that matches its kind.
+fn raise(py: Python<'_>, e: Error) -> PyErr {
+    let class = match &e {
+        Error::Scenario(_) => "ScenarioError",
+        Error::Input { .. } => "InputError",
+        Error::Link(_) => "LinkError",
+        Error::Firmware(_) => "FirmwareError",
+        Error::Output(_) => "OutputError",
+        _ => "TsmcError",
+    };
+    let made = py
+        .import("tsmc.errors")
+        .and_then(|m| m.getattr(class))
+        .and_then(|c| c.call1((e.to_string(), e.field())));
+    match made {
+        Ok(exc) => PyErr::from_value(exc),
+        Err(import) => import,
+    }
+}
+
+/// A scenario error as the exception of `tsmc.errors`.
+fn raise_scenario(py: Python<'_>, e: tsmc_hil::ScenarioError) -> PyErr {
+    raise(py, Error::Scenario(e))
+}
+
+/// A validated scenario (the Python class `tsmc.Scenario` wraps it).
+#[pyclass(module = "tsmc._tsmc", frozen)]
+#[derive(Clone)]
+struct Scenario(tsmc_hil::Scenario);
+
+#[pymethods]
+impl Scenario {
+    /// The shipped Section 4 scenario.
+    #[staticmethod]
+    fn section4() -> Scenario {
+        Scenario(tsmc_hil::Scenario::section4())
+    }
+
+    /// Reads a TOML file.
+    #[staticmethod]
+    fn load(py: Python<'_>, path: std::path::PathBuf) -> PyResult<Scenario> {
+        tsmc_hil::Scenario::load(Some(&path), &[])
+            .map(Scenario)
+            .map_err(|e| raise_scenario(py, e))
+    }
+
+    /// Parses TOML text.
+    #[staticmethod]
+    fn from_toml(py: Python<'_>, text: &str) -> PyResult<Scenario> {
+        tsmc_hil::Scenario::parse(text, &[])
+            .map(Scenario)
+            .map_err(|e| raise_scenario(py, e))
+    }
+
+    /// Parses JSON text of the same tree.
+    #[staticmethod]
+    fn from_json(py: Python<'_>, text: &str) -> PyResult<Scenario> {
+        tsmc_hil::Scenario::from_json(text, &[])
+            .map(Scenario)
+            .map_err(|e| raise_scenario(py, e))
+    }
+
+    /// The scenario as TOML text.
+    fn to_toml(&self, py: Python<'_>) -> PyResult<String> {
+        self.0.to_toml().map_err(|e| raise_scenario(py, e))
+    }
+
+    /// The scenario as JSON text.
+    fn to_json(&self, py: Python<'_>) -> PyResult<String> {
+        self.0.to_json().map_err(|e| raise_scenario(py, e))
+    }
+
+    /// A copy with `key=value` overrides applied (the CLI's `--set`, TOML values).
+    fn with_overrides(&self, py: Python<'_>, overrides: Vec<String>) -> PyResult<Scenario> {
+        self.0
+            .with(&overrides)
+            .map(Scenario)
+            .map_err(|e| raise_scenario(py, e))
+    }
+
+    /// A copy with `(key, JSON value)` pairs set.
+    fn with_json_values(
+        &self,
+        py: Python<'_>,
+        values: Vec<(String, String)>,
+    ) -> PyResult<Scenario> {
+        let parsed = values
+            .into_iter()
+            .map(|(k, v)| {
+                serde_json::from_str(&v)
+                    .map(|v| (k.clone(), v))
+                    .map_err(|e| tsmc_hil::ScenarioError::field(&k, format!("{v}: {e}")))
+            })
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| raise_scenario(py, e))?;
+        self.0
+            .with_values(&parsed)
+            .map(Scenario)
+            .map_err(|e| raise_scenario(py, e))
+    }
+
+    /// Joints of the arm.
+    #[getter]
+    fn joints(&self) -> usize {
+        self.0.arm.joints()
+    }
+
+    /// Parameters of the controller's model.
+    #[getter]
+    fn parameters(&self) -> usize {
+        self.0.arm.parameters()
+    }
+
+    /// The name.
+    #[getter]
+    fn name(&self) -> String {
+        self.0.name.clone()
+    }
+
+    fn __eq__(&self, other: &Scenario) -> bool {
+        self.0 == other.0
+    }
+}
+
+/// Runs `scenario` through `link` (`"ideal"` or `"emulated"`), without the GIL;
+/// returns the trace columns as numpy arrays and `summary.json` as text.
+#[pyfunction]
+fn simulate<'py>(py: Python<'py>, scenario: &Scenario, link: &str) -> PyResult<Bound<'py, PyDict>> {
+    let kind: LinkKind = link.parse().map_err(|e| raise(py, e))?;
+    let s = scenario.0.clone();
+    let run = py
+        .detach(move || tsmc_hil::simulate(&s, kind))
+        .map_err(|e| raise(py, e))?;
+    let summary = serde_json::to_string(&run.summary)
+        .map_err(|e| raise(py, Error::Output(format!("summary: {e}"))))?;
+    let link_failed = run.summary.outcome.status.name().to_owned();
+    let tr = run.trace();
+    let (n, j, q) = (tr.rows, tr.joints, tr.parameters);
+    let d = PyDict::new(py);
+    let by_joint = |v: Vec<f64>| v.into_pyarray(py).reshape([n, j]);
+    d.set_item("t", tr.t.into_pyarray(py))?;
+    d.set_item("q", by_joint(tr.q)?)?;
+    d.set_item("qd", by_joint(tr.qd)?)?;
+    d.set_item("q_des", by_joint(tr.q_des)?)?;
+    d.set_item("qd_des", by_joint(tr.qd_des)?)?;
+    d.set_item("e", by_joint(tr.e)?)?;
+    d.set_item("tau", by_joint(tr.tau)?)?;
+    d.set_item("s", by_joint(tr.s)?)?;
+    d.set_item("e_f", tr.e_f.into_pyarray(py))?;
+    d.set_item("a_hat", tr.a_hat.into_pyarray(py).reshape([n, q])?)?;
+    d.set_item("summary_json", summary)?;
+    d.set_item("status", link_failed)?;
+    Ok(d)
+}
+
+/// `x` (a list, tuple or numpy array of numbers) as a slice-able array.
+type Vector<'py> = PyArrayLike1<'py, f64, AllowTypeChange>;
+
+fn slice<'a>(name: &str, x: &'a Vector<'_>) -> PyResult<&'a [f64]> {
+    x.as_slice()
+        .map_err(|_| PyValueError::new_err(format!("`{name}`: not a contiguous vector")))
+}
+
+/// The step's parts as a dict of numpy arrays and numbers.
+fn step_dict<'py>(py: Python<'py>, o: &StepOutput) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let arr = |v: &Vec<f64>| PyArray1::from_slice(py, v);
+    d.set_item("torque", arr(&o.torque))?;
+    d.set_item("equivalent", arr(&o.equivalent))?;
+    d.set_item("sliding", arr(&o.sliding))?;
+    d.set_item("switching", arr(&o.switching))?;
+    d.set_item("error", arr(&o.error))?;
+    d.set_item("s", arr(&o.s))?;
+    d.set_item("qdd_r", arr(&o.qdd_r))?;
+    d.set_item("e_f", o.e_f)?;
+    d.set_item("y", o.y)?;
+    let f = PyDict::new(py);
+    f.set_item("first", o.flags.first)?;
+    f.set_item("guarded", o.flags.guarded)?;
+    f.set_item("saturated", o.flags.saturated)?;
+    f.set_item("projected", o.flags.projected)?;
+    d.set_item("flags", f)?;
+    Ok(d)
+}
+
+/// The scenario's controller, stepped from Python.
+#[pyclass(module = "tsmc._tsmc")]
+struct Controller {
+    inner: tsmc_hil::dynamic::Controller,
+    last: Option<StepOutput>,
+}
+
+#[pymethods]
+impl Controller {
+    #[new]
+    fn new(py: Python<'_>, scenario: &Scenario) -> PyResult<Controller> {
+        Ok(Controller {
+            inner: tsmc_hil::dynamic::Controller::new(&scenario.0).map_err(|e| raise(py, e))?,
+            last: None,
+        })
+    }
+
+    /// One step on the measurement at session time `t`, `dt` after the previous one,
+    /// against the scenario's reference; the torque.
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        q: Vector<'py>,
+        qd: Vector<'py>,
+        t: f64,
+        dt: f64,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let out = self
+            .inner
+            .step(slice("q", &q)?, slice("qd", &qd)?, t, dt)
+            .map_err(|e| raise(py, e))?;
+        let torque = PyArray1::from_slice(py, &out.torque);
+        self.last = Some(out);
+        Ok(torque)
+    }
+
+    /// One step with the reference given; the torque.
+    #[allow(clippy::too_many_arguments)] // the step's five vectors, `dt` and the token
+    fn step_ref<'py>(
+        &mut self,
+        py: Python<'py>,
+        q: Vector<'py>,
+        qd: Vector<'py>,
+        q_des: Vector<'py>,
+        qd_des: Vector<'py>,
+        qdd_des: Vector<'py>,
+        dt: f64,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let out = self
+            .inner
+            .step_ref(
+                slice("q", &q)?,
+                slice("qd", &qd)?,
+                slice("q_des", &q_des)?,
+                slice("qd_des", &qd_des)?,
+                slice("qdd_des", &qdd_des)?,
+                dt,
+            )
+            .map_err(|e| raise(py, e))?;
+        let torque = PyArray1::from_slice(py, &out.torque);
+        self.last = Some(out);
+        Ok(torque)
+    }
+
+    /// The parts of the last step that succeeded (None before the first).
+    #[getter]
+    fn last<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        self.last.as_ref().map(|o| step_dict(py, o)).transpose()
+    }
+
+    /// `Θd`, `Θ̇d`, `Θ̈d` of the scenario's reference at `t`.
+    fn reference<'py>(&self, py: Python<'py>, t: f64) -> Vec<Bound<'py, PyArray1<f64>>> {
+        self.inner
+            .reference(t)
+            .into_iter()
+            .map(|v| v.into_pyarray(py))
+            .collect()
+    }
+
+    /// The estimates `Â`.
+    #[getter]
+    fn a_hat<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.inner.a_hat().into_pyarray(py)
+    }
+
+    /// Back to `Â(0)` with the filters empty.
+    fn reset(&mut self) {
+        self.inner.reset();
+        self.last = None;
+    }
+
+    /// The model's torque regressor `Y(q, qd, qd_r, qdd_r)`, joints × parameters.
+    fn regressor<'py>(
+        &self,
+        py: Python<'py>,
+        q: Vector<'py>,
+        qd: Vector<'py>,
+        qd_r: Vector<'py>,
+        qdd_r: Vector<'py>,
+    ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+        let y = self
+            .inner
+            .regressor(
+                slice("q", &q)?,
+                slice("qd", &qd)?,
+                slice("qd_r", &qd_r)?,
+                slice("qdd_r", &qdd_r)?,
+            )
+            .map_err(|e| raise(py, e))?;
+        let (rows, cols) = y.shape();
+        // nalgebra is column-major: its buffer is the transpose in C order
+        let t = y.transpose();
+        t.as_slice().to_vec().into_pyarray(py).reshape([rows, cols])
+    }
+
+    /// Joints.
+    #[getter]
+    fn joints(&self) -> usize {
+        self.inner.joints()
+    }
+
+    /// Parameters.
+    #[getter]
+    fn parameters(&self) -> usize {
+        self.inner.parameters()
+    }
+
+    /// `"f32"` or `"f64"`.
+    #[getter]
+    fn precision(&self) -> &'static str {
+        match self.inner.precision() {
+            Precision::F32 => "f32",
+            Precision::F64 => "f64",
+        }
+    }
+}
+
+/// The scenario's simulated arm, stepped from Python.
+#[pyclass(module = "tsmc._tsmc")]
+struct Plant(tsmc_hil::dynamic::Plant);
+
+/// A `DMatrix` as a C-ordered numpy array.
+fn matrix<'py>(
+    py: Python<'py>,
+    m: &nalgebra::DMatrix<f64>,
+) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+    let (rows, cols) = m.shape();
+    m.transpose()
+        .as_slice()
+        .to_vec()
+        .into_pyarray(py)
+        .reshape([rows, cols])
+}
+
+#[pymethods]
+impl Plant {
+    #[new]
+    fn new(py: Python<'_>, scenario: &Scenario) -> PyResult<Plant> {
+        tsmc_hil::dynamic::Plant::new(&scenario.0)
+            .map(Plant)
+            .map_err(|e| raise(py, e))
+    }
+
+    /// Applies `tau` for `dt` seconds.
+    fn step(&mut self, py: Python<'_>, tau: Vector<'_>, dt: f64) -> PyResult<()> {
+        self.0
+            .step(slice("tau", &tau)?, dt)
+            .map_err(|e| raise(py, e))
+    }
+
+    /// Sets the torque held from now on.
+    fn apply(&mut self, py: Python<'_>, tau: Vector<'_>) -> PyResult<()> {
+        self.0.apply(slice("tau", &tau)?).map_err(|e| raise(py, e))
+    }
+
+    /// Integrates to time `t` (at most 1 s ahead) under the held torque.
+    fn advance_to(&mut self, py: Python<'_>, t: f64) -> PyResult<()> {
+        self.0.advance_to(t).map_err(|e| raise(py, e))
+    }
+
+    /// Simulated time (s).
+    #[getter]
+    fn time(&self) -> f64 {
+        self.0.time()
+    }
+
+    /// The true `(q, qd)`.
+    #[getter]
+    fn state<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
+        let [q, qd] = self.0.state();
+        (q.into_pyarray(py), qd.into_pyarray(py))
+    }
+
+    /// A measurement `(q, qd)` through the scenario's sensor.
+    fn measure<'py>(
+        &mut self,
+        py: Python<'py>,
+    ) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
+        let [q, qd] = self.0.measure();
+        (q.into_pyarray(py), qd.into_pyarray(py))
+    }
+
+    /// The torque being applied.
+    #[getter]
+    fn torque<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.0.torque().into_pyarray(py)
+    }
+
+    /// Total mechanical energy (J).
+    #[getter]
+    fn energy(&self) -> f64 {
+        self.0.energy()
+    }
+
+    /// `M(q)`.
+    fn mass_matrix<'py>(
+        &self,
+        py: Python<'py>,
+        q: Vector<'py>,
+    ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+        let q = slice("q", &q)?;
+        let zeros = vec![0.0; q.len()];
+        let t = self.0.terms(q, &zeros).map_err(|e| raise(py, e))?;
+        matrix(py, &t.mass_matrix)
+    }
+
+    /// `C(q, qd)`.
+    fn coriolis<'py>(
+        &self,
+        py: Python<'py>,
+        q: Vector<'py>,
+        qd: Vector<'py>,
+    ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+        let t = self
+            .0
+            .terms(slice("q", &q)?, slice("qd", &qd)?)
+            .map_err(|e| raise(py, e))?;
+        matrix(py, &t.coriolis)
+    }
+
+    /// `G(q)`.
+    fn gravity<'py>(&self, py: Python<'py>, q: Vector<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let q = slice("q", &q)?;
+        let zeros = vec![0.0; q.len()];
+        let t = self.0.terms(q, &zeros).map_err(|e| raise(py, e))?;
+        Ok(t.gravity.into_pyarray(py))
+    }
+
+    /// The modelled viscous friction `F(qd)`.
+    fn friction<'py>(
+        &self,
+        py: Python<'py>,
+        qd: Vector<'py>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let qd = slice("qd", &qd)?;
+        let zeros = vec![0.0; qd.len()];
+        let t = self.0.terms(&zeros, qd).map_err(|e| raise(py, e))?;
+        Ok(t.friction.into_pyarray(py))
+    }
+
+    /// The true parameter vector `A` of the controller's model.
+    #[getter]
+    fn parameters<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.0.parameters().into_pyarray(py)
+    }
+
+    /// Joints.
+    #[getter]
+    fn joints(&self) -> usize {
+        self.0.joints()
+    }
+}
+
+/// Every scenario key: `(key, unit, default, rule, doc)`.
+#[pyfunction]
+fn keys() -> Vec<(String, String, String, String, String)> {
+    tsmc_hil::scenario::keys::KEYS
+        .iter()
+        .map(|k| {
+            (
+                k.key.to_owned(),
+                k.unit.to_owned(),
+                k.default.to_owned(),
+                k.rule.to_string(),
+                k.doc.to_owned(),
+            )
+        })
+        .collect()
+}
+
+/// The extension module.
+#[pymodule]
+fn _tsmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Scenario>()?;
+    m.add_class::<Controller>()?;
+    m.add_class::<Plant>()?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(keys, m)?)?;
+    m.add("SECTION4_TOML", tsmc_hil::scenario::SECTION4)?;
+    Ok(())
+}
