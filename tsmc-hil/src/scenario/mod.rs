@@ -402,8 +402,19 @@ impl Scenario {
                 .map_err(|e| ScenarioError::new(format!("scenario: {e}")))?;
             (merged, "scenario with the overrides applied")
         };
-        let s: Scenario = toml::from_str(&text)
-            .map_err(|e: toml::de::Error| ScenarioError::new(format!("{whose}: {e}")))?;
+        // serde_path_to_error: a value of the wrong type names its key (`duration`,
+        // `controller.k[1]`), as the validation of a value of the right type does
+        let de = toml::Deserializer::parse(&text)
+            .map_err(|e| ScenarioError::new(format!("{whose}: {e}")))?;
+        let s: Scenario = serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            let message = format!("{whose}: {}", e.inner());
+            if path.is_empty() || path == "." {
+                ScenarioError::new(message)
+            } else {
+                ScenarioError::field(&path, message)
+            }
+        })?;
         s.validate()?;
         Ok(s)
     }

@@ -2,7 +2,8 @@
 
 - :func:`as_nlsys`: a discrete-time python-control system (``control.nlsys`` with
   ``dt = Ts``): inputs ``q, qd, q_des, qd_des, qdd_des`` (5N), output the torque (N);
-  its state is the controller's own (kept inside, updated at each sample), so the
+  its state is the controller's own (kept inside, updated once at each sample
+  instant ``k·Ts``, however often python-control evaluates the output there), so the
   ``nlsys`` state is empty. Zero-order hold: the torque holds between samples.
 - :func:`torque_callback`: a ``torque(robot, t, q, qd)`` callback for Robotics Toolbox
   for Python's ``robot.fdyn(T, q0, torque_callback)``: the controller steps only at
@@ -28,17 +29,24 @@ def as_nlsys(controller: Controller, dt: float, name: str = "tsmc") -> Any:
     n = controller.joints
     names = [f"{g}{j + 1}" for g in ("q", "qd", "q_des", "qd_des", "qdd_des") for j in range(n)]
 
+    held: dict = {"k": None, "tau": None}
+
     def output(t: float, x: Any, u: Any, params: Any = None) -> np.ndarray:
-        u = np.asarray(u, dtype=float)
-        parts = [u[i * n:(i + 1) * n] for i in range(5)]
-        return controller.step_ref(*parts, dt)
+        # one step a sample: python-control may evaluate the output more than once at
+        # the same instant; the later calls return the same torque
+        k = int(round(t / dt))
+        if held["k"] != k:
+            u = np.asarray(u, dtype=float)
+            parts = [u[i * n:(i + 1) * n] for i in range(5)]
+            held["tau"] = controller.step_ref(*parts, dt)
+            held["k"] = k
+        return held["tau"]
 
     return ct.nlsys(
         None,
         output,
         inputs=names,
         outputs=[f"tau{j + 1}" for j in range(n)],
-        states=0,
         dt=dt,
         name=name,
     )

@@ -1,0 +1,126 @@
+"""tsmc.simulate: bit-identical to the CLI, zero-copy arrays, the GIL released,
+statuses as the CLI reports them."""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import tsmc
+
+COLUMNS = ["q", "qd", "q_des", "qd_des", "e", "tau", "s"]
+
+
+def cli_run(cli, tmp_path, link, overrides):
+    out = tmp_path / link
+    args = [str(cli), "--quiet", "--no-plots", "--out", str(out), "--link", link]
+    for o in overrides:
+        args += ["--set", o]
+    done = subprocess.run(args, capture_output=True, text=True)
+    with open(out / "trace.csv") as f:
+        rows = list(csv.reader(f))
+    with open(out / "summary.json") as f:
+        summary = json.load(f)
+    return done.returncode, rows[0], np.array(rows[1:], dtype=float), summary
+
+
+@pytest.mark.parametrize("link,py_link", [("ideal", "ideal"), ("uart", "emulated")])
+def test_trace_and_summary_equal_the_cli(cli, tmp_path, link, py_link):
+    overrides = ["duration=3", "precision=\"f64\""]
+    code, header, trace, summary = cli_run(cli, tmp_path, link, overrides)
+    assert code == 0
+    s = tsmc.Scenario.section4().with_overrides(overrides)
+    r = tsmc.simulate(s, link=py_link)
+    assert r.status == "ok" and r.ok
+    df = r.to_pandas()
+    assert list(df.columns) == header
+    # every value equal bit for bit: the CLI prints the shortest round-trip form of
+    # each f64, so parsing it back gives the run's own value
+    np.testing.assert_array_equal(df.to_numpy(), trace)
+    volatile = {"wall_time_s", "realtime_factor"}
+    assert {k: v for k, v in r.summary.items() if k not in volatile} == {
+        k: v for k, v in summary.items() if k not in volatile
+    }
+    if link == "uart":
+        assert r.link_stats["frames_up"] == summary["link_stats"]["frames_up"] > 0
+    else:
+        assert r.link_stats is None
+
+
+def test_arrays_are_handed_over_without_a_copy():
+    r = tsmc.simulate(tsmc.Scenario.section4().with_(duration=1.0), record_every=10)
+    # 1000 periods, one row in 10 (k = 0, 10, ..., 990)
+    assert r.t.shape == (100,) and r.q.shape == (100, 2) and r.a_hat.shape == (100, 7)
+    for a in (r.t, r.q, r.e, r.a_hat):
+        assert not a.flags.owndata  # numpy views of the Rust buffers
+        assert a.flags.c_contiguous
+    np.testing.assert_array_equal(r.e, r.q - r.q_des)  # e = Θ − Θd of the true state
+
+
+def test_a_diverged_run_is_reported_as_such():
+    # a disturbance far beyond what the gains hold: the arm is lost, the run stops there
+    s = tsmc.Scenario.section4().with_(duration=5.0, plant__disturbance={"amplitude": 1e3})
+    r = tsmc.simulate(s)
+    assert r.status == "diverged" and not r.ok
+    assert r.summary["status_reason"] and r.summary["status_time"] < 5.0
+    assert len(r.t) < 5001  # it kept what it had
+    with pytest.raises(tsmc.RunFailed) as e:
+        r.raise_for_status()
+    assert e.value.status == "diverged"
+
+
+def test_bad_arguments_name_themselves():
+    s = tsmc.Scenario.section4().with_(duration=0.1)
+    with pytest.raises(tsmc.InputError) as e:
+        tsmc.simulate(s, link="carrier-pigeon")
+    assert e.value.field == "link"
+    for bad in (0, -1, 1.5, True):
+        with pytest.raises(tsmc.InputError) as e:
+            tsmc.simulate(s, record_every=bad)
+        assert e.value.field == "record_every"
+    with pytest.raises(tsmc.InputError) as e:
+        tsmc.simulate(s, precision="f16")
+    assert e.value.field == "precision"
+    with pytest.raises(tsmc.LinkError, match="port"):
+        tsmc.simulate(s, link="serial")
+    with pytest.raises(TypeError):
+        tsmc.simulate(s.to_dict())
+
+
+def test_precision_and_record_every_override_the_scenario():
+    s = tsmc.Scenario.section4().with_(duration=0.5)
+    r32 = tsmc.simulate(s, precision="f32")
+    r64 = tsmc.simulate(s, precision="f64", record_every=5)
+    assert r32.summary["precision"] == "f32" and r64.summary["precision"] == "f64"
+    assert len(r64.t) == 100  # 500 periods, one row in 5
+    np.testing.assert_array_equal(r64.t, r32.t[::5])
+
+
+def test_the_gil_is_released_while_a_run_goes():
+    s = tsmc.Scenario.section4().with_(duration=20.0, decimate=1000)
+    ticks = 0
+    worker = threading.Thread(target=tsmc.simulate, args=(s,))
+    t0 = time.perf_counter()
+    worker.start()
+    while worker.is_alive():
+        ticks += 1
+        time.sleep(0.0005)
+    elapsed = time.perf_counter() - t0
+    # with the GIL held for the whole run this loop could not run while the run goes;
+    # released, it ticks about every 0.5 ms for the run's length (≥ 20 ms here)
+    assert elapsed > 0.02
+    assert ticks > 10, (ticks, elapsed)
+
+
+def test_plot_draws_the_paper_figures():
+    import matplotlib  # a test dependency (pip install ./tsmc-py[test])
+    matplotlib.use("Agg")
+    r = tsmc.simulate(tsmc.Scenario.section4().with_(duration=0.5))
+    figs = r.plot()
+    assert [f._suptitle.get_text()[:6] for f in figs] == ["Fig. 2", "Fig. 3", "Fig. 4"]
