@@ -1,7 +1,7 @@
 //! f32-native `sin`/`cos`, `log2`, `exp2` and `pow` for MCUs with a single-precision FPU.
 //!
 //! `libm`'s `sincosf`, `expf` and `logf` compute in `f64`, which a Cortex-M4F emulates in
-//! software (about 1,100–1,300 instructions for `sinf`/`cosf`, 220–240 for `powf`). These
+//! software (the firmware's instruction counts are in the README's performance table). These
 //! use only `f32` arithmetic and bit operations, so they run on the FPU. Accuracy, tested
 //! against `f64` over the ranges below (`tests` in this file):
 //!

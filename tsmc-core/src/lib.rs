@@ -55,8 +55,9 @@
 //! For the two-link arm: two `sincos` (the angle-sum identities give `θ1 + θ2`), one
 //! `pow` a joint for `E^p` (`|e|^(p−1)` is `|e|^p/|e|`), one a joint for `S^r`, one for
 //! `e_f^r`; one `expm1` only when `dt` changes. In `f32` these are the FPU-only
-//! functions of [`f32math`] (about 1960 instructions a step on a Cortex-M4F); in `f64`,
-//! `libm`'s.
+//! functions of [`f32math`]; in `f64`, `libm`'s. What a step costs (instructions on a
+//! Cortex-M4F, nanoseconds on a host) is measured, not written here: `scripts/bench.sh`
+//! writes `out/bench.md`, and the README's performance table quotes it with the machine.
 #![cfg_attr(not(test), no_std)]
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]

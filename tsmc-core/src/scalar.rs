@@ -31,8 +31,8 @@ pub trait Real: RealField + Copy {
     fn m_sincos(x: Self) -> (Self, Self);
     /// `x^y` for `x > 0`, as `exp(y ln x)`.
     ///
-    /// Half the cost of `libm::pow` (measured 14.7 ns against 34.8 ns for f64 on the
-    /// development machine), which handles every special case this controller never
+    /// Cheaper than `libm::pow` (the `pow` rows of `benches/math.rs`, quoted in the
+    /// README's performance table), which handles every special case this controller never
     /// passes (negative bases, infinities, integer exponents). Accuracy: the rounding
     /// of `ln x` is scaled by `|y ln x|` before `exp`, so the relative error is at most
     /// about `(2 + |y ln x|)` ulps: 20 ulps at `x = 1e-8`, `y = 13/15` (tested).

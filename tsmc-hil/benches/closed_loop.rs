@@ -26,5 +26,17 @@ fn closed_loop(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, closed_loop);
+/// The 60 s paper run with its whole trace by column: what the Python package's
+/// `tsmc.simulate` calls (scripts/bench_py.py compares the two).
+fn paper_run_with_trace(c: &mut Criterion) {
+    let mut g = c.benchmark_group("paper_60s");
+    g.sample_size(10);
+    let s = Scenario::section4();
+    g.bench_function("simulate_and_trace", |b| {
+        b.iter(|| black_box(simulate(&s, LinkKind::Ideal).map(|r| r.trace().rows)))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, closed_loop, paper_run_with_trace);
 criterion_main!(benches);

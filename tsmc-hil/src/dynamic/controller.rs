@@ -5,8 +5,8 @@ use nalgebra::{DMatrix, SVector};
 use tsmc_core::{ArmModel, Flags, Measurement, Output, Real, ReferencePoint, SumOfSines};
 use tsmc_proto::node::Reference;
 
-use super::{finite, vector};
-use crate::link::time_us;
+use super::vector;
+use crate::link::{time_us, Micros};
 use crate::scenario::arm::{visit, Arm, Visit};
 use crate::scenario::{Precision, Scenario};
 use crate::Error;
@@ -104,19 +104,13 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone + Send + Sync, const N: usize, const 
     }
 
     fn step_at(&mut self, q: &[f64], qd: &[f64], t: f64, dt: f64) -> Result<StepOutput, Error> {
-        let t = finite("t", t)?;
-        if t < 0.0 {
-            return Err(Error::Input {
-                field: "t".into(),
-                message: format!("{t} s given, must be ≥ 0 (the session clock)"),
-            });
-        }
+        let at = Micros::checked("t", t)?;
         let m = Measurement {
             q: vector::<N>("q", q)?.map(T::of),
             qd: vector::<N>("qd", qd)?.map(T::of),
         };
         // the node's rule: the reference at the sample time in whole microseconds
-        let rp: ReferencePoint<T, N> = self.reference.at(time_us(t));
+        let rp: ReferencePoint<T, N> = self.reference.at(at.get());
         let out = self.controller.step(&m, &rp, T::of(dt)).map_err(refused)?;
         Ok(output(&out))
     }

@@ -11,12 +11,14 @@ pub mod ideal;
 pub mod qemu;
 pub mod serial;
 pub mod stats;
+pub mod time;
 
 pub use config::{LatePolicy, LinkConfig};
 pub use emulated::EmulatedLink;
 pub use ideal::IdealLink;
 pub use serial::SerialLink;
 pub use stats::{LinkStats, StepProfile};
+pub use time::Micros;
 
 use nalgebra::{SMatrix, SVector};
 use tsmc_proto::{encode, Hello, Message, MAX_FRAME};
@@ -180,16 +182,18 @@ pub trait Link<const N: usize, const Q: usize> {
     }
 }
 
-/// A sample time in whole microseconds, as the wire carries it (a `u64`: no wrap in any
-/// session). Times are validated finite and non-negative where they enter (the
-/// scenario), so the saturating conversion never acts.
+/// A sample time in whole microseconds, as the wire carries it ([`Micros`]). The
+/// runner's times come from a validated scenario (start time ≤ 1e9 s, at most 1e10
+/// integration substeps of ≤ 1 s), far inside [`Micros::MAX`]; a time outside it (only
+/// a caller of its own could make one) is pinned to the nearest end, and callers that
+/// take times from users check them with [`Micros::checked`] first.
 pub fn time_us(t: f64) -> u64 {
-    (t * 1e6).round() as u64
+    Micros::from_seconds(t).map_or(if t > 0.0 { Micros::MAX.get() } else { 0 }, Micros::get)
 }
 
-/// A control period in whole microseconds, as the `Hello` carries it (a `u32`: the
-/// scenario refuses periods over the controller's longest step, 1 s, so it never
-/// saturates).
+/// A control period in whole microseconds, as the `Hello` carries it. The scenario
+/// refuses periods outside (0, 1 s], so [`Micros::period`] always has one; the
+/// fallback of 1 µs is never taken.
 pub fn period_us(period: f64) -> u32 {
-    (period * 1e6).round() as u32
+    Micros::period(period).unwrap_or(1)
 }

@@ -8,7 +8,7 @@ use std::fmt::Write as _;
 use std::fs;
 use std::path::Path;
 
-use crate::run::metrics::{or_na, JointMetrics};
+use crate::run::metrics::{label, or_na, JointMetrics};
 use crate::run::{Row, Summary, TraceSink};
 use crate::Error;
 
@@ -109,30 +109,31 @@ pub fn table(s: &Summary) -> String {
     }
     let _ = writeln!(o);
     type Cell = fn(&JointMetrics) -> String;
-    let rows: [(&str, Cell); 9] = [
-        ("max |e|, t ≥ 1 s (rad)", |j| {
+    let rows: [(String, Cell); 9] = [
+        (label::peak() + " (rad)", |j| {
             or_na(j.max_abs_error_after_1s, |x| format!("{x:.3e}"))
         }),
-        ("RMS e, t ≥ 5 s (rad)", |j| {
+        (label::rms() + " (rad)", |j| {
             or_na(j.rms_error_after_5s, |x| format!("{x:.3e}"))
         }),
-        ("share of t ≥ 5 s with |e| < 1e-5", |j| {
+        (label::near_zero(), |j| {
             or_na(j.near_zero_fraction_after_5s, |x| {
                 format!("{:.1} %", 100.0 * x)
             })
         }),
-        ("|e| < 1e-3 for good after", |j| opt(j.settle_time_1e3)),
-        ("|e| < 1e-4 for good after", |j| opt(j.settle_time_1e4)),
-        ("max |τ| (N m)", |j| {
+        (label::settle(0), |j| opt(j.settle_time_1e3)),
+        (label::settle(1), |j| opt(j.settle_time_1e4)),
+        ("max |τ| (N m)".into(), |j| {
             or_na(j.max_abs_torque, |x| format!("{x:.3}"))
         }),
-        ("total variation of τ (N m)", |j| {
+        ("total variation of τ (N m)".into(), |j| {
             or_na(j.torque_total_variation, |x| format!("{x:.1}"))
         }),
-        ("sliding condition |(YÃ−D)_i| ≤ ρ_i held", |j| {
-            pct(j.sliding_condition_fraction)
-        }),
-        ("singularity guard acted (any joint)", |j| {
+        (
+            "sliding condition |(YÃ−D)_i| ≤ ρ_i held".into(),
+            |j| pct(j.sliding_condition_fraction),
+        ),
+        ("singularity guard acted (any joint)".into(), |j| {
             pct(j.guard_fraction)
         }),
     ];

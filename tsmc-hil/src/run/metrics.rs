@@ -5,13 +5,47 @@ use serde::Serialize;
 
 use crate::link::Diagnostics;
 
+/// Where the per-joint metrics start and what they count: one definition, used by the
+/// metrics, the tables' labels ([`label`]) and the sweep. The JSON names of the fields
+/// (`max_abs_error_after_1s`, `rms_error_after_5s`, `settle_time_1e3`, ...) spell these
+/// values (a test keeps them in step).
+pub const PEAK_FROM: f64 = 1.0;
+/// RMS error and the near-zero share are over `t ≥` this (s): past the transient.
+pub const STEADY_FROM: f64 = 5.0;
+/// `|e|` below this counts as at zero (rad).
+pub const NEAR_ZERO: f64 = 1e-5;
+/// The settle times: `|e|` below each for good after (rad).
+pub const SETTLE: [f64; 2] = [1e-3, 1e-4];
+
+/// The labels of the per-joint metrics in the tables, from the constants above.
+pub mod label {
+    use super::{NEAR_ZERO, PEAK_FROM, SETTLE, STEADY_FROM};
+
+    /// `max |e|, t ≥ 1 s`.
+    pub fn peak() -> String {
+        format!("max |e|, t ≥ {PEAK_FROM} s")
+    }
+    /// `RMS e, t ≥ 5 s`.
+    pub fn rms() -> String {
+        format!("RMS e, t ≥ {STEADY_FROM} s")
+    }
+    /// `share of t ≥ 5 s with |e| < 1e-5`.
+    pub fn near_zero() -> String {
+        format!("share of t ≥ {STEADY_FROM} s with |e| < {NEAR_ZERO:e}")
+    }
+    /// `|e| < 1e-3 for good after` (`which` 0) or `1e-4` (1).
+    pub fn settle(which: usize) -> String {
+        format!("|e| < {:e} for good after", SETTLE[which])
+    }
+}
+
 /// Tracking and effort figures of one joint. A figure over a window that holds no
 /// sample (a run shorter than 5 s has no "RMS after 5 s"), or over a window in which a
 /// value was not finite (a diverged run), is `None` (`null` in `summary.json`, "n/a" in
 /// the table): never a 0 that reads as perfect tracking.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
 pub struct JointMetrics {
-    /// `max |e|` over `t ≥ 1 s` (rad).
+    /// `max |e|` over `t ≥ 1 s` (rad) ([`PEAK_FROM`]).
     pub max_abs_error_after_1s: Option<f64>,
     /// RMS of `e` over `t ≥ 5 s` (rad).
     pub rms_error_after_5s: Option<f64>,
@@ -119,32 +153,32 @@ impl<const N: usize, const Q: usize> Metrics<N, Q> {
         if !(e.iter().chain(tau.iter()).all(|x| x.is_finite())) {
             self.non_finite += 1;
         }
-        if t >= 1.0 {
+        if t >= PEAK_FROM {
             self.n1 += 1;
         }
         for i in 0..N {
             let a = e[i].abs();
             // a non-finite error is above every threshold (`NaN >= x` is false)
             let above = |thr: f64| a >= thr || a.is_nan();
-            if t >= 1.0 {
+            if t >= PEAK_FROM {
                 self.bad_e1[i] |= !a.is_finite();
                 self.max_e1[i] = self.max_e1[i].max(a);
             }
-            if above(1e-3) {
+            if above(SETTLE[0]) {
                 self.last_above_1e3[i] = Some(t);
             }
-            if above(1e-4) {
+            if above(SETTLE[1]) {
                 self.last_above_1e4[i] = Some(t);
             }
             self.bad_tau[i] |= !tau[i].is_finite();
             self.max_tau[i] = self.max_tau[i].max(tau[i].abs());
         }
-        if t >= 5.0 {
+        if t >= STEADY_FROM {
             self.sq_e5 += e.component_mul(e);
             self.n5 += 1;
             for i in 0..N {
                 self.bad_e5[i] |= !e[i].is_finite();
-                if e[i].abs() < 1e-5 {
+                if e[i].abs() < NEAR_ZERO {
                     self.near_zero5[i] += 1;
                 }
             }
@@ -273,4 +307,30 @@ pub fn worst(v: impl IntoIterator<Item = Option<f64>>) -> f64 {
 /// `‖Â − A‖₂`.
 pub fn parameter_error<const Q: usize>(a_hat: &SVector<f64, Q>, a: &SVector<f64, Q>) -> f64 {
     (a_hat - a).norm()
+}
+
+#[cfg(test)]
+mod names {
+    use super::*;
+
+    /// The JSON field names spell the windows and thresholds: a change of a constant
+    /// must rename its field.
+    #[test]
+    fn field_names_spell_the_constants() {
+        let j = serde_json::to_value(JointMetrics::default()).unwrap_or_default();
+        let keys: Vec<&str> = j
+            .as_object()
+            .map_or(vec![], |o| o.keys().map(String::as_str).collect());
+        for name in [
+            format!("max_abs_error_after_{PEAK_FROM}s"),
+            format!("rms_error_after_{STEADY_FROM}s"),
+            format!("near_zero_fraction_after_{STEADY_FROM}s"),
+            format!("settle_time_{:e}", SETTLE[0]).replace("e-", "e"),
+            format!("settle_time_{:e}", SETTLE[1]).replace("e-", "e"),
+        ] {
+            assert!(keys.contains(&name.as_str()), "{name} not in {keys:?}");
+        }
+        assert_eq!(label::peak(), "max |e|, t ≥ 1 s");
+        assert_eq!(label::near_zero(), "share of t ≥ 5 s with |e| < 1e-5");
+    }
 }

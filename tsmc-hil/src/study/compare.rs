@@ -3,7 +3,7 @@
 use indicatif::ProgressBar;
 use serde::Serialize;
 
-use crate::run::metrics::or_na;
+use crate::run::metrics::{label, or_na};
 use crate::run::{Experiment, RunResult, Summary, Target, Watch};
 use crate::scenario::{Each, Law, Scenario};
 use crate::Error;
@@ -105,35 +105,35 @@ pub fn table(c: &Comparison) -> String {
     }
     let _ = writeln!(o);
     type Metric = fn(&Summary, usize) -> String;
-    let metrics: [(&str, Metric); 8] = [
-        ("max |e|, t ≥ 1 s", |s, j| {
+    let metrics: [(String, Metric); 8] = [
+        (label::peak(), |s, j| {
             or_na(s.joints[j].max_abs_error_after_1s, |x| format!("{x:.2e}"))
         }),
-        ("RMS e, t ≥ 5 s", |s, j| {
+        (label::rms(), |s, j| {
             or_na(s.joints[j].rms_error_after_5s, |x| format!("{x:.2e}"))
         }),
-        ("share of t ≥ 5 s with |e| < 1e-5", |s, j| {
+        (label::near_zero(), |s, j| {
             or_na(s.joints[j].near_zero_fraction_after_5s, |x| {
                 format!("{:.1} %", 100.0 * x)
             })
         }),
-        ("|e| < 1e-4 for good after (s)", |s, j| {
+        (label::settle(1) + " (s)", |s, j| {
             s.joints[j]
                 .settle_time_1e4
                 .map_or("never".into(), |t| format!("{t:.2}"))
         }),
-        ("max |τ| (N m)", |s, j| {
+        ("max |τ| (N m)".into(), |s, j| {
             or_na(s.joints[j].max_abs_torque, |x| format!("{x:.2}"))
         }),
-        ("total variation τ (N m)", |s, j| {
+        ("total variation τ (N m)".into(), |s, j| {
             or_na(s.joints[j].torque_total_variation, |x| format!("{x:.1}"))
         }),
-        ("sliding condition held", |s, j| {
+        ("sliding condition held".into(), |s, j| {
             s.joints[j]
                 .sliding_condition_fraction
                 .map_or("n/a".into(), |x| format!("{:.1} %", 100.0 * x))
         }),
-        ("‖Â − A‖ at end", |s, _| {
+        ("‖Â − A‖ at end".into(), |s, _| {
             format!("{:.3}", s.parameter_error_final)
         }),
     ];
