@@ -42,6 +42,7 @@ firmware_profile() {
   uart=$(run_wall out/bench-uart)
   echo "| 60 s paper run, ideal link (loop wall time) | ${ideal} |"
   echo "| 60 s paper run, emulated UART + node | ${uart} |"
+  if python3 -c "import tsmc" 2>/dev/null; then python3 scripts/bench_py.py; elif [ -x .venv/bin/python ] && .venv/bin/python -c "import tsmc" 2>/dev/null; then .venv/bin/python scripts/bench_py.py; else echo "| Python package | not measured: pip install ./tsmc-py |"; fi
   t0=$(date +%s.%N)
   "$bin" sweep --quiet --no-plots --out out/bench-sweep --set sensor.position_noise=1e-6 --vary sensor.seed=1:100:100 >/dev/null
   sw=$(python3 -c "import sys; print('%.2f' % ($(date +%s.%N) - float(sys.argv[1])))" "$t0")

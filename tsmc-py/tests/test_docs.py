@@ -1,0 +1,17 @@
+"""The examples in the package's docstrings run as written (help(tsmc.simulate) and the
+others show code that works)."""
+
+from __future__ import annotations
+
+import doctest
+
+import tsmc
+import tsmc.adapters
+
+
+def test_docstring_examples():
+    for module in (tsmc, tsmc.adapters):
+        result = doctest.testmod(module, extraglobs={"tsmc": tsmc}, optionflags=doctest.ELLIPSIS)
+        assert result.failed == 0, module.__name__
+    # the examples are there (a docstring without them would pass trivially)
+    assert doctest.testmod(tsmc, extraglobs={"tsmc": tsmc}).attempted >= 15
