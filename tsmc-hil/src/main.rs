@@ -109,10 +109,39 @@ enum Command {
     /// Run a grid of scenario overrides in parallel on all cores: `--vary
     /// key=start:stop:count` (or `key=v1,v2,...`), one or two axes, any scenario field;
     /// writes sweep.csv and sweep.png (line plots for one axis, heat maps for two).
+    #[command(subcommand_negates_reqs = true, args_conflicts_with_subcommands = true)]
     Sweep {
+        /// Merge the part files of a sharded sweep.
+        #[command(subcommand)]
+        merge: Option<SweepCommand>,
         /// An axis (repeat for a second one).
-        #[arg(long = "vary", required = true, value_name = "KEY=START:STOP:COUNT")]
+        #[arg(
+            long = "vary",
+            required_unless_present = "sample",
+            conflicts_with = "sample",
+            value_name = "KEY=START:STOP:COUNT"
+        )]
         vary: Vec<String>,
+        /// A Monte-Carlo study instead of a grid: KEY=uniform:A:B, KEY=normal:MEAN:STD or
+        /// KEY=relative:±P% (of the scenario's value); repeatable. Each run's values
+        /// depend only on --sample-seed and the run's index.
+        #[arg(long = "sample", value_name = "KEY=DIST", requires = "runs")]
+        sample: Vec<String>,
+        /// Runs of a Monte-Carlo study.
+        #[arg(long)]
+        runs: Option<usize>,
+        /// Seed of a Monte-Carlo study.
+        #[arg(long, default_value_t = 1)]
+        sample_seed: u64,
+        /// Run only the share K of N of the runs (index mod N = K) into
+        /// sweep.part-K-of-N.csv; merge the parts with `sweep merge DIR`. Default: from
+        /// SLURM_ARRAY_TASK_ID/SLURM_ARRAY_TASK_COUNT inside a Slurm array task.
+        #[arg(long, value_name = "K/N")]
+        shard: Option<String>,
+        /// N shares, K from the environment: JOB_COMPLETION_INDEX (a Kubernetes
+        /// Indexed Job) or SLURM_ARRAY_TASK_ID.
+        #[arg(long, value_name = "N", conflicts_with = "shard")]
+        shards: Option<usize>,
         /// Run the sweep for each of these laws (comma-separated); default: the
         /// scenario's law.
         #[arg(long, value_delimiter = ',', value_enum)]
@@ -135,6 +164,19 @@ enum Command {
     },
     /// List every scenario key with its unit, default and allowed range.
     Keys,
+}
+
+#[derive(Subcommand, Debug)]
+enum SweepCommand {
+    /// Merge the part files (sweep.part-K-of-N.csv) in DIR into sweep.csv, checking
+    /// that every run index is there exactly once; writes the statistics and the plot.
+    Merge {
+        /// The folder of the parts.
+        dir: PathBuf,
+        /// The parts' name before `.part-` (`sweep`, or `sweep_<law>` with --laws).
+        #[arg(long, default_value = "sweep")]
+        stem: String,
+    },
 }
 
 /// The files a run writes into `--out`.
@@ -425,12 +467,41 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
             eprintln!("node: {stats:?}");
         }
         Command::Sweep {
+            merge: Some(SweepCommand::Merge { dir, stem }),
+            ..
+        } => {
+            let m = tsmc_hil::study::merge::merge(&dir, &stem)?;
+            say!(
+                "merged {} parts, {} runs into {}",
+                m.parts.len(),
+                m.rows.len(),
+                m.csv.display()
+            );
+            say!("{}", m.stats.table().trim_end());
+            tsmc_hil::report::write_json(&dir.join(format!("{stem}_stats.json")), &m.stats)?;
+            if !c.no_plots && m.design.axes().is_none_or(|a| a.len() <= 2) {
+                let p = tsmc_hil::study::sweep::plot(&dir, &m.design, &m.rows)?;
+                std::fs::rename(&p, dir.join(format!("{stem}.png"))).map_err(|e| e.to_string())?;
+            }
+            if m.rows.iter().any(|r| r.status != "ok") {
+                code = ExitCode::from(1);
+            }
+        }
+        Command::Sweep {
+            merge: None,
             vary,
+            sample,
+            runs: mc_runs,
+            sample_seed,
+            shard,
+            shards,
             laws,
             resume,
             cell_limit,
         } => {
-            use tsmc_hil::study::sweep::{plot, sweep_to, Axis, MAX_RUNS, TRACKING_BOUND};
+            use tsmc_hil::study::design::Design;
+            use tsmc_hil::study::stats::StudyStats;
+            use tsmc_hil::study::sweep::{plot, sweep_to, Axis, Shard, MAX_RUNS, TRACKING_BOUND};
             let axes = vary
                 .iter()
                 .map(|v| Axis::parse(v))
@@ -438,7 +509,18 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
             if axes.len() > 2 {
                 return Err("a sweep has one or two axes".into());
             }
-            let runs: usize = axes.iter().map(|a| a.values.len()).product();
+            let shard = Shard::resolve(shard.as_deref(), shards, &|k| std::env::var(k).ok())?;
+            if let Some(s) = shard {
+                eprintln!(
+                    "shard {}/{}: runs with index mod {} = {}",
+                    s.k, s.n, s.n, s.k
+                );
+            }
+            let runs: usize = if sample.is_empty() {
+                axes.iter().map(|a| a.values.len()).product()
+            } else {
+                mc_runs.unwrap_or(0)
+            };
             if runs > MAX_RUNS {
                 return Err(format!(
                     "the grid has {runs} runs, at most {MAX_RUNS} supported: split it with fewer values an axis"
@@ -479,7 +561,18 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
                 } else {
                     String::new()
                 };
-                let csv = c.out.join(format!("sweep{suffix}.csv"));
+                let stem = format!("sweep{suffix}");
+                let csv = c.out.join(match shard {
+                    Some(s) => s.file_name(&stem),
+                    None => format!("{stem}.csv"),
+                });
+                let design = if sample.is_empty() {
+                    Design::grid(axes.clone())
+                } else {
+                    let base: toml::Table = toml::from_str(&Scenario::parse(&text, &o)?.to_toml()?)
+                        .map_err(|e| e.to_string())?;
+                    Design::monte_carlo(&sample, runs, sample_seed, &base)?
+                };
                 // the reason of every cell that failed, as it finishes
                 let report = |r: &tsmc_hil::study::sweep::SweepRow| {
                     if r.status != "ok" {
@@ -498,12 +591,22 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
                         });
                     }
                 };
-                let done = sweep_to(&csv, &text, &o, &axes, c.link, resume, limit, &bar, &report)?;
+                let done = sweep_to(
+                    &csv, &text, &o, &design, shard, c.link, resume, limit, &bar, &report,
+                )?;
                 let rows = &done.rows;
-                if done.complete && !c.no_plots {
-                    let p = plot(&c.out, &axes, rows)?;
-                    std::fs::rename(&p, c.out.join(format!("sweep{suffix}.png")))
-                        .map_err(|e| e.to_string())?;
+                if done.complete && shard.is_none() {
+                    let stats = StudyStats::of(rows);
+                    tsmc_hil::report::write_json(
+                        &c.out.join(format!("{stem}_stats.json")),
+                        &stats,
+                    )?;
+                    bar.suspend(|| say!("{}", stats.table().trim_end()));
+                    if !c.no_plots {
+                        let p = plot(&c.out, &design, rows)?;
+                        std::fs::rename(&p, c.out.join(format!("{stem}.png")))
+                            .map_err(|e| e.to_string())?;
+                    }
                 }
                 let tracked = rows.iter().filter(|r| r.tracked).count();
                 let failed = rows.iter().filter(|r| r.status != "ok").count();

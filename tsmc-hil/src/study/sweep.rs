@@ -10,6 +10,7 @@ use plotters::prelude::*;
 use rayon::prelude::*;
 use serde::Serialize;
 
+use super::design::Design;
 use crate::report::plots::{draw, Panel, Series, PALETTE};
 use crate::run::{Experiment, LinkKind, Summary, Target, Watch};
 use crate::scenario::{Scenario, ScenarioError};
@@ -21,7 +22,7 @@ use crate::Error;
 pub const TRACKING_BOUND: f64 = 0.05;
 
 /// One axis of a sweep: a scenario field and its values.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct Axis {
     /// Dotted field path, e.g. `link.drop`.
     pub key: String,
@@ -78,6 +79,113 @@ impl Axis {
             key: key.trim().to_owned(),
             values,
         })
+    }
+}
+
+/// A share of a study's runs for one task of a batch scheduler: the runs whose index
+/// is `k` modulo `n` (round robin, so every share has the same mix of the design).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
+pub struct Shard {
+    /// This share, `0 ≤ k < n`.
+    pub k: usize,
+    /// Number of shares.
+    pub n: usize,
+}
+
+impl Shard {
+    /// Parses `K/N`.
+    pub fn parse(spec: &str) -> Result<Shard, ScenarioError> {
+        let bad = || {
+            ScenarioError::field(
+                "--shard",
+                format!("`{spec}`: expected K/N with 0 ≤ K < N, whole numbers"),
+            )
+        };
+        let (k, n) = spec.split_once('/').ok_or_else(bad)?;
+        let (k, n): (usize, usize) = (
+            k.trim().parse().map_err(|_| bad())?,
+            n.trim().parse().map_err(|_| bad())?,
+        );
+        if n == 0 || k >= n {
+            return Err(bad());
+        }
+        Ok(Shard { k, n })
+    }
+
+    /// The share of this task: `explicit` (`K/N`) if given; else with `shards = Some(N)`
+    /// K from `JOB_COMPLETION_INDEX` (a Kubernetes Indexed Job) or
+    /// `SLURM_ARRAY_TASK_ID − SLURM_ARRAY_TASK_MIN`; else, inside a Slurm array task,
+    /// K and N from `SLURM_ARRAY_TASK_ID − SLURM_ARRAY_TASK_MIN` and
+    /// `SLURM_ARRAY_TASK_COUNT`; else none. `env` reads a variable.
+    pub fn resolve(
+        explicit: Option<&str>,
+        shards: Option<usize>,
+        env: &dyn Fn(&str) -> Option<String>,
+    ) -> Result<Option<Shard>, ScenarioError> {
+        if let Some(spec) = explicit {
+            return Shard::parse(spec).map(Some);
+        }
+        let num = |name: &str| -> Result<Option<usize>, ScenarioError> {
+            env(name)
+                .map(|v| {
+                    v.trim().parse::<usize>().map_err(|_| {
+                        ScenarioError::field(name, format!("`{v}` is not a whole number ≥ 0"))
+                    })
+                })
+                .transpose()
+        };
+        let slurm_k = || -> Result<Option<usize>, ScenarioError> {
+            Ok(match num("SLURM_ARRAY_TASK_ID")? {
+                Some(id) => Some(
+                    id.checked_sub(num("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0))
+                        .ok_or_else(|| {
+                            ScenarioError::field(
+                                "SLURM_ARRAY_TASK_ID",
+                                "below SLURM_ARRAY_TASK_MIN".to_owned(),
+                            )
+                        })?,
+                ),
+                None => None,
+            })
+        };
+        let checked = |k: usize, n: usize| {
+            if n == 0 || k >= n {
+                Err(ScenarioError::field(
+                    "--shard",
+                    format!("share {k} of {n} from the environment: must be 0 ≤ K < N"),
+                ))
+            } else {
+                Ok(Some(Shard { k, n }))
+            }
+        };
+        match shards {
+            Some(n) => {
+                let k = match num("JOB_COMPLETION_INDEX")? {
+                    Some(k) => k,
+                    None => slurm_k()?.ok_or_else(|| {
+                        ScenarioError::field(
+                            "--shards",
+                            "needs JOB_COMPLETION_INDEX or SLURM_ARRAY_TASK_ID in the environment (or use --shard K/N)".to_owned(),
+                        )
+                    })?,
+                };
+                checked(k, n)
+            }
+            None => match (slurm_k()?, num("SLURM_ARRAY_TASK_COUNT")?) {
+                (Some(k), Some(n)) => checked(k, n),
+                _ => Ok(None),
+            },
+        }
+    }
+
+    /// Whether run `index` is in this share.
+    pub fn holds(self, index: usize) -> bool {
+        index % self.n == self.k
+    }
+
+    /// The part file's name for the study file `sweep{suffix}.csv`.
+    pub fn file_name(self, stem: &str) -> String {
+        format!("{stem}.part-{:05}-of-{:05}.csv", self.k, self.n)
     }
 }
 
@@ -192,19 +300,19 @@ pub fn grid(axes: &[Axis]) -> Vec<Vec<f64>> {
 pub fn cell(
     text: &str,
     overrides: &[String],
-    axes: &[Axis],
+    design: &Design,
     link: LinkKind,
     index: usize,
     values: Vec<f64>,
     limit: Option<Duration>,
 ) -> SweepRow {
     let mut o = overrides.to_vec();
-    for (axis, v) in axes.iter().zip(&values) {
+    for (key, v) in design.keys().iter().zip(&values) {
         // whole numbers as integers, so integer fields (seeds, counts) take them
         if v.fract() == 0.0 && v.abs() < 1e15 {
-            o.push(format!("{}={}", axis.key, *v as i64));
+            o.push(format!("{key}={}", *v as i64));
         } else {
-            o.push(format!("{}={v:?}", axis.key));
+            o.push(format!("{key}={v:?}"));
         }
     }
     let bar = ProgressBar::hidden();
@@ -241,14 +349,15 @@ pub fn sweep(
     link: LinkKind,
     progress: &ProgressBar,
 ) -> Vec<SweepRow> {
-    let points = grid(axes);
+    let design = Design::grid(axes.to_vec());
+    let points = design.points();
     progress.set_length(points.len() as u64);
     let done = AtomicU64::new(0);
     points
         .into_par_iter()
         .enumerate()
         .map(|(i, values)| {
-            let row = cell(text, overrides, axes, link, i, values, None);
+            let row = cell(text, overrides, &design, link, i, values, None);
             progress.set_position(done.fetch_add(1, Ordering::Relaxed) + 1);
             row
         })
@@ -263,10 +372,16 @@ pub struct SweepId {
     pub hash: String,
     /// The overrides (the flags and `--set`, then the law).
     pub overrides: Vec<String>,
-    /// `key=v1,v2,…` of each axis.
+    /// `key=v1,v2,…` of each axis (or the sampled keys, the run count and the seed).
     pub axes: Vec<String>,
-    /// Runs in the grid.
+    /// Runs in the study.
     pub runs: usize,
+    /// The share of the runs this file holds (`K/N`), when sharded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shard: Option<Shard>,
+    /// The design itself (for `sweep merge`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub design: Option<Design>,
     /// `running`, `complete` or `interrupted`.
     pub state: String,
     /// Runs finished and in the CSV.
@@ -274,15 +389,9 @@ pub struct SweepId {
 }
 
 impl SweepId {
-    /// The identity of a sweep of `axes` over `text` with `overrides`.
-    pub fn of(text: &str, overrides: &[String], axes: &[Axis]) -> SweepId {
-        let axes_text: Vec<String> = axes
-            .iter()
-            .map(|a| {
-                let v: Vec<String> = a.values.iter().map(|x| format!("{x:?}")).collect();
-                format!("{}={}", a.key, v.join(","))
-            })
-            .collect();
+    /// The identity of a sweep of `design` over `text` with `overrides`.
+    pub fn of(text: &str, overrides: &[String], design: &Design) -> SweepId {
+        let axes_text = design.describe();
         // FNV-1a, 64 bits: stable across builds and platforms (std's hasher is not)
         let mut h: u64 = 0xcbf2_9ce4_8422_2325;
         for part in std::iter::once(text)
@@ -298,7 +407,9 @@ impl SweepId {
             hash: format!("{h:016x}"),
             overrides: overrides.to_vec(),
             axes: axes_text,
-            runs: axes.iter().map(|a| a.values.len()).product(),
+            runs: design.runs(),
+            shard: None,
+            design: Some(design.clone()),
             state: "running".into(),
             finished: 0,
         }
@@ -330,7 +441,8 @@ pub fn sweep_to(
     csv_path: &Path,
     text: &str,
     overrides: &[String],
-    axes: &[Axis],
+    design: &Design,
+    shard: Option<Shard>,
     link: LinkKind,
     resume: bool,
     limit: Option<Duration>,
@@ -339,7 +451,8 @@ pub fn sweep_to(
 ) -> Result<SweepOutcome, Error> {
     let io = |e: &dyn std::fmt::Display| Error::Output(format!("{}: {e}", csv_path.display()));
     let side = csv_path.with_extension("json");
-    let mut id = SweepId::of(text, overrides, axes);
+    let mut id = SweepId::of(text, overrides, design);
+    id.shard = shard;
     let joints = joints_of(text, overrides);
     let mut done: Vec<SweepRow> = Vec::new();
     if resume {
@@ -357,19 +470,19 @@ pub fn sweep_to(
                 id.hash
             )));
         }
-        done = read_csv(csv_path, axes)?;
+        done = read_csv(csv_path, design)?;
     }
-    let points = grid(axes);
     let have: std::collections::HashSet<usize> = done.iter().map(|r| r.index).collect();
-    let todo: Vec<(usize, Vec<f64>)> = points
-        .into_iter()
-        .enumerate()
-        .filter(|(i, _)| !have.contains(i))
+    let mine = |i: &usize| shard.is_none_or(|s| s.holds(*i));
+    let todo: Vec<(usize, Vec<f64>)> = (0..design.runs())
+        .filter(|i| mine(i) && !have.contains(i))
+        .map(|i| (i, design.point(i)))
         .collect();
+    let expected = (0..design.runs()).filter(mine).count();
     let resumed = done.len();
     write_sidecar(&side, &id)?;
     // rewrite what is kept (a row cut by a crash mid-line is dropped), then append
-    write_csv_rows(csv_path, axes, joints, &done)?;
+    write_csv_rows(csv_path, design, joints, &done)?;
     let file = std::fs::OpenOptions::new()
         .append(true)
         .open(csv_path)
@@ -379,7 +492,7 @@ pub fn sweep_to(
             .has_headers(false)
             .from_writer(file),
     );
-    progress.set_length(id.runs as u64);
+    progress.set_length(expected as u64);
     progress.set_position(resumed as u64);
     let count = AtomicU64::new(resumed as u64);
     let fresh: Vec<Result<Option<SweepRow>, Error>> = todo
@@ -388,13 +501,13 @@ pub fn sweep_to(
             if crate::run::status::interrupted() {
                 return Ok(None);
             }
-            let row = cell(text, overrides, axes, link, i, values, limit);
+            let row = cell(text, overrides, design, link, i, values, limit);
             if row.status == crate::run::status::Status::Interrupted.name() {
                 return Ok(None); // not finished: a resume runs it again
             }
             {
                 let mut w = writer.lock().map_err(|_| io(&"writer poisoned"))?;
-                w.write_record(record(axes, joints, &row))
+                w.write_record(record(design.keys().len(), joints, &row))
                     .map_err(|e| io(&e))?;
                 w.flush().map_err(|e| io(&e))?;
             }
@@ -410,12 +523,12 @@ pub fn sweep_to(
         }
     }
     done.sort_by_key(|r| r.index);
-    let complete = done.len() == id.runs;
+    let complete = done.len() == expected;
     id.finished = done.len();
     id.state = if complete { "complete" } else { "interrupted" }.into();
     // in index order, through a temporary name: the file is never half written
     let tmp = csv_path.with_extension("csv.tmp");
-    write_csv_rows(&tmp, axes, joints, &done)?;
+    write_csv_rows(&tmp, design, joints, &done)?;
     std::fs::rename(&tmp, csv_path).map_err(|e| io(&e))?;
     write_sidecar(&side, &id)?;
     Ok(SweepOutcome {
@@ -444,9 +557,11 @@ const COUNTS: [&str; 6] = [
     "watchdog_trips",
 ];
 
-fn header(axes: &[Axis], joints: usize) -> Vec<String> {
+/// The columns of `sweep.csv`: `index`, the varied keys, `status`, the per-joint
+/// metrics, the link counts, `non_finite`, `tracked`, `error`.
+pub fn header(keys: &[String], joints: usize) -> Vec<String> {
     let mut header = vec!["index".to_owned()];
-    header.extend(axes.iter().map(|a| a.key.clone()));
+    header.extend(keys.iter().cloned());
     header.push("status".into());
     for name in ["rms_e", "max_e", "chattering"] {
         header.extend((1..=joints).map(|i| format!("{name}{i}")));
@@ -459,9 +574,9 @@ fn header(axes: &[Axis], joints: usize) -> Vec<String> {
 }
 
 /// A row as CSV fields; a missing figure is an empty field (NaN to pandas), never 0.
-fn record(axes: &[Axis], joints: usize, r: &SweepRow) -> Vec<String> {
+pub fn record(keys: usize, joints: usize, r: &SweepRow) -> Vec<String> {
     let mut rec = vec![r.index.to_string()];
-    rec.extend((0..axes.len()).map(|i| r.values.get(i).map_or(String::new(), |v| v.to_string())));
+    rec.extend((0..keys).map(|i| r.values.get(i).map_or(String::new(), |v| v.to_string())));
     rec.push(r.status.clone());
     for v in [&r.rms_error, &r.max_error, &r.chattering] {
         rec.extend((0..joints).map(|i| {
@@ -489,15 +604,25 @@ fn record(axes: &[Axis], joints: usize, r: &SweepRow) -> Vec<String> {
 
 fn write_csv_rows(
     path: &Path,
-    axes: &[Axis],
+    design: &Design,
+    joints: usize,
+    rows: &[SweepRow],
+) -> Result<(), Error> {
+    write_keyed_rows(path, &design.keys(), joints, rows)
+}
+
+/// Writes rows under the columns of [`header`] for `keys`.
+pub fn write_keyed_rows(
+    path: &Path,
+    keys: &[String],
     joints: usize,
     rows: &[SweepRow],
 ) -> Result<(), Error> {
     let err = |e: &dyn std::fmt::Display| Error::Output(format!("{}: {e}", path.display()));
     let mut w = csv::Writer::from_path(path).map_err(|e| err(&e))?;
-    w.write_record(header(axes, joints)).map_err(|e| err(&e))?;
+    w.write_record(header(keys, joints)).map_err(|e| err(&e))?;
     for r in rows {
-        w.write_record(record(axes, joints, r))
+        w.write_record(record(keys.len(), joints, r))
             .map_err(|e| err(&e))?;
     }
     w.flush().map_err(|e| err(&e))
@@ -505,7 +630,12 @@ fn write_csv_rows(
 
 /// Reads back the rows of a sweep CSV written by [`sweep_to`] (for `--resume`); a
 /// last line cut short by a crash is left out, to be run again.
-pub fn read_csv(path: &Path, axes: &[Axis]) -> Result<Vec<SweepRow>, Error> {
+pub fn read_csv(path: &Path, design: &Design) -> Result<Vec<SweepRow>, Error> {
+    read_keyed(path, &design.keys())
+}
+
+/// [`read_csv`] for the varied `keys`.
+pub fn read_keyed(path: &Path, keys: &[String]) -> Result<Vec<SweepRow>, Error> {
     let err = |e: &dyn std::fmt::Display| Error::Output(format!("{}: {e}", path.display()));
     let mut rd = csv::ReaderBuilder::new()
         .flexible(true)
@@ -539,9 +669,9 @@ pub fn read_csv(path: &Path, axes: &[Axis]) -> Result<Vec<SweepRow>, Error> {
         let error = col("error");
         rows.push(SweepRow {
             index,
-            values: axes
+            values: keys
                 .iter()
-                .map(|a| opt(a.key.clone()).unwrap_or(f64::NAN))
+                .map(|k| opt(k.clone()).unwrap_or(f64::NAN))
                 .collect(),
             status: col("status").to_owned(),
             rms_error: per("rms_e"),
@@ -565,8 +695,13 @@ pub fn read_csv(path: &Path, axes: &[Axis]) -> Result<Vec<SweepRow>, Error> {
 
 /// Writes `sweep.csv` from rows in memory.
 pub fn write_csv(path: &Path, axes: &[Axis], rows: &[SweepRow]) -> Result<(), Error> {
+    write_rows(path, &Design::grid(axes.to_vec()), rows)
+}
+
+/// Writes a study's rows as `sweep.csv` (the columns of [`header`]).
+pub fn write_rows(path: &Path, design: &Design, rows: &[SweepRow]) -> Result<(), Error> {
     let joints = rows.iter().map(|r| r.rms_error.len()).max().unwrap_or(0);
-    write_csv_rows(path, axes, joints, rows)
+    write_csv_rows(path, design, joints, rows)
 }
 
 /// A value with at most six decimals and no trailing zeros (axis labels).
@@ -609,8 +744,11 @@ const METRICS: [Metric; 4] = [
 ];
 
 /// One axis: line plots of the four metrics; two axes: heat maps. Returns the file.
-pub fn plot(dir: &Path, axes: &[Axis], rows: &[SweepRow]) -> Result<PathBuf, Error> {
+pub fn plot(dir: &Path, design: &Design, rows: &[SweepRow]) -> Result<PathBuf, Error> {
     let path = dir.join("sweep.png");
+    let Some(axes) = design.axes() else {
+        return super::stats::histograms(&path, rows).map(|()| path);
+    };
     match axes {
         [a] => {
             let data: Vec<Vec<(f64, f64)>> = METRICS
