@@ -455,7 +455,15 @@ pub fn sweep_to(
     id.shard = shard;
     let joints = joints_of(text, overrides);
     let mut done: Vec<SweepRow> = Vec::new();
-    if resume {
+    // a resume with nothing to resume (a retried task that had not started) starts
+    if resume && !side.exists() && !csv_path.exists() {
+        progress.suspend(|| {
+            eprintln!(
+                "--resume: no {} yet: starting the sweep",
+                csv_path.display()
+            )
+        });
+    } else if resume {
         let old: SweepId = std::fs::read_to_string(&side)
             .map_err(|e| Error::Output(format!("--resume: {}: {e}", side.display())))
             .and_then(|t| {

@@ -1,0 +1,284 @@
+//! Studies across machines: shards merged give the unsharded file byte for byte; the
+//! batch schedulers' environment variables pick the share; the Slurm recipe runs as
+//! Slurm would run it; merge refuses a missing part or index, a duplicated index, an
+//! unfinished part, naming them.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use tsmc_hil::study::sweep::Shard;
+
+const BIN: &str = env!("CARGO_BIN_EXE_tsmc-hil");
+
+/// A short Monte-Carlo study: 2 s runs, two sampled keys.
+const STUDY: [&str; 11] = [
+    "--duration=2",
+    "--link=ideal",
+    "--sample",
+    "arm.m2=relative:±20%",
+    "--sample",
+    "plant.coulomb=uniform:0:0.2",
+    "--sample",
+    "controller.gamma=normal:0.1:0.01",
+    "--runs=13",
+    "--sample-seed=42",
+    "--no-plots",
+];
+
+fn sweep(out: &Path, extra: &[&str], env: &[(&str, &str)]) -> std::process::Output {
+    let mut c = Command::new(BIN);
+    c.args(["sweep", "--quiet", "--out"])
+        .arg(out)
+        .args(STUDY)
+        .args(extra);
+    for k in [
+        "SLURM_ARRAY_TASK_ID",
+        "SLURM_ARRAY_TASK_MIN",
+        "SLURM_ARRAY_TASK_COUNT",
+        "JOB_COMPLETION_INDEX",
+    ] {
+        c.env_remove(k);
+    }
+    c.envs(env.iter().copied());
+    c.output().expect("tsmc-hil runs")
+}
+
+fn ok(o: &std::process::Output) {
+    assert!(
+        o.status.success(),
+        "{}\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+fn merge(dir: &Path) -> std::process::Output {
+    Command::new(BIN)
+        .args(["sweep", "merge"])
+        .arg(dir)
+        .arg("--no-plots")
+        .output()
+        .expect("merge runs")
+}
+
+fn part(dir: &Path, k: usize, n: usize) -> PathBuf {
+    dir.join(format!("sweep.part-{k:05}-of-{n:05}.csv"))
+}
+
+#[test]
+fn shards_merged_equal_the_unsharded_study() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (full, parts) = (tmp.path().join("full"), tmp.path().join("parts"));
+    ok(&sweep(&full, &[], &[]));
+    for k in 0..3 {
+        ok(&sweep(&parts, &["--shard", &format!("{k}/3")], &[]));
+        // a part holds exactly its share: indices k, k+3, ...
+        let text = std::fs::read_to_string(part(&parts, k, 3)).unwrap();
+        let idx: Vec<usize> = text
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').next().unwrap().parse().unwrap())
+            .collect();
+        assert_eq!(idx, (k..13).step_by(3).collect::<Vec<_>>());
+    }
+    let m = merge(&parts);
+    ok(&m);
+    let a = std::fs::read(full.join("sweep.csv")).unwrap();
+    let b = std::fs::read(parts.join("sweep.csv")).unwrap();
+    assert_eq!(a, b, "merged file differs from the unsharded one");
+    // every varied value in every row, and the statistics written
+    let header = String::from_utf8_lossy(&a)
+        .lines()
+        .next()
+        .unwrap()
+        .to_owned();
+    assert!(
+        header.starts_with("index,arm.m2,plant.coulomb,controller.gamma,status"),
+        "{header}"
+    );
+    assert!(parts.join("sweep_stats.json").exists() && full.join("sweep_stats.json").exists());
+}
+
+#[test]
+fn the_scheduler_environment_picks_the_share() {
+    let env = |pairs: &[(&str, &str)]| {
+        let v: Vec<(String, String)> = pairs
+            .iter()
+            .map(|(a, b)| ((*a).into(), (*b).into()))
+            .collect();
+        move |k: &str| v.iter().find(|(a, _)| a == k).map(|(_, b)| b.clone())
+    };
+    // Slurm sets the task's id, the array's min and count (`--array=5-7`: ids 5, 6, 7)
+    let slurm = env(&[
+        ("SLURM_ARRAY_TASK_ID", "6"),
+        ("SLURM_ARRAY_TASK_MIN", "5"),
+        ("SLURM_ARRAY_TASK_COUNT", "3"),
+    ]);
+    assert_eq!(
+        Shard::resolve(None, None, &slurm).unwrap(),
+        Some(Shard { k: 1, n: 3 })
+    );
+    // an Indexed Job sets only the index: N is --shards
+    let k8s = env(&[("JOB_COMPLETION_INDEX", "2")]);
+    assert_eq!(
+        Shard::resolve(None, Some(4), &k8s).unwrap(),
+        Some(Shard { k: 2, n: 4 })
+    );
+    assert_eq!(Shard::resolve(None, None, &k8s).unwrap(), None);
+    // an explicit share wins; outside a scheduler there is none
+    assert_eq!(
+        Shard::resolve(Some("0/2"), None, &slurm).unwrap(),
+        Some(Shard { k: 0, n: 2 })
+    );
+    assert_eq!(Shard::resolve(None, None, &env(&[])).unwrap(), None);
+    // refused, naming the source
+    for (spec, shards, e, field) in [
+        (Some("3/3"), None, env(&[]), "--shard"),
+        (Some("a/b"), None, env(&[]), "--shard"),
+        (None, Some(4), env(&[]), "--shards"),
+        (
+            None,
+            Some(2),
+            env(&[("JOB_COMPLETION_INDEX", "2")]),
+            "--shard",
+        ),
+        (
+            None,
+            None,
+            env(&[
+                ("SLURM_ARRAY_TASK_ID", "x"),
+                ("SLURM_ARRAY_TASK_COUNT", "2"),
+            ]),
+            "SLURM_ARRAY_TASK_ID",
+        ),
+    ] {
+        let err = Shard::resolve(spec, shards, &e).unwrap_err();
+        assert_eq!(err.field.as_deref(), Some(field), "{err}");
+    }
+}
+
+#[test]
+fn the_slurm_recipe_runs_as_slurm_runs_it() {
+    // without a Slurm cluster here: each array task is the script run with the variables
+    // Slurm sets in it, then the merge script; the result equals the unsharded study
+    let tmp = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .unwrap()
+        .to_owned();
+    let (out, full) = (tmp.path().join("study"), tmp.path().join("full"));
+    // the recipe's own flags include --no-plots
+    let study = STUDY[..STUDY.len() - 1].join(" ");
+    for id in 10..14 {
+        let o = Command::new("bash")
+            .arg(root.join("deploy/slurm/sweep.sbatch"))
+            .env("TSMC_HIL", BIN)
+            .env("OUT", &out)
+            .env("STUDY", &study)
+            .env("SLURM_ARRAY_TASK_ID", id.to_string())
+            .env("SLURM_ARRAY_TASK_MIN", "10")
+            .env("SLURM_ARRAY_TASK_COUNT", "4")
+            .output()
+            .unwrap();
+        ok(&o);
+    }
+    // a task run again (a requeue) keeps its part as it was
+    let before = std::fs::read(part(&out, 1, 4)).unwrap();
+    let again = Command::new("bash")
+        .arg(root.join("deploy/slurm/sweep.sbatch"))
+        .env("TSMC_HIL", BIN)
+        .env("OUT", &out)
+        .env("STUDY", &study)
+        .env("SLURM_ARRAY_TASK_ID", "11")
+        .env("SLURM_ARRAY_TASK_MIN", "10")
+        .env("SLURM_ARRAY_TASK_COUNT", "4")
+        .output()
+        .unwrap();
+    ok(&again);
+    assert_eq!(std::fs::read(part(&out, 1, 4)).unwrap(), before);
+    let m = Command::new("bash")
+        .arg(root.join("deploy/slurm/merge.sbatch"))
+        .env("TSMC_HIL", BIN)
+        .env("OUT", &out)
+        .output()
+        .unwrap();
+    ok(&m);
+    ok(&sweep(&full, &[], &[]));
+    assert_eq!(
+        std::fs::read(out.join("sweep.csv")).unwrap(),
+        std::fs::read(full.join("sweep.csv")).unwrap()
+    );
+}
+
+#[test]
+fn merge_refuses_what_is_not_one_complete_study() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("p");
+    for k in [0, 2] {
+        ok(&sweep(&dir, &["--shard", &format!("{k}/3")], &[]));
+    }
+    // a part missing: named
+    let m = merge(&dir);
+    assert!(!m.status.success());
+    let err = String::from_utf8_lossy(&m.stderr).to_string();
+    assert!(err.contains("1 of 3 parts missing: 1"), "{err}");
+    ok(&sweep(&dir, &["--shard", "1/3"], &[]));
+    ok(&merge(&dir));
+    // a run index present twice (a row copied into another part): named
+    let p0 = part(&dir, 0, 3);
+    let p2 = std::fs::read_to_string(part(&dir, 2, 3)).unwrap();
+    let extra = p2.lines().nth(1).unwrap().to_owned(); // run 2
+    let mut t = std::fs::read_to_string(&p0).unwrap();
+    t.push_str(&extra);
+    t.push('\n');
+    std::fs::write(&p0, &t).unwrap();
+    let m = merge(&dir);
+    let err = String::from_utf8_lossy(&m.stderr).to_string();
+    assert!(
+        !m.status.success() && err.contains("present more than once: 2"),
+        "{err}"
+    );
+    // a run index missing (a row lost): named
+    let kept: Vec<&str> = t
+        .lines()
+        .filter(|l| !l.starts_with("3,") && *l != extra)
+        .collect();
+    std::fs::write(&p0, kept.join("\n") + "\n").unwrap();
+    let m = merge(&dir);
+    let err = String::from_utf8_lossy(&m.stderr).to_string();
+    assert!(
+        !m.status.success() && err.contains("1 run index(es) missing: 3"),
+        "{err}"
+    );
+    // a part of another study: refused
+    let other = tmp.path().join("other");
+    let o = Command::new(BIN)
+        .args([
+            "sweep",
+            "--quiet",
+            "--no-plots",
+            "--duration=2",
+            "--link=ideal",
+            "--vary",
+            "controller.gamma=0.1,0.2",
+            "--shard",
+            "1/3",
+            "--out",
+        ])
+        .arg(&other)
+        .output()
+        .unwrap();
+    ok(&o);
+    std::fs::copy(part(&other, 1, 3), part(&dir, 1, 3)).unwrap();
+    std::fs::copy(
+        part(&other, 1, 3).with_extension("json"),
+        part(&dir, 1, 3).with_extension("json"),
+    )
+    .unwrap();
+    let m = merge(&dir);
+    let err = String::from_utf8_lossy(&m.stderr).to_string();
+    assert!(
+        !m.status.success() && err.contains("another study"),
+        "{err}"
+    );
+}
