@@ -474,6 +474,136 @@ impl Plant {
     }
 }
 
+/// A study (grid or Monte-Carlo) of a scenario: the runs are a pure function of it and
+/// their index (the Python class `tsmc.study.Study` wraps it).
+#[pyclass(module = "tsmc._tsmc", frozen)]
+struct Study(tsmc_hil::study::spec::Study);
+
+#[pymethods]
+impl Study {
+    /// A grid: `axes` as `(key, values)` pairs, first axis slowest.
+    #[staticmethod]
+    fn grid(
+        py: Python<'_>,
+        scenario: &Scenario,
+        axes: Vec<(String, Vec<f64>)>,
+        link: &str,
+    ) -> PyResult<Study> {
+        let kind: LinkKind = link.parse().map_err(|e| raise(py, e))?;
+        let axes = axes
+            .into_iter()
+            .map(|(key, values)| tsmc_hil::study::sweep::Axis { key, values })
+            .collect();
+        tsmc_hil::study::spec::Study::grid(&scenario.0, axes, kind)
+            .map(Study)
+            .map_err(|e| raise(py, e))
+    }
+
+    /// A Monte-Carlo sample: `sample` as `KEY=DIST` strings.
+    #[staticmethod]
+    fn monte_carlo(
+        py: Python<'_>,
+        scenario: &Scenario,
+        sample: Vec<String>,
+        runs: usize,
+        seed: u64,
+        link: &str,
+    ) -> PyResult<Study> {
+        let kind: LinkKind = link.parse().map_err(|e| raise(py, e))?;
+        tsmc_hil::study::spec::Study::monte_carlo(&scenario.0, &sample, runs, seed, kind)
+            .map(Study)
+            .map_err(|e| raise(py, e))
+    }
+
+    /// Reads a study file.
+    #[staticmethod]
+    fn load(py: Python<'_>, path: std::path::PathBuf) -> PyResult<Study> {
+        tsmc_hil::study::spec::Study::load(&path)
+            .map(Study)
+            .map_err(|e| raise(py, e))
+    }
+
+    /// From its JSON (what `to_json` gives).
+    #[staticmethod]
+    fn from_json(py: Python<'_>, text: &str) -> PyResult<Study> {
+        serde_json::from_str(text).map(Study).map_err(|e| {
+            raise(
+                py,
+                Error::Input {
+                    field: "study".into(),
+                    message: e.to_string(),
+                },
+            )
+        })
+    }
+
+    /// As JSON: what travels to the workers.
+    fn to_json(&self, py: Python<'_>) -> PyResult<String> {
+        serde_json::to_string(&self.0).map_err(|e| raise(py, Error::Output(format!("study: {e}"))))
+    }
+
+    /// Runs.
+    #[getter]
+    fn runs(&self) -> usize {
+        self.0.runs()
+    }
+
+    /// The varied keys.
+    #[getter]
+    fn keys(&self) -> Vec<String> {
+        self.0.design.keys()
+    }
+
+    /// The values of run `index`.
+    fn point(&self, py: Python<'_>, index: usize) -> PyResult<Vec<f64>> {
+        if index >= self.0.runs() {
+            return Err(raise(
+                py,
+                Error::Input {
+                    field: "index".into(),
+                    message: format!("{index} given, the study has {} runs", self.0.runs()),
+                },
+            ));
+        }
+        Ok(self.0.design.point(index))
+    }
+
+    /// The columns of the rows (those of `sweep.csv`).
+    fn header(&self) -> Vec<String> {
+        self.0.header()
+    }
+
+    /// The runs `indices`, made here without the GIL (one after another, or on every
+    /// core with `parallel`); each as the fields of a `sweep.csv` row.
+    fn rows(
+        &self,
+        py: Python<'_>,
+        indices: Vec<usize>,
+        parallel: bool,
+    ) -> PyResult<Vec<Vec<String>>> {
+        let runs = self.0.runs();
+        if let Some(bad) = indices.iter().find(|&&i| i >= runs) {
+            return Err(raise(
+                py,
+                Error::Input {
+                    field: "indices".into(),
+                    message: format!("{bad} given, the study has {runs} runs"),
+                },
+            ));
+        }
+        let study = &self.0;
+        Ok(py.detach(|| {
+            let one = |i: &usize| study.record(&study.row(*i));
+            if parallel {
+                use rayon::prelude::*;
+                indices.par_iter().map(one).collect()
+            } else {
+                indices.iter().map(one).collect()
+            }
+        }))
+    }
+}
+
 /// Every scenario key: `(key, unit, default, rule, doc)`.
 #[pyfunction]
 fn keys() -> Vec<(String, String, String, String, String)> {
@@ -497,6 +627,7 @@ fn _tsmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Scenario>()?;
     m.add_class::<Controller>()?;
     m.add_class::<Plant>()?;
+    m.add_class::<Study>()?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(keys, m)?)?;
     m.add("SECTION4_TOML", tsmc_hil::scenario::SECTION4)?;

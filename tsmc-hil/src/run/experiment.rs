@@ -15,7 +15,7 @@ use crate::scenario::{ArmSpec, Precision, Scenario};
 use crate::Error;
 
 /// Which path the runner uses between sensor and controller (the CLI's `--link`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum LinkKind {
     /// The controller stepped in place: no delay, no loss.

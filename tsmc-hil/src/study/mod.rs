@@ -6,5 +6,6 @@
 pub mod compare;
 pub mod design;
 pub mod merge;
+pub mod spec;
 pub mod stats;
 pub mod sweep;

@@ -18,6 +18,7 @@ The Rust library behind the ``tsmc-hil`` command line, from Python:
 - :class:`Controller`: the controller stepped from Python (your own simulator);
 - :class:`Plant`: the simulated arm stepped from Python, with ``M``, ``C``, ``G``;
 - :mod:`tsmc.adapters`: python-control and Robotics Toolbox adapters;
+- :mod:`tsmc.study`: grids and Monte-Carlo studies, here or on Dask, Ray, an executor;
 - :mod:`tsmc.errors`: the exceptions; each names the field at fault.
 """
 
@@ -56,6 +57,7 @@ __all__ = [
     "FirmwareError",
     "OutputError",
     "RunFailed",
+    "study",
 ]
 
 
@@ -533,3 +535,6 @@ class Plant:
 
     def __repr__(self) -> str:
         return f"Plant(joints={self.joints}, time={self.time})"
+
+
+from . import study  # noqa: E402  (after the classes it uses)
