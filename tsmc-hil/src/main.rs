@@ -117,11 +117,16 @@ enum Command {
         /// An axis (repeat for a second one).
         #[arg(
             long = "vary",
-            required_unless_present = "sample",
-            conflicts_with = "sample",
+            required_unless_present_any = ["sample", "study"],
+            conflicts_with_all = ["sample", "study"],
             value_name = "KEY=START:STOP:COUNT"
         )]
         vary: Vec<String>,
+        /// A study file (TOML: scenario, link, set, [[vary]] or [monte_carlo]; see the
+        /// README) instead of --vary/--sample; its scenario, overrides and link are used
+        /// (the flags' overrides are applied after its `set`).
+        #[arg(long, value_name = "FILE", conflicts_with = "sample")]
+        study: Option<PathBuf>,
         /// A Monte-Carlo study instead of a grid: KEY=uniform:A:B, KEY=normal:MEAN:STD or
         /// KEY=relative:±P% (of the scenario's value); repeatable. Each run's values
         /// depend only on --sample-seed and the run's index.
@@ -490,6 +495,7 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
         Command::Sweep {
             merge: None,
             vary,
+            study,
             sample,
             runs: mc_runs,
             sample_seed,
@@ -536,11 +542,18 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
                     return Err(format!("--cell-limit = {x}: must be > 0 and ≤ 86400 s").into())
                 }
             };
-            let text = match &c.scenario {
-                Some(p) => {
+            let file_study = study
+                .as_deref()
+                .map(tsmc_hil::study::spec::Study::load)
+                .transpose()?;
+            let runs = file_study.as_ref().map_or(runs, |f| f.runs());
+            let link = file_study.as_ref().map_or(c.link, |f| f.link);
+            let text = match (&file_study, &c.scenario) {
+                (Some(f), _) => f.scenario.clone(),
+                (None, Some(p)) => {
                     std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?
                 }
-                None => tsmc_hil::scenario::SECTION4.to_owned(),
+                (None, None) => tsmc_hil::scenario::SECTION4.to_owned(),
             };
             std::fs::create_dir_all(&c.out).map_err(|e| format!("{}: {e}", c.out.display()))?;
             let named = !laws.is_empty();
@@ -553,7 +566,10 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
             let mut all_complete = true;
             let mut any_failed = false;
             for law in &laws {
-                let mut o = c.overrides();
+                let mut o = file_study
+                    .as_ref()
+                    .map_or(Vec::new(), |f| f.overrides.clone());
+                o.extend(c.overrides());
                 o.push(format!("controller.law=\"{}\"", law.name()));
                 bar.set_message(format!("sweep ({law})"));
                 let suffix = if named {
@@ -566,7 +582,9 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
                     Some(s) => s.file_name(&stem),
                     None => format!("{stem}.csv"),
                 });
-                let design = if sample.is_empty() {
+                let design = if let Some(f) = &file_study {
+                    f.design.clone()
+                } else if sample.is_empty() {
                     Design::grid(axes.clone())
                 } else {
                     let base: toml::Table = toml::from_str(&Scenario::parse(&text, &o)?.to_toml()?)
@@ -592,7 +610,7 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
                     }
                 };
                 let done = sweep_to(
-                    &csv, &text, &o, &design, shard, c.link, resume, limit, &bar, &report,
+                    &csv, &text, &o, &design, shard, link, resume, limit, &bar, &report,
                 )?;
                 let rows = &done.rows;
                 if done.complete && shard.is_none() {

@@ -7,10 +7,11 @@ import doctest
 
 import tsmc
 import tsmc.adapters
+import tsmc.study
 
 
 def test_docstring_examples():
-    for module in (tsmc, tsmc.adapters):
+    for module in (tsmc, tsmc.adapters, tsmc.study):
         result = doctest.testmod(module, extraglobs={"tsmc": tsmc}, optionflags=doctest.ELLIPSIS)
         assert result.failed == 0, module.__name__
     # the examples are there (a docstring without them would pass trivially)
