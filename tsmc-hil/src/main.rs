@@ -99,6 +99,8 @@ enum ControllerKind {
     Qemu,
 }
 
+// parsed once a process: the size of the largest variant does not matter
+#[allow(clippy::large_enum_variant)]
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Run one scenario (the default).
