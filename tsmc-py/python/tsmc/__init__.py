@@ -19,6 +19,7 @@ The Rust library behind the ``tsmc-hil`` command line, from Python:
 - :class:`Plant`: the simulated arm stepped from Python, with ``M``, ``C``, ``G``;
 - :mod:`tsmc.adapters`: python-control and Robotics Toolbox adapters;
 - :mod:`tsmc.study`: grids and Monte-Carlo studies, here or on Dask, Ray, an executor;
+- :func:`tune` (:mod:`tsmc.tuning`): gain tuning on Optuna over perturbed plants;
 - :mod:`tsmc.errors`: the exceptions; each names the field at fault.
 """
 
@@ -58,6 +59,7 @@ __all__ = [
     "OutputError",
     "RunFailed",
     "study",
+    "tune",
 ]
 
 
@@ -538,3 +540,4 @@ class Plant:
 
 
 from . import study  # noqa: E402  (after the classes it uses)
+from .tuning import tune  # noqa: E402
