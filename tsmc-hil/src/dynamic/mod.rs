@@ -5,7 +5,7 @@
 //! `tsmc-core` and `tsmc-plant`, through one virtual call.
 //!
 //! Inputs of the wrong length, non-finite or out of range are refused with
-//! [`Error::Input`](crate::Error::Input), naming the argument; the state is then
+//! [`Error::Input`], naming the argument; the state is then
 //! unchanged.
 
 pub mod controller;
