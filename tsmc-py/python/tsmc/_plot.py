@@ -12,21 +12,21 @@ def figures(r: Any, what: Sequence[str]) -> List[Any]:
         raise ImportError("Result.plot needs matplotlib: pip install matplotlib") from e
     out = []
     joints = r.e.shape[1]
+
+    def per_joint(values: Any, label: str, title: str) -> Any:
+        fig, axes = plt.subplots(joints, 1, sharex=True, squeeze=False)
+        for j in range(joints):
+            axes[j, 0].plot(r.t, values[:, j])
+            axes[j, 0].set_ylabel(label.format(j + 1))
+        axes[-1, 0].set_xlabel("t (s)")
+        fig.suptitle(title)
+        return fig
+
     for name in what:
         if name == "errors":
-            fig, axes = plt.subplots(joints, 1, sharex=True, squeeze=False)
-            for j in range(joints):
-                axes[j, 0].plot(r.t, r.e[:, j])
-                axes[j, 0].set_ylabel(f"e{j + 1} (rad)")
-            axes[-1, 0].set_xlabel("t (s)")
-            fig.suptitle("Fig. 2: tracking errors")
+            fig = per_joint(r.e, "e{} (rad)", "Fig. 2: tracking errors")
         elif name == "torques":
-            fig, axes = plt.subplots(joints, 1, sharex=True, squeeze=False)
-            for j in range(joints):
-                axes[j, 0].plot(r.t, r.tau[:, j])
-                axes[j, 0].set_ylabel(f"tau{j + 1} (N m)")
-            axes[-1, 0].set_xlabel("t (s)")
-            fig.suptitle("Fig. 3: control torques")
+            fig = per_joint(r.tau, "tau{} (N m)", "Fig. 3: control torques")
         elif name == "parameters":
             fig, ax = plt.subplots()
             truth = r.summary["true_parameters"]
