@@ -53,3 +53,16 @@ def test_bad_arguments_name_themselves():
     with pytest.raises(tsmc.ScenarioError) as e:
         tsmc.tune(s, space={"controller.rho": ("log", 0.01, 1)}, robust={"sample": {"arm.mass": "uniform:1:2"}, "n": 2})
     assert e.value.field == "arm.mass"
+
+
+def test_processes_share_trials_through_a_storage(tmp_path):
+    # what Slurm array tasks do: each calls tune() with the same storage and study name;
+    # the trials add up in one Optuna study
+    s = tsmc.Scenario.section4().with_(duration=6.0)
+    storage = f"sqlite:///{tmp_path / 'tune.db'}"
+    space = {"controller.rho": ("log", 0.02, 1.0)}
+    for task in range(2):
+        study = tsmc.tune(s, space=space, robust=ROBUST, n_trials=3, storage=storage,
+                          study_name="shared", seed=task)
+    assert len(study.trials) == 6
+    assert all(t.user_attrs["failed_plants"] == 0 for t in study.trials)
