@@ -16,3 +16,15 @@ def test_docstring_examples():
         assert result.failed == 0, module.__name__
     # the examples are there (a docstring without them would pass trivially)
     assert doctest.testmod(tsmc, extraglobs={"tsmc": tsmc}).attempted >= 15
+
+
+def test_the_readme_python_example_runs():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from conftest import ROOT
+
+    text = (ROOT / "README.md").read_text()
+    section = text[text.index("## Python") :]
+    block = section[section.index("```python") + len("```python") : section.index("```", section.index("```python") + 3)]
+    exec(compile(block, "README.md", "exec"), {})
