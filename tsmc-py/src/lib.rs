@@ -269,12 +269,14 @@ impl Controller {
     }
 
     /// `Θd`, `Θ̇d`, `Θ̈d` of the scenario's reference at `t`.
-    fn reference<'py>(&self, py: Python<'py>, t: f64) -> Vec<Bound<'py, PyArray1<f64>>> {
-        self.inner
+    fn reference<'py>(&self, py: Python<'py>, t: f64) -> PyResult<Vec<Bound<'py, PyArray1<f64>>>> {
+        Ok(self
+            .inner
             .reference(t)
+            .map_err(|e| raise(py, e))?
             .into_iter()
             .map(|v| v.into_pyarray(py))
-            .collect()
+            .collect())
     }
 
     /// The estimates `Â`.

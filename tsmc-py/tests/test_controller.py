@@ -146,3 +146,24 @@ def test_as_nlsys_steps_once_a_sample():
     u = np.concatenate([q, qd, qdes, qddes, qdddes])
     y = sys.output(0.0, [], u)
     np.testing.assert_array_equal(y, c.step(q, qd, t=0.0, dt=1e-3))
+
+
+def test_nothing_non_finite_goes_in_so_nothing_non_finite_comes_out():
+    s = tsmc.Scenario.section4()
+    c, p = tsmc.Controller(s), tsmc.Plant(s)
+    z = [0.0, 0.0]
+    calls = [
+        (lambda: p.mass_matrix([np.nan, 0.0]), "q[0]"),
+        (lambda: p.gravity([0.0, np.inf]), "q[1]"),
+        (lambda: p.coriolis(z, [-np.inf, 0.0]), "qd[0]"),
+        (lambda: p.friction([0.0, np.nan]), "qd[1]"),
+        (lambda: c.regressor(z, z, [np.nan, 0.0], z), "qd_r[0]"),
+        (lambda: c.step_ref(z, z, z, z, [0.0, np.nan], dt=1e-3), "qdd_des[1]"),
+        (lambda: c.reference(float("nan")), "t"),
+        (lambda: c.reference(-1.0), "t"),
+        (lambda: p.apply([np.inf, 0.0]), "tau[0]"),
+    ]
+    for call, field in calls:
+        with pytest.raises(tsmc.InputError) as e:
+            call()
+        assert e.value.field == field, e.value

@@ -6,7 +6,7 @@ use tsmc_core::{ArmModel, Flags, Measurement, Output, Real, ReferencePoint, SumO
 use tsmc_proto::node::Reference;
 
 use super::vector;
-use crate::link::{time_us, Micros};
+use crate::link::Micros;
 use crate::scenario::arm::{visit, Arm, Visit};
 use crate::scenario::{Precision, Scenario};
 use crate::Error;
@@ -40,7 +40,7 @@ pub struct StepOutput {
 trait Erased: Send + Sync {
     fn step_ref(&mut self, r: [&[f64]; 5], dt: f64) -> Result<StepOutput, Error>;
     fn step_at(&mut self, q: &[f64], qd: &[f64], t: f64, dt: f64) -> Result<StepOutput, Error>;
-    fn reference(&self, t: f64) -> [Vec<f64>; 3];
+    fn reference(&self, t: Micros) -> [Vec<f64>; 3];
     fn a_hat(&self) -> Vec<f64>;
     fn reset(&mut self);
     fn regressor(&self, x: [&[f64]; 4]) -> Result<DMatrix<f64>, Error>;
@@ -115,8 +115,8 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone + Send + Sync, const N: usize, const 
         Ok(output(&out))
     }
 
-    fn reference(&self, t: f64) -> [Vec<f64>; 3] {
-        let rp: ReferencePoint<T, N> = self.reference.at(time_us(t.max(0.0)));
+    fn reference(&self, t: Micros) -> [Vec<f64>; 3] {
+        let rp: ReferencePoint<T, N> = self.reference.at(t.get());
         [to_f(&rp.q), to_f(&rp.qd), to_f(&rp.qdd)]
     }
 
@@ -250,8 +250,8 @@ impl Controller {
 
     /// The scenario's reference `Θd`, `Θ̇d`, `Θ̈d` at `t` (as [`Controller::step`]
     /// uses it).
-    pub fn reference(&self, t: f64) -> [Vec<f64>; 3] {
-        self.inner.reference(t)
+    pub fn reference(&self, t: f64) -> Result<[Vec<f64>; 3], Error> {
+        Ok(self.inner.reference(Micros::checked("t", t)?))
     }
 
     /// The estimates `Â`.

@@ -18,12 +18,20 @@ use nalgebra::SVector;
 
 use crate::Error;
 
-/// `x` as a vector of `N`, or an error naming `field` when its length is not `N`.
+/// `x` as a vector of `N`, or an error naming `field` (`q`, or `q[1]` for an entry)
+/// when its length is not `N` or an entry is not finite: nothing non-finite goes in, so
+/// nothing non-finite comes out.
 fn vector<const N: usize>(field: &str, x: &[f64]) -> Result<SVector<f64, N>, Error> {
     if x.len() != N {
         return Err(Error::Input {
             field: field.to_owned(),
             message: format!("{} values given, the arm has {N} joints", x.len()),
+        });
+    }
+    if let Some(i) = x.iter().position(|v| !v.is_finite()) {
+        return Err(Error::Input {
+            field: format!("{field}[{i}]"),
+            message: format!("{} given, must be finite", x[i]),
         });
     }
     Ok(SVector::from_column_slice(x))

@@ -41,14 +41,7 @@ struct Sized<A, const N: usize, const Q: usize> {
 
 impl<A: Arm<N, Q> + Send, const N: usize, const Q: usize> Erased for Sized<A, N, Q> {
     fn apply(&mut self, tau: &[f64]) -> Result<(), Error> {
-        let tau = vector::<N>("tau", tau)?;
-        if let Some(i) = tau.iter().position(|x| !x.is_finite()) {
-            return Err(Error::Input {
-                field: format!("tau[{i}]"),
-                message: format!("{} given, must be finite", tau[i]),
-            });
-        }
-        self.plant.set_torque(tau);
+        self.plant.set_torque(vector::<N>("tau", tau)?);
         Ok(())
     }
 
