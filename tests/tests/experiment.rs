@@ -93,7 +93,12 @@ fn outputs_parse() {
     scenario.decimate = 10;
     let run = simulate(&scenario, LinkKind::Ideal).unwrap();
     let dir = tempfile::tempdir().unwrap();
-    write_trace(&dir.path().join("trace.csv"), &run.rows).unwrap();
+    write_trace(
+        &dir.path().join("trace.csv"),
+        &run.rows,
+        run.summary.precision,
+    )
+    .unwrap();
     write_json(&dir.path().join("summary.json"), &run.summary).unwrap();
     let figs = paper_figures(dir.path(), &run.rows, &run.summary.true_parameters).unwrap();
     for f in figs {
@@ -151,4 +156,56 @@ fn outputs_parse() {
             .len(),
         7
     );
+}
+
+/// `trace.csv` holds every value of the run in its own precision: the plant's columns
+/// read back as the same `f64`, the f32 controller's as the same `f32` (its values,
+/// widened, are what the run holds); and the text is the short form (`0.15`, `1.5e-17`).
+#[test]
+fn trace_values_read_back_exactly_in_their_own_precision() {
+    use tsmc_hil::Precision;
+    for precision in [Precision::F32, Precision::F64] {
+        let mut scenario = Scenario::section4();
+        scenario.duration = 1.0;
+        scenario.precision = precision;
+        let run = simulate(&scenario, LinkKind::Ideal).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("trace.csv");
+        write_trace(&path, &run.rows, precision).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let header = Row::header(2, 7);
+        let narrow_from = header.iter().position(|h| h == "tau1").unwrap();
+        for (line, row) in text.lines().skip(1).zip(&run.rows) {
+            for (i, (field, &x)) in line.split(',').zip(row.values()).enumerate() {
+                if precision == Precision::F32 && i >= narrow_from {
+                    let v: f32 = field.parse().unwrap();
+                    assert_eq!(
+                        f64::from(v).to_bits(),
+                        x.to_bits(),
+                        "{} = {field}",
+                        header[i]
+                    );
+                } else {
+                    let v: f64 = field.parse().unwrap();
+                    assert!(
+                        v.to_bits() == x.to_bits() || (v.is_nan() && x.is_nan()),
+                        "{} = {field}",
+                        header[i]
+                    );
+                }
+            }
+        }
+        if precision == Precision::F32 {
+            // Â(0)'s 0.15 is written as the f32 it is, not as 0.15000000596046448
+            assert!(
+                text.lines().nth(1).unwrap().contains(",0.15,"),
+                "{}",
+                text.lines().nth(1).unwrap()
+            );
+        }
+        assert!(
+            !text.contains("0.0000000000"),
+            "fixed notation where scientific is shorter"
+        );
+    }
 }

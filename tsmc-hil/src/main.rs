@@ -295,16 +295,26 @@ impl Staging {
         trace: bool,
     ) -> Result<(), Box<dyn std::error::Error>> {
         let io = |p: &Path, e: std::io::Error| format!("{}: {e}", p.display());
-        let written = (|| -> Result<(), Box<dyn std::error::Error>> {
-            if trace {
-                write_trace(&self.dir.join("trace.csv"), &run.rows)?;
-            }
+        // the trace is written on its own thread while the figures are drawn
+        let written = std::thread::scope(|scope| -> Result<(), Box<dyn std::error::Error>> {
+            let csv = trace.then(|| {
+                scope.spawn(|| {
+                    write_trace(
+                        &self.dir.join("trace.csv"),
+                        &run.rows,
+                        run.summary.precision,
+                    )
+                })
+            });
             write_json(&self.dir.join("summary.json"), &run.summary)?;
             if plots {
                 paper_figures(&self.dir, &run.rows, &run.summary.true_parameters)?;
             }
+            if let Some(h) = csv {
+                h.join().map_err(|_| "the trace writer panicked")??;
+            }
             Ok(())
-        })();
+        });
         if let Err(e) = written {
             return Err(format!("{e}; {}", untouched(&self.out)).into());
         }
@@ -430,6 +440,7 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
             let file = if c.stream_trace {
                 Some(tsmc_hil::report::TraceFile::create(
                     &staging.dir.join("trace.csv"),
+                    experiment.scenario().precision,
                 )?)
             } else {
                 None

@@ -3,11 +3,9 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::report::plots::{draw, thin, Panel, Series, PALETTE};
+use crate::report::plots::{draw, Panel, Series, PALETTE};
 use crate::report::Error;
 use crate::run::Row;
-
-const MAX_POINTS: usize = 4000;
 
 fn joint<'a>(data: &'a [Vec<(f64, f64)>], name: &str) -> Vec<Series<'a>> {
     (0..data.len())
@@ -50,10 +48,11 @@ fn per_joint<'a>(
 }
 
 fn column(rows: &[Row], f: impl Fn(&Row) -> f64) -> Vec<(f64, f64)> {
-    thin(rows.iter().map(|r| (r.t(), f(r))).collect(), MAX_POINTS)
+    // every row: `draw` reduces each series to what its pixel columns show
+    rows.iter().map(|r| (r.t(), f(r))).collect()
 }
 
-/// One thinned series a joint of `part` (`Row::e`, `Row::tau`, …).
+/// One series a joint of `part` (`Row::e`, `Row::tau`, …).
 fn joints(rows: &[Row], part: fn(&Row) -> &[f64]) -> Vec<Vec<(f64, f64)>> {
     let n = rows.first().map_or(0, |r| part(r).len());
     (0..n)
@@ -64,11 +63,29 @@ fn joints(rows: &[Row], part: fn(&Row) -> &[f64]) -> Vec<Vec<(f64, f64)>> {
 /// Writes `fig2_tracking_errors.png`, `fig3_torques.png`, `fig4_parameters.png` into
 /// `dir` and returns their paths.
 pub fn paper_figures(dir: &Path, rows: &[Row], a_true: &[f64]) -> Result<Vec<PathBuf>, Error> {
+    let (fig2, fig3, fig4) = (
+        dir.join("fig2_tracking_errors.png"),
+        dir.join("fig3_torques.png"),
+        dir.join("fig4_parameters.png"),
+    );
+    // the three figures drawn at once, one thread each
+    std::thread::scope(|scope| -> Result<(), Error> {
+        let a = scope.spawn(|| errors_figure(&fig2, rows));
+        let b = scope.spawn(|| torques_figure(&fig3, rows));
+        parameters_figure(&fig4, rows, a_true)?;
+        for h in [a, b] {
+            h.join()
+                .map_err(|_| Error::Output("a figure's thread panicked".into()))??;
+        }
+        Ok(())
+    })?;
+    Ok(vec![fig2, fig3, fig4])
+}
+
+fn errors_figure(fig2: &Path, rows: &[Row]) -> Result<(), Error> {
     let e = joints(rows, Row::e);
-    let tau = joints(rows, Row::tau);
-    let fig2 = dir.join("fig2_tracking_errors.png");
     draw(
-        &fig2,
+        fig2,
         &[
             Panel {
                 title: "Figure 2: tracking errors".into(),
@@ -85,10 +102,13 @@ pub fn paper_figures(dir: &Path, rows: &[Row], a_true: &[f64]) -> Result<Vec<Pat
                 x_label: None,
             },
         ],
-    )?;
-    let fig3 = dir.join("fig3_torques.png");
+    )
+}
+
+fn torques_figure(fig3: &Path, rows: &[Row]) -> Result<(), Error> {
+    let tau = joints(rows, Row::tau);
     draw(
-        &fig3,
+        fig3,
         &[Panel {
             title: "Figure 3: control torques".into(),
             y_label: "τ (N m)".into(),
@@ -96,7 +116,10 @@ pub fn paper_figures(dir: &Path, rows: &[Row], a_true: &[f64]) -> Result<Vec<Pat
             series: joint(&tau, "τ"),
             x_label: None,
         }],
-    )?;
+    )
+}
+
+fn parameters_figure(fig4: &Path, rows: &[Row], a_true: &[f64]) -> Result<(), Error> {
     let est = joints(rows, Row::a);
     let (t0, t1) = (
         rows.first().map_or(0.0, |r| r.t()),
@@ -120,9 +143,8 @@ pub fn paper_figures(dir: &Path, rows: &[Row], a_true: &[f64]) -> Result<Vec<Pat
             dashed: true,
         });
     }
-    let fig4 = dir.join("fig4_parameters.png");
     draw(
-        &fig4,
+        fig4,
         &[Panel {
             title: "Figure 4: estimated parameters (dashed: true A)".into(),
             y_label: "Â".into(),
@@ -130,8 +152,7 @@ pub fn paper_figures(dir: &Path, rows: &[Row], a_true: &[f64]) -> Result<Vec<Pat
             series,
             x_label: None,
         }],
-    )?;
-    Ok(vec![fig2, fig3, fig4])
+    )
 }
 
 /// Overlays of several runs: `compare_errors.png` (log |e| per joint) and

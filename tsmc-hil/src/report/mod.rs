@@ -10,15 +10,17 @@ use std::path::Path;
 
 use crate::run::metrics::{label, or_na, JointMetrics};
 use crate::run::{Row, Summary, TraceSink};
+use crate::scenario::Precision;
 use crate::Error;
 
 fn io_err(path: &Path, e: impl std::fmt::Display) -> Error {
     Error::Output(format!("{}: {e}", path.display()))
 }
 
-/// Writes `rows` as CSV with a header row.
-pub fn write_trace(path: &Path, rows: &[Row]) -> Result<(), Error> {
-    let file = TraceFile::create(path)?;
+/// Writes `rows` as CSV with a header row, the controller's values in `precision` (see
+/// [`TraceFile`]).
+pub fn write_trace(path: &Path, rows: &[Row], precision: Precision) -> Result<(), Error> {
+    let file = TraceFile::create(path, precision)?;
     for row in rows {
         file.write(row)?;
     }
@@ -26,41 +28,72 @@ pub fn write_trace(path: &Path, rows: &[Row]) -> Result<(), Error> {
 }
 
 /// `trace.csv` written row by row as a run makes them (a [`TraceSink`]): the header
-/// with the first row, a buffered writer, flushed at [`TraceFile::finish`].
+/// with the first row, a 1 MiB buffer, flushed at [`TraceFile::finish`].
+///
+/// Each value is the shortest text that reads back to it in its own precision (`ryu`;
+/// scientific notation where that is shorter): the plant's and the reference's columns
+/// (`t`, `q`, `qd`, `q_des`, `qd_des`, `e`) as `f64`; the controller's (`tau`, `s`,
+/// `ef`, `a`) as `f32` when the controller ran in `f32` (they are `f32` values, widened:
+/// `0.15` rather than `0.15000000596046448`; parse them as `float32` to get the run's
+/// values back exactly), as `f64` otherwise.
 pub struct TraceFile {
     path: std::path::PathBuf,
-    writer: std::sync::Mutex<(csv::Writer<fs::File>, bool)>,
+    precision: Precision,
+    writer: std::sync::Mutex<(std::io::BufWriter<fs::File>, bool, String)>,
 }
 
 impl TraceFile {
     /// Creates (or truncates) `path`.
-    pub fn create(path: &Path) -> Result<TraceFile, Error> {
-        let w = csv::Writer::from_path(path).map_err(|e| io_err(path, e))?;
+    pub fn create(path: &Path, precision: Precision) -> Result<TraceFile, Error> {
+        let f = fs::File::create(path).map_err(|e| io_err(path, e))?;
         Ok(TraceFile {
             path: path.to_owned(),
-            writer: std::sync::Mutex::new((w, false)),
+            precision,
+            writer: std::sync::Mutex::new((
+                std::io::BufWriter::with_capacity(1 << 20, f),
+                false,
+                String::with_capacity(1024),
+            )),
         })
     }
 
     fn write(&self, row: &Row) -> Result<(), Error> {
+        use std::io::Write as _;
         let path = &self.path;
         let mut g = self
             .writer
             .lock()
             .map_err(|_| io_err(path, "writer poisoned"))?;
-        let (w, started) = &mut *g;
+        let (w, started, line) = &mut *g;
+        let n = row.q().len();
         if !*started {
-            w.write_record(Row::header(row.q().len(), row.a().len()))
-                .map_err(|e| io_err(path, e))?;
+            let mut h = Row::header(n, row.a().len()).join(",");
+            h.push('\n');
+            w.write_all(h.as_bytes()).map_err(|e| io_err(path, e))?;
             *started = true;
         }
-        // `{}` of an f64 is the shortest text that reads back to the same value
-        w.write_record(row.values().iter().map(|x| x.to_string()))
-            .map_err(|e| io_err(path, e))
+        line.clear();
+        // the controller's columns start at tau (group 5 of the per-joint groups)
+        let narrow_from = 1 + 5 * n;
+        let narrow = self.precision == Precision::F32;
+        let (mut b32, mut b64) = (ryu::Buffer::new(), ryu::Buffer::new());
+        for (i, &x) in row.values().iter().enumerate() {
+            if i > 0 {
+                line.push(',');
+            }
+            if narrow && i >= narrow_from {
+                line.push_str(b32.format(x as f32));
+            } else {
+                line.push_str(b64.format(x));
+            }
+        }
+        line.push('\n');
+        w.write_all(line.as_bytes()).map_err(|e| io_err(path, e))
     }
 
     /// Flushes what is buffered (an empty trace gets an empty file).
     pub fn finish(&self) -> Result<(), Error> {
+        use std::io::Write as _;
         let path = &self.path;
         let mut g = self
             .writer

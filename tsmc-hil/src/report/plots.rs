@@ -65,6 +65,40 @@ fn err(path: &Path, e: impl std::fmt::Display) -> Error {
     Error::Output(format!("{}: {e}", path.display()))
 }
 
+/// The per-column envelope of `points` (x ascending): `[x0, x1]` split into `columns`
+/// equal columns, each column's lowest and highest point kept, in the order they come.
+/// A line through them reaches every column's extremes, so the drawing shows every peak
+/// a plot of all the points would show at that width.
+pub fn envelope(points: &[(f64, f64)], x0: f64, x1: f64, columns: usize) -> Vec<(f64, f64)> {
+    if points.len() <= 2 * columns || x1 <= x0 || columns == 0 {
+        return points.to_vec();
+    }
+    let col = |x: f64| (((x - x0) / (x1 - x0) * columns as f64) as usize).min(columns - 1);
+    let mut out = Vec::with_capacity(2 * columns);
+    let mut i = 0;
+    while i < points.len() {
+        let c = col(points[i].0);
+        let (mut lo, mut hi) = (i, i);
+        let mut j = i + 1;
+        while j < points.len() && col(points[j].0) == c {
+            if points[j].1 < points[lo].1 {
+                lo = j;
+            }
+            if points[j].1 > points[hi].1 {
+                hi = j;
+            }
+            j += 1;
+        }
+        let (a, b) = if lo <= hi { (lo, hi) } else { (hi, lo) };
+        out.push(points[a]);
+        if b != a {
+            out.push(points[b]);
+        }
+        i = j;
+    }
+    out
+}
+
 /// Draws `panels` stacked vertically into a PNG at `path`.
 pub fn draw(path: &Path, panels: &[Panel<'_>]) -> Result<(), Error> {
     ensure_font();
@@ -120,7 +154,11 @@ pub fn draw(path: &Path, panels: &[Panel<'_>]) -> Result<(), Error> {
                 .points
                 .iter()
                 .map(|&(x, y)| (x, tr(y)))
-                .filter(|p| p.1.is_finite());
+                .filter(|p| p.0.is_finite() && p.1.is_finite())
+                .collect::<Vec<_>>();
+            // what the eye sees at this width: each pixel column's lowest and highest
+            // sample (a series of 60,000 points is drawn from at most 2 × SIZE.0)
+            let pts = envelope(&pts, x0, x1, SIZE.0 as usize);
             let style = color.stroke_width(if s.dashed { 1 } else { 2 });
             if s.dashed {
                 chart
@@ -150,8 +188,45 @@ pub fn draw(path: &Path, panels: &[Panel<'_>]) -> Result<(), Error> {
     root.present().map_err(|e| err(path, e))
 }
 
-/// Every `k`-th point so that a curve has at most `max` points.
-pub fn thin(points: Vec<(f64, f64)>, max: usize) -> Vec<(f64, f64)> {
-    let k = points.len().div_ceil(max.max(1)).max(1);
-    points.into_iter().step_by(k).collect()
+#[cfg(test)]
+mod tests {
+    use super::envelope;
+
+    /// Every column's extremes survive, whatever the signal (a chattering torque, a
+    /// single-sample spike), and nothing is invented.
+    #[test]
+    fn the_envelope_keeps_every_columns_extremes() {
+        let n = 60_000;
+        let pts: Vec<(f64, f64)> = (0..n)
+            .map(|i| {
+                let t = i as f64 * 1e-3;
+                let spike = if i == 31_337 { 50.0 } else { 0.0 };
+                (
+                    t,
+                    (t * 7.0).sin() + if i % 2 == 0 { 0.3 } else { -0.3 } + spike,
+                )
+            })
+            .collect();
+        let (x0, x1, cols) = (0.0, (n - 1) as f64 * 1e-3, 1200);
+        let env = envelope(&pts, x0, x1, cols);
+        assert!(env.len() <= 2 * cols);
+        assert!(env.iter().all(|p| pts.contains(p)));
+        assert!(env.windows(2).all(|w| w[0].0 <= w[1].0), "time order kept");
+        let col = |x: f64| (((x - x0) / (x1 - x0) * cols as f64) as usize).min(cols - 1);
+        for c in 0..cols {
+            let mine: Vec<f64> = pts.iter().filter(|p| col(p.0) == c).map(|p| p.1).collect();
+            let kept: Vec<f64> = env.iter().filter(|p| col(p.0) == c).map(|p| p.1).collect();
+            let max = |v: &[f64]| v.iter().copied().fold(f64::MIN, f64::max);
+            let min = |v: &[f64]| v.iter().copied().fold(f64::MAX, f64::min);
+            assert_eq!(
+                (max(&mine), min(&mine)),
+                (max(&kept), min(&kept)),
+                "column {c}"
+            );
+        }
+        assert!(
+            env.iter().any(|p| p.1 > 49.0),
+            "the one-sample spike is drawn"
+        );
+    }
 }
