@@ -30,9 +30,10 @@ def cli_run(cli, tmp_path, link, overrides):
     return done.returncode, rows[0], np.array(rows[1:], dtype=float), summary
 
 
+@pytest.mark.parametrize("precision", ["f64", "f32"])
 @pytest.mark.parametrize("link,py_link", [("ideal", "ideal"), ("uart", "emulated")])
-def test_trace_and_summary_equal_the_cli(cli, tmp_path, link, py_link):
-    overrides = ["duration=3", "precision=\"f64\""]
+def test_trace_and_summary_equal_the_cli(cli, tmp_path, link, py_link, precision):
+    overrides = ["duration=3", f'precision="{precision}"']
     code, header, trace, summary = cli_run(cli, tmp_path, link, overrides)
     assert code == 0
     s = tsmc.Scenario.section4().with_overrides(overrides)
@@ -40,9 +41,17 @@ def test_trace_and_summary_equal_the_cli(cli, tmp_path, link, py_link):
     assert r.status == "ok" and r.ok
     df = r.to_pandas()
     assert list(df.columns) == header
-    # every value equal bit for bit: the CLI prints the shortest round-trip form of
-    # each f64, so parsing it back gives the run's own value
-    np.testing.assert_array_equal(df.to_numpy(), trace)
+    # every value equal bit for bit: the CLI prints the shortest round-trip form of each
+    # value in its own precision; an f32 controller's columns (tau, s, ef, a) are f32
+    # values, so they are read back as float32
+    ours = df.to_numpy()
+    if precision == "f32":
+        narrow = header.index("tau1")
+        np.testing.assert_array_equal(ours[:, :narrow], trace[:, :narrow])
+        np.testing.assert_array_equal(ours[:, narrow:].astype(np.float32), trace[:, narrow:].astype(np.float32))
+        np.testing.assert_array_equal(ours[:, narrow:], trace[:, narrow:].astype(np.float32).astype(np.float64))
+    else:
+        np.testing.assert_array_equal(ours, trace)
     volatile = {"wall_time_s", "realtime_factor"}
     assert {k: v for k, v in r.summary.items() if k not in volatile} == {
         k: v for k, v in summary.items() if k not in volatile
