@@ -42,6 +42,18 @@ firmware_profile() {
   uart=$(run_wall out/bench-uart)
   echo "| 60 s paper run, ideal link (loop wall time) | ${ideal} |"
   echo "| 60 s paper run, emulated UART + node | ${uart} |"
+  # the whole default main job with all its outputs, as a user waits for it
+  job=$(python3 - "$bin" <<'PY'
+import statistics, subprocess, sys, time
+ts = []
+for _ in range(5):
+    t0 = time.perf_counter()
+    subprocess.run([sys.argv[1], "--quiet", "--out", "out/bench-job"], stdout=subprocess.DEVNULL, check=True)
+    ts.append(time.perf_counter() - t0)
+print("%.3f s" % statistics.median(ts))
+PY
+)
+  echo "| the default main job, whole process with all outputs (median of 5) | ${job} |"
   if python3 -c "import tsmc" 2>/dev/null; then python3 scripts/bench_py.py; elif [ -x .venv/bin/python ] && .venv/bin/python -c "import tsmc" 2>/dev/null; then .venv/bin/python scripts/bench_py.py; else echo "| Python package | not measured: pip install ./tsmc-py |"; fi
   t0=$(date +%s.%N)
   "$bin" sweep --quiet --no-plots --out out/bench-sweep --set sensor.position_noise=1e-6 --vary sensor.seed=1:100:100 >/dev/null
