@@ -8,23 +8,17 @@ The study: 400 runs of 1 s of the Section 4 arm (ideal link), masses ±20 %.
 from __future__ import annotations
 
 import os
-import statistics
 import tempfile
-import time
 
 import tsmc
+from bench_py import median_time  # scripts/ is on the path when this runs as a script
 from tsmc.study import Study, run
 
 RUNS = 400
 
 
 def timed(f, n=3):
-    ts = []
-    for _ in range(n):
-        t0 = time.perf_counter()
-        f()
-        ts.append(time.perf_counter() - t0)
-    return statistics.median(ts)
+    return median_time(f, n)
 
 
 def main() -> None:
