@@ -91,19 +91,20 @@ def test_dask_gives_the_same_rows_even_with_a_worker_killed(reference, scratch):
         killed = {}
 
         def kill():
-            time.sleep(0.5)
+            time.sleep(0.2)
             os.kill(pids[0], signal.SIGKILL)
             killed["at"] = time.perf_counter()
 
-        # about 3 s of runs on 2 workers (300 runs of 1 s, ~10 ms each)
-        slow = Study.monte_carlo(tsmc.Scenario.section4().with_(duration=1.0), sample=SAMPLE, n=300, seed=9)
+        # about 3 s of runs on 2 workers (2,000 runs of 1 s, ~2–3 ms each): the kill at
+        # 0.2 s lands mid-study even on a machine several times faster (asserted below)
+        slow = Study.monte_carlo(tsmc.Scenario.section4().with_(duration=1.0), sample=SAMPLE, n=2000, seed=9)
         killer = threading.Thread(target=kill)
         killer.start()
-        df2 = run(slow, executor=client, batch_size=5)
+        df2 = run(slow, executor=client, batch_size=20)
         done = time.perf_counter()
         killer.join()
         assert killed["at"] < done, "the worker was killed after the study ended: nothing tested"
-        assert list(df2["index"]) == list(range(300))
+        assert list(df2["index"]) == list(range(2000))
         pd.testing.assert_frame_equal(df2, run(slow))
 
 
