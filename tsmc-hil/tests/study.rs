@@ -282,3 +282,55 @@ fn merge_refuses_what_is_not_one_complete_study() {
         "{err}"
     );
 }
+
+#[test]
+fn bad_study_files_and_flags_are_refused_by_name() {
+    use tsmc_hil::study::spec::Study;
+    let tmp = tempfile::tempdir().unwrap();
+    let file = |text: &str| {
+        let p = tmp.path().join("s.toml");
+        std::fs::write(&p, text).unwrap();
+        p
+    };
+    let cases: [(&str, &str); 7] = [
+        ("[[vary]]\nkey = \"controller.rho\"\nvalues = [0.1]\n[monte_carlo]\nruns = 2\nsample = [\"arm.m2=uniform:1:2\"]\n", "not both"),
+        ("link = \"carrier-pigeon\"\n[[vary]]\nkey = \"controller.rho\"\nvalues = [0.1]\n", "carrier-pigeon"),
+        ("colour = \"red\"\n", "unknown field"),
+        ("", "needs [[vary]]"),
+        ("[[vary]]\nkey = \"controller.rhoo\"\nvalues = [0.1]\n", "controller.rhoo"),
+        ("[monte_carlo]\nruns = 0\nsample = [\"arm.m2=uniform:1:2\"]\n", "--runs"),
+        ("scenario = \"missing.toml\"\n[[vary]]\nkey = \"controller.rho\"\nvalues = [0.1]\n", "missing.toml"),
+    ];
+    for (text, needle) in cases {
+        let e = Study::load(&file(text)).unwrap_err().to_string();
+        assert!(e.contains(needle), "{text:?}: {e}");
+    }
+    // a wrong value in the file's `set` names the scenario field
+    let e = Study::load(&file(
+        "set = [\"arm.m1 = -1\"]\n[[vary]]\nkey = \"controller.rho\"\nvalues = [0.1]\n",
+    ))
+    .unwrap_err();
+    assert_eq!(e.field(), Some("arm.m1"));
+    // flags: a study file with --sample, --sample without --runs, merge of a folder that is not there
+    for args in [
+        vec![
+            "sweep",
+            "--study",
+            "x.toml",
+            "--sample",
+            "arm.m2=uniform:1:2",
+            "--runs=2",
+        ],
+        vec!["sweep", "--sample", "arm.m2=uniform:1:2"],
+    ] {
+        let o = Command::new(BIN).args(&args).output().unwrap();
+        assert!(!o.status.success(), "{args:?}");
+    }
+    let o = Command::new(BIN)
+        .args(["sweep", "merge"])
+        .arg(tmp.path().join("nowhere"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("nowhere"));
+}
