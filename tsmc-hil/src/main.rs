@@ -600,8 +600,7 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
                 } else if sample.is_empty() {
                     Design::grid(axes.clone())
                 } else {
-                    let base: toml::Table = toml::from_str(&Scenario::parse(&text, &o)?.to_toml()?)
-                        .map_err(|e| e.to_string())?;
+                    let base = Scenario::parse(&text, &o)?.to_table()?;
                     Design::monte_carlo(&sample, runs, sample_seed, &base)?
                 };
                 // the reason of every cell that failed, as it finishes

@@ -148,7 +148,6 @@ fn simulate<'py>(py: Python<'py>, scenario: &Scenario, link: &str) -> PyResult<B
         .map_err(|e| raise(py, e))?;
     let summary = serde_json::to_string(&run.summary)
         .map_err(|e| raise(py, Error::Output(format!("summary: {e}"))))?;
-    let link_failed = run.summary.outcome.status.name().to_owned();
     let tr = run.trace();
     let (n, j, q) = (tr.rows, tr.joints, tr.parameters);
     let d = PyDict::new(py);
@@ -164,7 +163,6 @@ fn simulate<'py>(py: Python<'py>, scenario: &Scenario, link: &str) -> PyResult<B
     d.set_item("e_f", tr.e_f.into_pyarray(py))?;
     d.set_item("a_hat", tr.a_hat.into_pyarray(py).reshape([n, q])?)?;
     d.set_item("summary_json", summary)?;
-    d.set_item("status", link_failed)?;
     Ok(d)
 }
 

@@ -442,8 +442,7 @@ impl Scenario {
         &self,
         values: &[(String, serde_json::Value)],
     ) -> Result<Self, ScenarioError> {
-        let mut table: toml::Table = toml::from_str(&self.to_toml()?)
-            .map_err(|e| ScenarioError::new(format!("scenario: {e}")))?;
+        let mut table = self.to_table()?;
         for (key, value) in values {
             let v = toml::Value::try_from(value).map_err(|e| {
                 ScenarioError::field(key, format!("{value} is not a TOML value ({e})"))
@@ -453,6 +452,11 @@ impl Scenario {
         let text =
             toml::to_string(&table).map_err(|e| ScenarioError::new(format!("scenario: {e}")))?;
         Self::parse(&text, &[])
+    }
+
+    /// The scenario as a TOML tree (what [`Scenario::to_toml`] prints).
+    pub fn to_table(&self) -> Result<toml::Table, ScenarioError> {
+        toml::Table::try_from(self).map_err(|e| ScenarioError::new(format!("scenario: {e}")))
     }
 
     /// The scenario as TOML text; [`Scenario::parse`] of it gives the same scenario.

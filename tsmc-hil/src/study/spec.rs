@@ -98,9 +98,7 @@ impl Study {
         seed: u64,
         link: LinkKind,
     ) -> Result<Study, Error> {
-        let base: toml::Table = toml::from_str(&scenario.to_toml()?)
-            .map_err(|e| ScenarioError::new(format!("scenario: {e}")))?;
-        let design = Design::monte_carlo(specs, runs, seed, &base)?;
+        let design = Design::monte_carlo(specs, runs, seed, &scenario.to_table()?)?;
         Self::make(scenario, Vec::new(), design, link)
     }
 

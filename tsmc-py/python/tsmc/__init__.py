@@ -315,7 +315,6 @@ def simulate(
     s = scenario.with_(**over) if over else scenario
     d = _tsmc.simulate(s._inner, link)
     summary = json.loads(d.pop("summary_json"))
-    d.pop("status")
     return Result(summary=summary, **d)
 
 
