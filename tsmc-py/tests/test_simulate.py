@@ -112,19 +112,20 @@ def test_precision_and_record_every_override_the_scenario():
 
 
 def test_the_gil_is_released_while_a_run_goes():
-    s = tsmc.Scenario.section4().with_(duration=20.0, decimate=1000)
+    # 600 s of simulated time: about 0.3-0.6 s of work on a fast machine, so the run
+    # outlasts many 0.5 ms ticks of this loop there too
+    s = tsmc.Scenario.section4().with_(duration=600.0, decimate=10000)
     ticks = 0
     worker = threading.Thread(target=tsmc.simulate, args=(s,))
-    t0 = time.perf_counter()
     worker.start()
     while worker.is_alive():
         ticks += 1
         time.sleep(0.0005)
-    elapsed = time.perf_counter() - t0
-    # with the GIL held for the whole run this loop could not run while the run goes;
-    # released, it ticks about every 0.5 ms for the run's length (≥ 20 ms here)
-    assert elapsed > 0.02
-    assert ticks > 10, (ticks, elapsed)
+    # With the GIL held for the whole run, this loop could not run until the run
+    # returned: it would count one or two ticks whatever the machine's speed. Released,
+    # it ticks for the run's whole length (hundreds of ticks); 10 is far from both.
+    # Counting ticks, not seconds, keeps the test independent of the machine's speed.
+    assert ticks > 10, ticks
 
 
 def test_plot_draws_the_paper_figures():
