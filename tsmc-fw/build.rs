@@ -1,9 +1,16 @@
-//! Puts `memory.x` where the linker finds it.
+//! Puts the chosen board's memory layout where the linker finds it as `memory.x`.
 use std::{env, fs, path::PathBuf};
 
 fn main() {
     let out = PathBuf::from(env::var_os("OUT_DIR").unwrap_or_default());
-    let _ = fs::copy("memory.x", out.join("memory.x"));
+    let layout = if env::var_os("CARGO_FEATURE_F405").is_some() {
+        "memory/f405.x"
+    } else {
+        "memory/mps2.x"
+    };
+    if let Err(e) = fs::copy(layout, out.join("memory.x")) {
+        panic!("copying {layout} to OUT_DIR: {e}");
+    }
     println!("cargo:rustc-link-search={}", out.display());
-    println!("cargo:rerun-if-changed=memory.x");
+    println!("cargo:rerun-if-changed=memory");
 }

@@ -5,6 +5,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
+use tsmc_hil::link::qemu::Board;
 use tsmc_hil::report::figures::{compare_figures, paper_figures};
 use tsmc_hil::report::{table, write_json, write_trace};
 use tsmc_hil::run::{Experiment, LinkKind, RunResult, Target};
@@ -75,6 +76,11 @@ struct Common {
     /// `qemu` (the real firmware, tsmc-fw, under qemu-system-arm, in lock step).
     #[arg(long, global = true, value_enum, default_value = "host")]
     controller: ControllerKind,
+    /// The board the firmware is built for with `--controller qemu`: `mps2` (QEMU's
+    /// mps2-an386) or `f405` (the STM32F405 of ODrive v3, as QEMU's netduinoplus2)
+    /// [default: mps2].
+    #[arg(long, global = true, value_parser = parse_board)]
+    board: Option<Board>,
     /// Serial port or pty for `--link serial` (and for `node`).
     #[arg(long, global = true)]
     port: Option<String>,
@@ -89,6 +95,10 @@ struct Common {
     /// No progress bar.
     #[arg(long, global = true)]
     quiet: bool,
+}
+
+fn parse_board(name: &str) -> Result<Board, String> {
+    Board::from_name(name).map_err(|e| e.to_string())
 }
 
 #[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
@@ -379,6 +389,9 @@ fn warnings(c: &Common, command: &Command) -> Vec<String> {
     if c.port.is_some() && !serial {
         w.push("warning: --port has no effect without --link serial or the node command".into());
     }
+    if c.board.is_some() && c.controller != ControllerKind::Qemu {
+        w.push("warning: --board has no effect without --controller qemu".into());
+    }
     if c.controller == ControllerKind::Qemu && c.link != LinkKind::Uart {
         w.push("warning: --link has no effect with --controller qemu (the firmware is in lock step over its UART)".into());
     }
@@ -422,7 +435,7 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
         Command::Run => {
             bar.set_message(format!("{} ({})", scenario.name, scenario.controller.law));
             let target = match (c.controller, c.link) {
-                (ControllerKind::Qemu, _) => Target::Qemu,
+                (ControllerKind::Qemu, _) => Target::Qemu(c.board.unwrap_or_default()),
                 (ControllerKind::Host, LinkKind::Serial) => Target::Serial {
                     port: c.port.clone().ok_or("--link serial needs --port PATH")?,
                     baud: c.baud.unwrap_or(921_600),

@@ -4,6 +4,7 @@
 //! runs them by name after installing both. Without QEMU they fail, never pass silently.
 
 use indicatif::ProgressBar;
+use tsmc_hil::link::qemu::Board;
 use tsmc_hil::run::{pil, Watch};
 use tsmc_hil::run::{run_with, LinkKind, RunResult};
 use tsmc_hil::scenario::Scenario;
@@ -14,20 +15,17 @@ use tsmc_hil::scenario::Scenario;
 /// Rust code and the same math on both sides, IEEE arithmetic on both FPUs, no fused
 /// multiply-add contraction), so the lock-step trace equals the ideal link's bit for
 /// bit.
-fn pil_matches_sil(mut scenario: Scenario) -> RunResult {
+fn pil_matches_sil(mut scenario: Scenario, board: Board) -> RunResult {
     scenario.duration = 3.0;
-    let pil = pil::run(&scenario, &Watch::new(&ProgressBar::hidden())).expect("PIL run");
+    let pil = pil::run(&scenario, board, &Watch::new(&ProgressBar::hidden())).expect("PIL run");
     let l = pil.summary.link_stats.clone().unwrap();
     assert_eq!(l.periods_without_command, 0, "{l:?}");
     let p = l.firmware_profile.unwrap();
     // each step's telemetry follows its command: the last one is still on the wire
     assert_eq!(p.steps, 2999);
     // a real count: between the cheapest possible step and a runaway
-    assert!(p.median > 500 && p.max < 100_000, "{p:?}");
-    assert!(
-        f64::from(p.min) <= p.mean && p.mean <= f64::from(p.max),
-        "{p:?}"
-    );
+    assert!(p.median > 500.0 && p.max < 100_000.0, "{p:?}");
+    assert!(p.min <= p.mean && p.mean <= p.max, "{p:?}");
     for j in &pil.summary.joints {
         assert!(j.max_abs_error_after_1s.unwrap() < 0.05, "{j:?}");
     }
@@ -48,7 +46,7 @@ fn pil_matches_sil(mut scenario: Scenario) -> RunResult {
 #[test]
 #[ignore = "needs QEMU and the thumbv7em target: run by .ci/run after scripts/install-qemu.sh"]
 fn firmware_in_the_loop_tracks_and_matches_the_host() {
-    let pil = pil_matches_sil(Scenario::section4());
+    let pil = pil_matches_sil(Scenario::section4(), Board::Mps2);
     for j in &pil.summary.joints {
         assert!(j.max_abs_error_after_1s.unwrap() < 0.02, "{j:?}");
     }
@@ -64,7 +62,30 @@ fn planar_firmware_in_the_loop_matches_the_host() {
         "/../scenarios/section4_planar.toml"
     ))
     .unwrap();
-    let pil = pil_matches_sil(Scenario::parse(&text, &[]).unwrap());
+    let pil = pil_matches_sil(Scenario::parse(&text, &[]).unwrap(), Board::Mps2);
+    assert_eq!(pil.summary.true_parameters.len(), 6);
+}
+
+/// The paper's scenario on the STM32F405 build (USART2 by interrupt into a ring, SysTick
+/// at 168 MHz), under QEMU's netduinoplus2: bit-exact with the host.
+#[test]
+#[ignore = "needs QEMU and the thumbv7em target: run by .ci/run after scripts/install-qemu.sh"]
+fn f405_firmware_in_the_loop_matches_the_host() {
+    let pil = pil_matches_sil(Scenario::section4(), Board::F405);
+    let p = pil.summary.link_stats.unwrap().firmware_profile.unwrap();
+    assert!(p.unit.contains("STM32F405"), "{p:?}");
+}
+
+/// The planar build on the STM32F405: bit-exact with the host.
+#[test]
+#[ignore = "needs QEMU and the thumbv7em target: run by .ci/run after scripts/install-qemu.sh"]
+fn f405_planar_firmware_in_the_loop_matches_the_host() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../scenarios/section4_planar.toml"
+    ))
+    .unwrap();
+    let pil = pil_matches_sil(Scenario::parse(&text, &[]).unwrap(), Board::F405);
     assert_eq!(pil.summary.true_parameters.len(), 6);
 }
 
@@ -80,7 +101,7 @@ fn firmware_session_crosses_the_32_bit_microsecond_point() {
     let r = s.reference::<2>().unwrap().evaluate(s.start_time);
     s.initial.q = r.q.iter().copied().collect::<Vec<f64>>().into();
     s.initial.qd = r.qd.iter().copied().collect::<Vec<f64>>().into();
-    let pil = pil_matches_sil(s);
+    let pil = pil_matches_sil(s, Board::F405);
     assert_eq!(
         pil.summary.outcome.status,
         tsmc_hil::run::status::Status::Ok

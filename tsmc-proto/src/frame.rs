@@ -9,14 +9,15 @@
 //! ```
 //!
 //! CRC-32/ISO-HDLC is the zlib/Ethernet CRC: polynomial 0x04C11DB7 reflected, initial
-//! value and final XOR 0xFFFFFFFF; `crc32("123456789") = 0xCBF43926`. Encoding goes
-//! through postcard's `CrcModifier` and `Cobs` flavors; decoding collects bytes up to the
-//! delimiter, undoes COBS with the `cobs` crate, checks the CRC with the `crc` crate and
-//! parses with postcard. postcard's `CobsAccumulator` is not used because it deserialises
-//! straight from the decoded bytes, leaving no place to check the CRC first.
+//! value and final XOR 0xFFFFFFFF; `crc32("123456789") = 0xCBF43926`. Encoding
+//! serialises with postcard into a plain slice, appends the CRC (the `crc` crate) and
+//! COBS-encodes with [`crate::cobs`]; decoding collects bytes up to the delimiter, undoes
+//! COBS in place, checks the CRC and parses with postcard. The COBS code is this crate's
+//! own, over checked indexing, because postcard's `Cobs`/`CrcModifier` flavors and the
+//! `cobs` crate's decoder keep panic paths in the firmware (bounds checks and asserts the
+//! compiler cannot remove); the firmware's CI check proves that none is left.
 
 use crc::{Crc, CRC_32_ISO_HDLC};
-use postcard::ser_flavors::{crc::CrcModifier, Cobs, Slice};
 use serde::Serialize;
 
 use crate::message::{
@@ -127,13 +128,26 @@ pub fn encode<const N: usize, const Q: usize>(
 }
 
 fn write<T: Serialize>(value: &T, buf: &mut [u8]) -> Result<usize, EncodeError> {
-    let flavor = CrcModifier::new(
-        Cobs::try_new(Slice::new(buf)).map_err(|_| EncodeError)?,
-        CRC32.digest(),
-    );
-    postcard::serialize_with_flavor::<T, _, &mut [u8]>(value, flavor)
-        .map(|out| out.len())
-        .map_err(|_| EncodeError)
+    // the unstuffed frame: tag, seq and body, then the CRC; at most MAX_FRAME − 3 bytes
+    // fit a MAX_FRAME frame (two COBS code bytes and the delimiter)
+    let mut raw = [0u8; MAX_FRAME];
+    let n = postcard::to_slice(value, &mut raw)
+        .map_err(|_| EncodeError)?
+        .len();
+    seal(&mut raw, n, buf)
+}
+
+/// Appends the CRC to the `n` serialised bytes of `raw` and COBS-encodes them into
+/// `buf` with the delimiter (one copy of this code, whatever the message type).
+#[inline(never)]
+fn seal(raw: &mut [u8; MAX_FRAME], n: usize, buf: &mut [u8]) -> Result<usize, EncodeError> {
+    let crc = CRC32.checksum(raw.get(..n).ok_or(EncodeError)?);
+    raw.get_mut(n..n + 4)
+        .ok_or(EncodeError)?
+        .copy_from_slice(&crc.to_le_bytes());
+    let m = crate::cobs::encode(raw.get(..n + 4).ok_or(EncodeError)?, buf).ok_or(EncodeError)?;
+    *buf.get_mut(m).ok_or(EncodeError)? = 0;
+    Ok(m + 1)
 }
 
 fn body<'a, T: serde::Deserialize<'a>>(bytes: &'a [u8]) -> Result<T, DecodeError> {
@@ -239,6 +253,19 @@ impl<const N: usize, const Q: usize> Decoder<N, Q> {
         mut bytes: &[u8],
         mut f: impl FnMut(Result<(Header, Message<N, Q>), DecodeError>),
     ) {
+        while let Some(r) = self.next_frame(&mut bytes) {
+            f(r);
+        }
+    }
+
+    /// Takes bytes from the front of `bytes` up to the first frame (or error) they
+    /// complete and returns it; `None` once they are all taken without completing one.
+    /// The result is owned, so a caller can act on it while holding the decoder in a
+    /// field of its own state (the node does: no copy of the decoder a call).
+    pub fn next_frame(
+        &mut self,
+        bytes: &mut &[u8],
+    ) -> Option<Result<(Header, Message<N, Q>), DecodeError>> {
         while !bytes.is_empty() {
             let (chunk, delimited, rest) = match bytes.iter().position(|&b| b == 0) {
                 Some(i) => (
@@ -246,8 +273,9 @@ impl<const N: usize, const Q: usize> Decoder<N, Q> {
                     true,
                     bytes.get(i + 1..).unwrap_or(&[]),
                 ),
-                None => (bytes, false, &[][..]),
+                None => (*bytes, false, &[][..]),
             };
+            *bytes = rest;
             if !self.discarding {
                 let end = self.len + chunk.len();
                 match self.buf.get_mut(self.len..end) {
@@ -257,18 +285,19 @@ impl<const N: usize, const Q: usize> Decoder<N, Q> {
                     }
                     None => {
                         self.len = 0;
-                        self.discarding = true;
-                        f(Err(DecodeError::Overlong));
+                        // the delimiter that ends this chunk ends the discarded frame
+                        self.discarding = !delimited;
+                        return Some(Err(DecodeError::Overlong));
                     }
                 }
             }
             if delimited {
                 if let Some(r) = self.feed(0) {
-                    f(r);
+                    return Some(r);
                 }
             }
-            bytes = rest;
         }
+        None
     }
 
     /// Feeds one byte; returns a decoded frame or the error that rejected it when a
@@ -281,9 +310,9 @@ impl<const N: usize, const Q: usize> Decoder<N, Q> {
                 return None; // end of a discarded frame, or an idle delimiter
             }
             let frame = self.buf.get_mut(..n)?;
-            return Some(match cobs::decode_in_place(frame) {
-                Ok(m) => frame.get(..m).map_or(Err(DecodeError::Cobs), parse::<N, Q>),
-                Err(_) => Err(DecodeError::Cobs),
+            return Some(match crate::cobs::decode_in_place(frame) {
+                Some(m) => frame.get(..m).map_or(Err(DecodeError::Cobs), parse::<N, Q>),
+                None => Err(DecodeError::Cobs),
             });
         }
         if self.discarding {

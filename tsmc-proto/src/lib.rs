@@ -26,6 +26,7 @@
 )]
 
 mod array;
+pub mod cobs;
 pub mod frame;
 pub mod message;
 pub mod node;

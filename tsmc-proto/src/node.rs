@@ -392,34 +392,37 @@ where
         out: &mut Outbox,
         mut clock: impl FnMut() -> u32,
     ) {
-        let mut decoder = core::mem::take(&mut self.decoder);
-        decoder.feed_slice(bytes, |r| match r {
-            Err(DecodeError::HelloSize {
-                seq,
-                joints,
-                params: _,
-            }) => {
-                self.stats.count(DecodeError::Body);
-                self.stats.hello_rejected = self.stats.hello_rejected.saturating_add(1);
-                let reason = if usize::from(joints) != N {
-                    RejectReason::Joints
-                } else {
-                    RejectReason::Params
-                };
-                self.send(seq, &Message::HelloReject(HelloReject { reason }), out);
-            }
-            Err(e) => self.stats.count(e),
-            Ok((header, msg)) => {
-                self.stats.frames_ok = self.stats.frames_ok.saturating_add(1);
-                match msg {
-                    Message::Hello(h) => self.on_hello(header.seq, &h, out),
-                    Message::Measurement(m) => self.on_measurement(header.seq, &m, out, &mut clock),
-                    Message::Heartbeat => self.send(header.seq, &Message::Heartbeat, out),
-                    _ => self.stats.unexpected = self.stats.unexpected.saturating_add(1),
+        let mut rest = bytes;
+        while let Some(r) = self.decoder.next_frame(&mut rest) {
+            match r {
+                Err(DecodeError::HelloSize {
+                    seq,
+                    joints,
+                    params: _,
+                }) => {
+                    self.stats.count(DecodeError::Body);
+                    self.stats.hello_rejected = self.stats.hello_rejected.saturating_add(1);
+                    let reason = if usize::from(joints) != N {
+                        RejectReason::Joints
+                    } else {
+                        RejectReason::Params
+                    };
+                    self.send(seq, &Message::HelloReject(HelloReject { reason }), out);
+                }
+                Err(e) => self.stats.count(e),
+                Ok((header, msg)) => {
+                    self.stats.frames_ok = self.stats.frames_ok.saturating_add(1);
+                    match msg {
+                        Message::Hello(h) => self.on_hello(header.seq, &h, out),
+                        Message::Measurement(m) => {
+                            self.on_measurement(header.seq, &m, out, &mut clock)
+                        }
+                        Message::Heartbeat => self.send(header.seq, &Message::Heartbeat, out),
+                        _ => self.stats.unexpected = self.stats.unexpected.saturating_add(1),
+                    }
                 }
             }
-        });
-        self.decoder = decoder;
+        }
     }
 
     /// Once a control period, from the node's timer: advances the watchdog.

@@ -183,7 +183,7 @@ fn malformed_inputs_are_errors() {
         let mut payload = vec![tag, 0x01];
         payload.extend_from_slice(&tsmc_proto::frame::CRC32.checksum(&payload).to_le_bytes());
         let mut enc = vec![0u8; 32];
-        let n = cobs::encode(&payload, &mut enc);
+        let n = ::cobs::encode(&payload, &mut enc);
         enc.truncate(n);
         enc.push(0);
         assert_eq!(decode_all(&enc), [Err(want)]);

@@ -1,9 +1,10 @@
-//! The firmware (`tsmc-fw`) built and started under `qemu-system-arm`, its UART on a
-//! local TCP socket (the processor-in-the-loop run over it is [`crate::run::pil`]).
+//! The firmware (`tsmc-fw`) built for a board and started under `qemu-system-arm`, its
+//! UART on a local TCP socket (the processor-in-the-loop run over it is
+//! [`crate::run::pil`]).
 //!
 //! QEMU runs with `-icount shift=0`, so the guest's virtual clock advances one nanosecond
-//! an instruction and the firmware's SysTick count of a step (25 MHz, one tick per 40 ns)
-//! is a repeatable instruction count: 40 instructions a tick.
+//! an instruction and the firmware's SysTick count of a step is a repeatable instruction
+//! count: [`Board::instructions_per_tick`].
 
 use std::io::Read;
 use std::net::{TcpListener, TcpStream};
@@ -13,10 +14,6 @@ use std::time::{Duration, Instant};
 
 use crate::Error;
 
-/// Instructions a SysTick tick under `-icount shift=0` (25 MHz SysTick, 1 ns an
-/// instruction).
-pub const INSTRUCTIONS_PER_TICK: u32 = 40;
-
 /// The repository root (where `tsmc-fw/` and `.tools/` are).
 pub fn repo_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -25,43 +22,121 @@ pub fn repo_root() -> PathBuf {
         .unwrap_or_default()
 }
 
+/// The board the firmware is built for, and the QEMU machine that models it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Board {
+    /// QEMU's `mps2-an386`: a Cortex-M4F FPGA image, CMSDK UART0, SysTick at 25 MHz.
+    #[default]
+    Mps2,
+    /// The STM32F405 of ODrive v3, as QEMU's `netduinoplus2` (STM32F405RG) models it:
+    /// USART2 by interrupt, SysTick at 168 MHz.
+    F405,
+}
+
+impl Board {
+    /// Every board, in `--board` order.
+    pub const ALL: [Board; 2] = [Board::Mps2, Board::F405];
+
+    /// The name `--board` takes.
+    pub fn name(self) -> &'static str {
+        match self {
+            Board::Mps2 => "mps2",
+            Board::F405 => "f405",
+        }
+    }
+
+    /// The board named `name` (`mps2` or `f405`).
+    pub fn from_name(name: &str) -> Result<Board, Error> {
+        Board::ALL
+            .into_iter()
+            .find(|b| b.name() == name)
+            .ok_or_else(|| Error::Input {
+                field: "board".into(),
+                message: format!("`{name}` is not a board: use mps2 or f405"),
+            })
+    }
+
+    /// The QEMU machine.
+    pub fn machine(self) -> &'static str {
+        match self {
+            Board::Mps2 => "mps2-an386",
+            Board::F405 => "netduinoplus2",
+        }
+    }
+
+    /// SysTick ticks a microsecond of the firmware's clock (its core clock in MHz).
+    pub fn ticks_per_us(self) -> u32 {
+        match self {
+            Board::Mps2 => 25,
+            Board::F405 => 168,
+        }
+    }
+
+    /// Instructions a SysTick tick under `-icount shift=0` (one instruction a
+    /// nanosecond): 40 on mps2 (25 MHz), 1000/168 ≈ 5.95 on the F405 (168 MHz).
+    pub fn instructions_per_tick(self) -> f64 {
+        1000.0 / f64::from(self.ticks_per_us())
+    }
+
+    /// The `-serial` arguments that put the firmware's UART on `tcp`: mps2's UART0 is
+    /// the first serial port; the F405 firmware uses USART2, QEMU's second.
+    fn serial_args(self, tcp: &str) -> Vec<String> {
+        match self {
+            Board::Mps2 => vec!["-serial".into(), tcp.into()],
+            Board::F405 => vec![
+                "-serial".into(),
+                "null".into(),
+                "-serial".into(),
+                tcp.into(),
+            ],
+        }
+    }
+
+    /// The cargo features of the firmware build for this board.
+    fn features(self) -> &'static str {
+        match self {
+            Board::Mps2 => "mps2",
+            Board::F405 => "f405,qemu",
+        }
+    }
+}
+
 /// Which controller model the firmware is built with.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Firmware {
     /// The two-link model (28) of Section 4 (seven parameters): the default build.
     TwoLink,
-    /// The generic planar model of the same arm (six parameters): `--features planar`,
-    /// built into `tsmc-fw/target/planar` so that both builds can coexist.
+    /// The generic planar model of the same arm (six parameters): `--features planar`.
     Planar,
 }
 
-/// The firmware ELF, built with `cargo build --release` in `tsmc-fw/` (cargo reads
-/// `tsmc-fw/.cargo/config.toml` from the current directory, so it runs there).
-pub fn build_firmware() -> Result<PathBuf, Error> {
-    build(Firmware::TwoLink)
-}
-
-/// The firmware ELF for `which` model.
-pub fn build(which: Firmware) -> Result<PathBuf, Error> {
+/// The firmware ELF for `board` and `model`, built with `cargo build --release` in
+/// `tsmc-fw/` (cargo reads `tsmc-fw/.cargo/config.toml` from the current directory, so
+/// it runs there), each pair in its own target directory so that all coexist:
+/// `tsmc-fw/target/{mps2,f405}[-planar]`.
+pub fn build(board: Board, model: Firmware) -> Result<PathBuf, Error> {
     let dir = repo_root().join("tsmc-fw");
-    let mut cmd = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
-    cmd.args(["build", "--release", "--quiet"])
+    let mut features = board.features().to_string();
+    let mut sub = board.name().to_string();
+    if model == Firmware::Planar {
+        features.push_str(",planar");
+        sub.push_str("-planar");
+    }
+    let target = dir.join("target").join(&sub);
+    let status = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()))
+        .args(["build", "--release", "--quiet", "--no-default-features"])
+        .args(["--features", &features])
+        .arg("--target-dir")
+        .arg(&target)
         .current_dir(&dir)
         .env_remove("CARGO_TARGET_DIR")
-        .env_remove("RUSTFLAGS");
-    let target = match which {
-        Firmware::TwoLink => dir.join("target"),
-        Firmware::Planar => {
-            cmd.args(["--features", "planar", "--target-dir", "target/planar"]);
-            dir.join("target/planar")
-        }
-    };
-    let status = cmd
+        .env_remove("RUSTFLAGS")
         .status()
         .map_err(|e| Error::Firmware(format!("cargo build in {}: {e}", dir.display())))?;
     if !status.success() {
         return Err(Error::Firmware(format!(
-            "firmware build failed in {} (is the thumbv7em-none-eabihf target installed? `rustup target add thumbv7em-none-eabihf`)",
+            "firmware build for {} failed in {} (is the thumbv7em-none-eabihf target installed? `rustup target add thumbv7em-none-eabihf`)",
+            board.name(),
             dir.display()
         )));
     }
@@ -81,7 +156,7 @@ pub fn qemu_binary() -> PathBuf {
     PathBuf::from("qemu-system-arm")
 }
 
-/// A running QEMU with the firmware, and the socket to its UART0.
+/// A running QEMU with the firmware, and the socket to its UART.
 pub struct Qemu {
     child: Child,
     /// The firmware's UART.
@@ -89,9 +164,9 @@ pub struct Qemu {
 }
 
 impl Qemu {
-    /// Starts `elf` on `mps2-an386` with UART0 connected to a socket this process
-    /// listens on (`nodelay=on`, or every frame waits ~40 ms for Nagle).
-    pub fn start(elf: &Path) -> Result<Qemu, Error> {
+    /// Starts `elf` on `board`'s machine with the firmware's UART connected to a socket
+    /// this process listens on (`nodelay=on`, or every frame waits ~40 ms for Nagle).
+    pub fn start(board: Board, elf: &Path) -> Result<Qemu, Error> {
         let listener = TcpListener::bind("127.0.0.1:0")
             .map_err(|e| Error::Firmware(format!("listen: {e}")))?;
         let port = listener
@@ -102,7 +177,7 @@ impl Qemu {
         let mut child = Command::new(&qemu)
             .args([
                 "-M",
-                "mps2-an386",
+                board.machine(),
                 "-nographic",
                 "-monitor",
                 "none",
@@ -112,8 +187,7 @@ impl Qemu {
             ])
             .arg("-kernel")
             .arg(elf)
-            .arg("-serial")
-            .arg(format!("tcp:127.0.0.1:{port},nodelay=on"))
+            .args(board.serial_args(&format!("tcp:127.0.0.1:{port},nodelay=on")))
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(Stdio::piped())

@@ -19,6 +19,9 @@ use crate::link::{frame_bytes, hello_bytes, Link, Reply, Sample, Telemetry};
 use crate::link::{LinkStats, StepProfile};
 use crate::Error;
 
+/// How long the handshake waits for an answer before sending its Hello again.
+pub const HELLO_RETRY: Duration = Duration::from_millis(200);
+
 /// Opens a serial port (or pty) by path: 8N1, no flow control, reads time out after
 /// 10 ms. Built without `libudev`, so it needs no system library and cannot enumerate
 /// ports, only open them by path.
@@ -40,7 +43,7 @@ pub struct SerialLink<P: Read + Write, const N: usize = 2, const Q: usize = 7> {
     started: Instant,
     step_ticks: Vec<u32>,
     stack_bytes: u32,
-    ticks_to_instructions: Option<u32>,
+    ticks_to_instructions: Option<(f64, &'static str)>,
     hello: Hello<N, Q>,
     need_hello: bool,
 }
@@ -66,13 +69,20 @@ impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
         Ok(link)
     }
 
-    /// Sends the `Hello` and waits for its answer.
+    /// Sends the `Hello` and waits for its answer, resending it every
+    /// [`HELLO_RETRY`] until the link's timeout: a board that is still starting (its
+    /// UART not yet enabled) drops what arrives meanwhile, as QEMU's STM32 USART does,
+    /// and a node ignores the tail of a frame it saw only in part. Each resend is
+    /// preceded by a lone `0x00`, which ends any partial frame at the node. A repeated
+    /// Hello is harmless: the same Hello again restarts the same controller.
     fn handshake(&mut self) -> Result<(), Error> {
-        self.send(&hello_bytes(self.hello)?)?;
+        let frame = hello_bytes(self.hello)?;
         self.stats.handshakes += 1;
         let deadline = Instant::now() + self.timeout;
+        self.send(&frame)?;
         loop {
-            match self.next_message(deadline)? {
+            let retry = (Instant::now() + HELLO_RETRY).min(deadline);
+            match self.next_message(retry)? {
                 Some(Message::HelloAck) => return Ok(()),
                 Some(Message::HelloReject(r)) => {
                     return Err(Error::Link(format!(
@@ -81,15 +91,24 @@ impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
                     )))
                 }
                 Some(_) => {}
-                None => return Err(Error::Link("no answer to the handshake".into())),
+                None if Instant::now() >= deadline => {
+                    return Err(Error::Link(format!(
+                        "no answer to the handshake within {:.1} s",
+                        self.timeout.as_secs_f64()
+                    )))
+                }
+                None => {
+                    self.send(&[0])?;
+                    self.send(&frame)?;
+                }
             }
         }
     }
 
     /// Reports the node's `step_ticks` telemetry as a step profile, `factor`
-    /// instructions a tick (the firmware under QEMU).
-    pub fn with_step_profile(mut self, factor: u32) -> Self {
-        self.ticks_to_instructions = Some(factor);
+    /// instructions a tick (the firmware under QEMU), `unit` saying how it was counted.
+    pub fn with_step_profile(mut self, factor: f64, unit: &'static str) -> Self {
+        self.ticks_to_instructions = Some((factor, unit));
         self
     }
 
@@ -199,19 +218,18 @@ impl<P: Read + Write, const N: usize, const Q: usize> Link<N, Q> for SerialLink<
         let wall = self.started.elapsed().as_secs_f64().max(1e-9);
         s.utilisation_up = l.iter().sum::<f64>() / wall;
         s.utilisation_down = s.utilisation_up;
-        if let Some(f) = self.ticks_to_instructions {
+        if let Some((f, unit)) = self.ticks_to_instructions {
             let mut t = self.step_ticks.clone();
             t.sort_unstable();
-            let q = |p: f64| crate::link::quantile(&t, p) * f;
+            let q = |p: f64| f64::from(crate::link::quantile(&t, p)) * f;
             s.firmware_profile = Some(StepProfile {
                 steps: t.len(),
-                min: t.first().copied().unwrap_or(0) * f,
+                min: f64::from(t.first().copied().unwrap_or(0)) * f,
                 median: q(0.5),
                 p99: q(0.99),
-                max: t.last().copied().unwrap_or(0) * f,
-                mean: t.iter().map(|&x| f64::from(x)).sum::<f64>() / t.len().max(1) as f64
-                    * f64::from(f),
-                unit: "instructions (SysTick ticks x 40 under -icount shift=0)",
+                max: f64::from(t.last().copied().unwrap_or(0)) * f,
+                mean: t.iter().map(|&x| f64::from(x)).sum::<f64>() / t.len().max(1) as f64 * f,
+                unit,
                 stack_bytes: self.stack_bytes,
             });
         }

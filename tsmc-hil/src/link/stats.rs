@@ -69,13 +69,13 @@ pub struct StepProfile {
     /// Steps measured.
     pub steps: usize,
     /// Minimum.
-    pub min: u32,
+    pub min: f64,
     /// Median.
-    pub median: u32,
+    pub median: f64,
     /// 99th percentile.
-    pub p99: u32,
+    pub p99: f64,
     /// Maximum.
-    pub max: u32,
+    pub max: f64,
     /// Mean. Each step's count is whole ticks, and where a step starts within a tick
     /// varies from step to step, so the mean resolves what the quantiles cannot: a
     /// change smaller than one tick (the median of one binary moved by a tick between

@@ -274,7 +274,7 @@ pub fn table(s: &Summary) -> String {
     if let Some(p) = s.link_stats.as_ref().and_then(|l| l.firmware_profile) {
         let _ = writeln!(
             o,
-            "firmware step: min/median/p99/max {}/{}/{}/{} instructions, mean {:.0}, over {} steps ({}); stack high-water {} bytes",
+            "firmware step: min/median/p99/max {:.0}/{:.0}/{:.0}/{:.0} instructions, mean {:.0}, over {} steps ({}); stack high-water {} bytes",
             p.min, p.median, p.p99, p.max, p.mean, p.steps, p.unit, p.stack_bytes
         );
     }

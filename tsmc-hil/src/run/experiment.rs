@@ -9,6 +9,7 @@ use serde::Serialize;
 use tsmc_core::Real;
 
 use super::{run_watched, RunResult, Watch};
+use crate::link::qemu::Board;
 use crate::link::{emulated::hello_of, EmulatedLink, IdealLink, SerialLink};
 use crate::scenario::arm::{visit, Arm, Visit};
 use crate::scenario::{ArmSpec, Precision, Scenario};
@@ -58,8 +59,9 @@ pub enum Target {
         /// Its baud rate.
         baud: u32,
     },
-    /// The real firmware (`tsmc-fw`) under `qemu-system-arm`, in lock step.
-    Qemu,
+    /// The real firmware (`tsmc-fw`), built for a board, under `qemu-system-arm`, in
+    /// lock step.
+    Qemu(Board),
 }
 
 impl Target {
@@ -103,7 +105,7 @@ impl Experiment {
                     return Err(Error::Link(NOT_TWO_LINK.into()));
                 }
             }
-            Target::Qemu => super::pil::check(&scenario)?,
+            Target::Qemu(_) => super::pil::check(&scenario)?,
         }
         Ok(Experiment { scenario, target })
     }
@@ -151,7 +153,7 @@ impl Experiment {
     pub fn run(&self, watch: &Watch<'_>) -> Result<RunResult, Error> {
         let s = &self.scenario;
         match &self.target {
-            Target::Qemu => super::pil::run(s, watch),
+            Target::Qemu(board) => super::pil::run(s, *board, watch),
             Target::Serial { port, baud } => {
                 let ArmSpec::TwoLink(arm) = &s.arm else {
                     return Err(Error::Link(NOT_TWO_LINK.into()));

@@ -1,0 +1,46 @@
+//! The boards: what the node needs from the hardware, and the two that implement it.
+//!
+//! A board is a byte pipe to the host (a UART), a free-running tick counter (SysTick,
+//! extended to 32 bits by [`crate::clock`]), and a safe state for the outputs. Everything
+//! else — framing, handshake, watchdog, the control law — is `tsmc-proto`'s node, the
+//! same code the host's emulation runs. One board is compiled in, chosen by a cargo
+//! feature: `mps2` (the default; QEMU's `mps2-an386`) or `f405` (STM32F405, the MCU of
+//! ODrive v3; QEMU's `netduinoplus2` with the `qemu` feature).
+
+/// What the control loop needs from a board.
+pub trait Board {
+    /// SysTick ticks a microsecond (the core clock in MHz).
+    const TICKS_PER_US: u32;
+    /// A received byte, if one is waiting (never blocks).
+    fn try_read(&mut self) -> Option<u8>;
+    /// Sends a byte, waiting while the transmitter is busy.
+    fn write(&mut self, byte: u8);
+    /// Puts the outputs in their safe state (a drive would disable its PWM stage here;
+    /// these boards have no power stage, so the safe state is the zero-torque command
+    /// the node sends and the host holds).
+    fn safe_state(&mut self);
+}
+
+/// The safe state from a panic, where the board value is out of reach: the same
+/// transmitter, reached by its registers.
+pub trait PanicPipe {
+    /// Sends `bytes`, blocking.
+    fn panic_write(bytes: &[u8]);
+}
+
+#[cfg(all(feature = "mps2", feature = "f405"))]
+compile_error!(
+    "choose one board: `--features mps2` (the default) or `--no-default-features --features f405`"
+);
+#[cfg(not(any(feature = "mps2", feature = "f405")))]
+compile_error!("no board chosen: build with the default `mps2` feature or `--no-default-features --features f405`");
+
+#[cfg(feature = "mps2")]
+pub mod mps2;
+#[cfg(feature = "mps2")]
+pub use mps2::Mps2 as Active;
+
+#[cfg(feature = "f405")]
+pub mod f405;
+#[cfg(feature = "f405")]
+pub use f405::F405 as Active;

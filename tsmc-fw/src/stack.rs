@@ -1,0 +1,44 @@
+//! The stack's high-water mark, by painting: the unused stack is filled with a pattern
+//! at start-up, and the lowest word no longer holding it is as deep as the stack went.
+
+/// How far below the top of the stack the paint reaches (bytes).
+const WINDOW: usize = 16 * 1024;
+/// The paint.
+const PAINT: u32 = 0xA5A5_A5A5;
+
+extern "C" {
+    /// The top of the stack (cortex-m-rt's linker script).
+    static _stack_start: u32;
+}
+
+fn top() -> usize {
+    // only the address of the linker symbol is taken, never its value
+    core::ptr::addr_of!(_stack_start) as usize
+}
+
+/// Paints the unused stack below the current stack pointer, down to `WINDOW` below its
+/// top.
+pub fn paint() {
+    let sp = cortex_m::register::msp::read() as usize;
+    let bottom = top() - WINDOW;
+    let mut a = bottom;
+    while a + 64 < sp {
+        // SAFETY: [bottom, sp − 64) is RAM below the live stack frame, unused by
+        // anything else (no heap; statics live at the start of RAM, far below on every
+        // board: the window is smaller than each board's RAM minus its statics).
+        unsafe { core::ptr::write_volatile(a as *mut u32, PAINT) };
+        a += 4;
+    }
+}
+
+/// The high-water mark: bytes from the top down to the lowest word the paint no longer
+/// holds (capped at the window).
+pub fn used() -> u32 {
+    let bottom = top() - WINDOW;
+    let mut a = bottom;
+    // SAFETY: reads of painted RAM, as in `paint`.
+    while a < top() && unsafe { core::ptr::read_volatile(a as *const u32) } == PAINT {
+        a += 4;
+    }
+    (top() - a) as u32
+}
