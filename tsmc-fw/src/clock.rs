@@ -43,3 +43,15 @@ pub fn now() -> u32 {
         }
     }
 }
+
+/// The raw SysTick count (24 bits, counting down), for timing inside an interrupt
+/// handler, where the wrap exception may be pending and [`now`] could miss a wrap.
+pub fn raw() -> u32 {
+    SYST::get_current()
+}
+
+/// Ticks from a [`raw`] reading to now, for intervals shorter than 2²⁴ ticks.
+#[cfg_attr(not(feature = "f405"), allow(dead_code))]
+pub fn raw_since(start: u32) -> u32 {
+    start.wrapping_sub(SYST::get_current()) & RELOAD
+}

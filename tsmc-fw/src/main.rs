@@ -78,7 +78,9 @@ fn run<B: Board>(mut board: B) -> ! {
     let mut out = Outbox::new();
     let mut rx = [0u8; 64];
     let mut next_tick: Option<u32> = None;
+    let mut rx_extra: u32 = 0;
     loop {
+        let started = clock::now();
         let mut n = 0;
         for slot in rx.iter_mut() {
             match board.try_read() {
@@ -103,8 +105,10 @@ fn run<B: Board>(mut board: B) -> ! {
             }
         }
         // the node's watchdog: one tick a control period of SysTick time
-        if let Some(period_us) = node.period_us() {
-            let period = period_us.saturating_mul(B::TICKS_PER_US);
+        let period = node
+            .period_us()
+            .map_or(u32::MAX, |us| us.saturating_mul(B::TICKS_PER_US));
+        if node.period_us().is_some() {
             let now = clock::now();
             let due = *next_tick.get_or_insert(now.wrapping_add(period));
             if now.wrapping_sub(due) < u32::MAX / 2 {
@@ -119,6 +123,16 @@ fn run<B: Board>(mut board: B) -> ! {
             board.write(b);
         }
         out.clear();
+        // The period's parts, if this pass handled a measurement (the node knows). The
+        // receive part also counts the passes that only took bytes of it from the
+        // receiver, and the receive interrupt's time.
+        let ended = clock::now();
+        rx_extra = rx_extra.wrapping_add(board.take_rx_ticks());
+        if node.end_period(started, ended, rx_extra, period) {
+            rx_extra = 0;
+        } else if n > 0 {
+            rx_extra = rx_extra.wrapping_add(ended.wrapping_sub(started));
+        }
     }
 }
 

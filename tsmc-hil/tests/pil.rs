@@ -26,6 +26,22 @@ fn pil_matches_sil(mut scenario: Scenario, board: Board) -> RunResult {
     // a real count: between the cheapest possible step and a runaway
     assert!(p.median > 500.0 && p.max < 100_000.0, "{p:?}");
     assert!(p.min <= p.mean && p.mean <= p.max, "{p:?}");
+    // the whole period: each Telemetry reports the period before it, so the first has
+    // none and the last period's is still on the wire
+    let d = p.period;
+    assert_eq!(d.periods, 2998, "{d:?}");
+    // the step part is read between the same two clock reads as the step's own count
+    assert!((d.step.median - p.median).abs() < 1e-9, "{d:?} {p:?}");
+    // the total is the parts' sum period by period, so its mean is their means' sum
+    let sum = d.receive_decode.mean + d.reference.mean + d.step.mean + d.encode_send.mean;
+    assert!((d.total.mean - sum).abs() < 1e-6 * sum, "{d:?}");
+    // every part is real work: decoding, a reference, encoding cost something
+    assert!(
+        d.receive_decode.min > 0.0 && d.reference.min > 0.0 && d.encode_send.min > 0.0,
+        "{d:?}"
+    );
+    // a 1 ms period is tens of thousands of instructions' worth: no overrun
+    assert_eq!(d.overruns, 0, "{d:?}");
     for j in &pil.summary.joints {
         assert!(j.max_abs_error_after_1s.unwrap() < 0.05, "{j:?}");
     }

@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 /// Protocol version carried in every frame's tag and in [`Hello`].
-pub const VERSION: u8 = 1;
+pub const VERSION: u8 = 2;
 
 /// What a frame carries; the low four bits of its tag byte.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -207,6 +207,13 @@ pub struct Telemetry<const N: usize, const Q: usize> {
     /// The platform's stack high-water mark (bytes), as it measures it; 0 where it
     /// cannot.
     pub stack_bytes: u32,
+    /// The node's work in the previous control period, in the same ticks as
+    /// `step_ticks`: receive and decode, reference, step, encode and send
+    /// ([`crate::node::PERIOD_PARTS`]); zeros where the node cannot measure, and before
+    /// the first period has ended.
+    pub period: [u32; 4],
+    /// Control periods so far whose work took longer than the period itself.
+    pub overruns: u32,
 }
 
 /// Fault codes of a [`Fault`] frame.

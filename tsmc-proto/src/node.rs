@@ -287,8 +287,24 @@ pub struct Node<T: Real, M, R, const N: usize, const Q: usize> {
     since_telemetry: u16,
     step_ticks: u32,
     stack_bytes: u32,
+    marks: Option<Marks>,
+    prev_period: [u32; 4],
+    overruns: u32,
     last_output: Option<(u32, Output<T, N, Q>)>,
     stats: NodeStats,
+}
+
+/// The names of the four parts of a control period's work in
+/// [`Telemetry::period`](crate::Telemetry::period), in order.
+pub const PERIOD_PARTS: [&str; 4] = ["receive+decode", "reference", "step", "encode+send"];
+
+/// Clock readings inside the handling of one measurement: decoded, reference
+/// evaluated, step done, replies encoded.
+#[derive(Debug, Clone, Copy)]
+struct Marks {
+    decoded: u32,
+    reference: u32,
+    stepped: u32,
 }
 
 impl<T, M, R, const N: usize, const Q: usize> Node<T, M, R, N, Q>
@@ -314,6 +330,9 @@ where
             since_telemetry: 0,
             step_ticks: 0,
             stack_bytes: 0,
+            marks: None,
+            prev_period: [0; 4],
+            overruns: 0,
             last_output: None,
             stats: NodeStats::default(),
         }
@@ -358,6 +377,38 @@ where
     /// Ticks (of the clock passed to [`Node::receive_timed`]) the last step took.
     pub fn step_ticks(&self) -> u32 {
         self.step_ticks
+    }
+
+    /// The platform ends a pass of its loop in which a measurement may have been
+    /// handled: `started` and `ended` are its clock at the start of the pass (before the
+    /// bytes were taken from the receiver) and after the last reply byte was handed to
+    /// the transmitter, `rx_extra` the ticks its receive interrupt spent on this pass's
+    /// bytes, `budget` the control period in ticks. If a measurement was handled, its
+    /// four parts ([`PERIOD_PARTS`]) go into the next Telemetry and a period longer than
+    /// `budget` counts as an overrun. Wrapping differences are taken. Returns whether a
+    /// period ended (a measurement had been handled since the last call).
+    pub fn end_period(&mut self, started: u32, ended: u32, rx_extra: u32, budget: u32) -> bool {
+        let Some(m) = self.marks.take() else {
+            return false;
+        };
+        let parts = [
+            m.decoded.wrapping_sub(started).wrapping_add(rx_extra),
+            m.reference.wrapping_sub(m.decoded),
+            m.stepped.wrapping_sub(m.reference),
+            ended.wrapping_sub(m.stepped),
+        ];
+        let total = parts.iter().fold(0u32, |a, &p| a.saturating_add(p));
+        if total > budget {
+            self.overruns = self.overruns.saturating_add(1);
+        }
+        self.prev_period = parts;
+        true
+    }
+
+    /// The previous period's parts ([`PERIOD_PARTS`]) and the overruns so far, as the
+    /// next Telemetry carries them.
+    pub fn period_profile(&self) -> ([u32; 4], u32) {
+        (self.prev_period, self.overruns)
     }
 
     fn send(&mut self, seq: u32, msg: &Message<N, Q>, out: &mut Outbox) {
@@ -566,6 +617,7 @@ where
         }
         // at most max_gap_us now: a u32, converted without the soft u64 routine
         let dt_us = u32::try_from(dt_us).unwrap_or(self.max_gap_us);
+        let decoded = clock();
         let meas = CoreMeasurement {
             q: SVector::from_iterator(m.q.iter().map(|&x| T::of(f64::from(x)))),
             qd: SVector::from_iterator(m.qd.iter().map(|&x| T::of(f64::from(x)))),
@@ -577,7 +629,13 @@ where
         };
         let t0 = clock();
         let result = ctl.step(&meas, &reference, T::of(f64::from(dt_us) * 1e-6));
-        self.step_ticks = clock().wrapping_sub(t0);
+        let t1 = clock();
+        self.step_ticks = t1.wrapping_sub(t0);
+        self.marks = Some(Marks {
+            decoded,
+            reference: t0,
+            stepped: t1,
+        });
         let out_msg = match result {
             Ok(o) => {
                 self.last_output = Some((seq, o));
@@ -605,6 +663,8 @@ where
                             a_hat: [0.0; Q],
                             step_ticks: self.step_ticks,
                             stack_bytes: self.stack_bytes,
+                            period: self.prev_period,
+                            overruns: self.overruns,
                         };
                         for (d, &x) in t.s.iter_mut().zip(o.s.iter()) {
                             *d = x.to_f64() as f32;

@@ -31,6 +31,8 @@ fn all_messages() -> Vec<M> {
             a_hat: [1.6, 0.2, -0.15, 2.0, 0.36, -0.01, -0.04],
             step_ticks: 1800,
             stack_bytes: 2048,
+            period: [400, 350, 1800, 900],
+            overruns: 3,
         }),
         M::Fault(Fault {
             code: FaultCode::Watchdog,
@@ -67,9 +69,10 @@ fn every_message_round_trips() {
 
 /// The exact bytes of two frames, so the wire cannot drift silently. Derivation of the
 /// measurement (seq 1, t = 1000 µs, Θ = [0.5, −0.25], Θ̇ = [1, 0]):
-/// payload `13 01 e8 07 | 00 00 00 3f 00 00 80 be | 00 00 80 3f 00 00 00 00` (tag
-/// 0x13 = version 1, kind 3; seq varint 01; 1000 = varint e8 07; four f32 LE), CRC-32 of
-/// it `37 10 50 92` (LE), then COBS and the delimiter.
+/// payload `23 01 e8 07 | 00 00 00 3f 00 00 80 be | 00 00 80 3f 00 00 00 00` (tag
+/// 0x23 = version 2, kind 3; seq varint 01; 1000 = varint e8 07; four f32 LE), CRC-32 of
+/// it `19 eb 6a 68` (LE), then COBS and the delimiter. Both frames were also computed
+/// independently (Python's `zlib.crc32` and a COBS of a few lines).
 #[test]
 fn golden_frames() {
     let m = M::Measurement(Measurement {
@@ -80,8 +83,8 @@ fn golden_frames() {
     assert_eq!(
         frame(1, &m),
         [
-            0x05, 0x13, 0x01, 0xe8, 0x07, 0x01, 0x01, 0x02, 0x3f, 0x01, 0x03, 0x80, 0xbe, 0x01,
-            0x03, 0x80, 0x3f, 0x01, 0x01, 0x01, 0x05, 0x37, 0x10, 0x50, 0x92, 0x00
+            0x05, 0x23, 0x01, 0xe8, 0x07, 0x01, 0x01, 0x02, 0x3f, 0x01, 0x03, 0x80, 0xbe, 0x01,
+            0x03, 0x80, 0x3f, 0x01, 0x01, 0x01, 0x05, 0x19, 0xeb, 0x6a, 0x68, 0x00
         ]
     );
     let c = M::Command(Command {
@@ -91,8 +94,8 @@ fn golden_frames() {
     assert_eq!(
         frame(1, &c),
         [
-            0x03, 0x14, 0x01, 0x01, 0x03, 0xc0, 0x3f, 0x01, 0x01, 0x02, 0xc0, 0x05, 0x26, 0x90,
-            0xa1, 0x68, 0x00
+            0x03, 0x24, 0x01, 0x01, 0x03, 0xc0, 0x3f, 0x01, 0x01, 0x02, 0xc0, 0x05, 0x3a, 0xdb,
+            0xcb, 0x40, 0x00
         ]
     );
     // the CRC is CRC-32/ISO-HDLC: its check value
@@ -116,9 +119,10 @@ fn wire_sizes_for_two_joints() {
         status: 0,
     });
     assert_eq!(frame(60_000, &c).len(), 19);
-    // telemetry: 9 f32, step ticks (1800) and stack bytes (2048): 2-byte varints, header
+    // telemetry: 10 f32; step ticks (1800), stack bytes (2048), the period's parts (400,
+    // 350, 1800, 900): 2-byte varints; overruns (3): one byte; header
     let t = |seq| frame(seq, &all_messages()[5]).len();
-    assert_eq!((t(1), t(60_000)), (52, 54));
+    assert_eq!((t(1), t(60_000)), (61, 63));
     assert_eq!(frame(0, &M::Hello(hello())).len(), 185);
     const { assert!(185 <= MAX_FRAME) };
 }
@@ -177,8 +181,8 @@ fn malformed_inputs_are_errors() {
     assert!(got[1].is_ok());
     // unknown kind and wrong version: valid CRC over a bad tag
     for (tag, want) in [
-        (0x1F, DecodeError::UnknownKind(0x0F)),
-        (0x23, DecodeError::Version(2)),
+        (0x2F, DecodeError::UnknownKind(0x0F)),
+        (0x13, DecodeError::Version(1)),
     ] {
         let mut payload = vec![tag, 0x01];
         payload.extend_from_slice(&tsmc_proto::frame::CRC32.checksum(&payload).to_le_bytes());
@@ -262,6 +266,8 @@ fn frame_sizes_for_every_kind() {
             a_hat: [0.0; 7],
             step_ticks: ticks,
             stack_bytes: stack,
+            period: [ticks; 4],
+            overruns: ticks,
         })
     };
     let hello_of = |period, watchdog, every| {
@@ -322,7 +328,7 @@ fn frame_sizes_for_every_kind() {
         ("Measurement", 25, 34),
         ("Command", 17, 21),
         // 10 f32 (S, e_f, Â) and two u32 varints
-        ("Telemetry", 50, 62),
+        ("Telemetry", 55, 87),
         ("Hello", 184, 196),
         ("HelloAck", 8, 12),
         ("HelloReject", 9, 13),

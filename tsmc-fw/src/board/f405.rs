@@ -22,6 +22,7 @@
 
 use core::cell::Cell;
 use core::ptr::addr_of_mut;
+use core::sync::atomic::{AtomicU32, Ordering};
 
 use critical_section::Mutex;
 use heapless::spsc::{Consumer, Producer, Queue};
@@ -41,6 +42,9 @@ static mut RX_QUEUE: Queue<u8, RX_RING> = Queue::new();
 /// The interrupt's end of the ring (handed over once, at init).
 static RX_PRODUCER: Mutex<Cell<Option<Producer<'static, u8, RX_RING>>>> =
     Mutex::new(Cell::new(None));
+
+/// SysTick ticks spent in the receive interrupt, taken by [`Board::take_rx_ticks`].
+static RX_TICKS: AtomicU32 = AtomicU32::new(0);
 
 /// ODrive v3's gate-driver enable.
 type EnGate = Pin<'B', 12, Output<PushPull>>;
@@ -97,6 +101,7 @@ impl F405 {
 
 #[interrupt]
 fn USART2() {
+    let start = crate::clock::raw();
     // SAFETY: reads of USART2's status and data registers; reading SR then DR clears
     // RXNE and an overrun, which is what this handler is for.
     let usart = unsafe { &*pac::USART2::ptr() };
@@ -115,6 +120,7 @@ fn USART2() {
             slot.set(producer);
         });
     }
+    RX_TICKS.fetch_add(crate::clock::raw_since(start), Ordering::Relaxed);
 }
 
 impl Board for F405 {
@@ -126,6 +132,10 @@ impl Board for F405 {
 
     fn write(&mut self, byte: u8) {
         let _ = nb::block!(embedded_hal_nb::serial::Write::write(&mut self.tx, byte));
+    }
+
+    fn take_rx_ticks(&mut self) -> u32 {
+        RX_TICKS.swap(0, Ordering::Relaxed)
     }
 
     fn safe_state(&mut self) {

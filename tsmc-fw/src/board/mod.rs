@@ -15,6 +15,11 @@ pub trait Board {
     fn try_read(&mut self) -> Option<u8>;
     /// Sends a byte, waiting while the transmitter is busy.
     fn write(&mut self, byte: u8);
+    /// SysTick ticks the receive interrupt has spent since the last call (0 for a
+    /// polled receiver): counted into the period's receive part.
+    fn take_rx_ticks(&mut self) -> u32 {
+        0
+    }
     /// Puts the outputs in their safe state (a drive would disable its PWM stage here;
     /// these boards have no power stage, so the safe state is the zero-torque command
     /// the node sends and the host holds).

@@ -17,7 +17,7 @@ pub use config::{LatePolicy, LinkConfig};
 pub use emulated::EmulatedLink;
 pub use ideal::IdealLink;
 pub use serial::SerialLink;
-pub use stats::{LinkStats, StepProfile};
+pub use stats::{LinkStats, PeriodProfile, Spread, StepProfile};
 pub use time::Micros;
 
 use nalgebra::{SMatrix, SVector};

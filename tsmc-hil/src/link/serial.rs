@@ -16,7 +16,7 @@ use tsmc_core::{SumOfSines, TwoLink};
 use tsmc_proto::{status, Decoder, Hello, Message, Node, Outbox};
 
 use crate::link::{frame_bytes, hello_bytes, Link, Reply, Sample, Telemetry};
-use crate::link::{LinkStats, StepProfile};
+use crate::link::{LinkStats, PeriodProfile, Spread, StepProfile};
 use crate::Error;
 
 /// How long the handshake waits for an answer before sending its Hello again.
@@ -42,6 +42,8 @@ pub struct SerialLink<P: Read + Write, const N: usize = 2, const Q: usize = 7> {
     telemetry: Option<Telemetry<N, Q>>,
     started: Instant,
     step_ticks: Vec<u32>,
+    period_ticks: Vec<[u32; 4]>,
+    overruns: u32,
     stack_bytes: u32,
     ticks_to_instructions: Option<(f64, &'static str)>,
     hello: Hello<N, Q>,
@@ -60,6 +62,8 @@ impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
             telemetry: None,
             started: Instant::now(),
             step_ticks: Vec::new(),
+            period_ticks: Vec::new(),
+            overruns: 0,
             stack_bytes: 0,
             ticks_to_instructions: None,
             hello,
@@ -191,6 +195,11 @@ impl<P: Read + Write, const N: usize, const Q: usize> Link<N, Q> for SerialLink<
                 Message::Fault(_) => self.need_hello = true,
                 Message::Telemetry(t) => {
                     self.step_ticks.push(t.step_ticks);
+                    // zeros until the node has ended a period (the first Telemetry)
+                    if t.period != [0; 4] {
+                        self.period_ticks.push(t.period);
+                    }
+                    self.overruns = t.overruns;
                     self.stack_bytes = self.stack_bytes.max(t.stack_bytes);
                     self.telemetry = Some(Telemetry::from(&t));
                 }
@@ -219,18 +228,36 @@ impl<P: Read + Write, const N: usize, const Q: usize> Link<N, Q> for SerialLink<
         s.utilisation_up = l.iter().sum::<f64>() / wall;
         s.utilisation_down = s.utilisation_up;
         if let Some((f, unit)) = self.ticks_to_instructions {
-            let mut t = self.step_ticks.clone();
-            t.sort_unstable();
-            let q = |p: f64| f64::from(crate::link::quantile(&t, p)) * f;
+            let step = Spread::of(&self.step_ticks, f);
+            let part = |i: usize| -> Vec<u32> {
+                self.period_ticks
+                    .iter()
+                    .map(|p| p.get(i).copied().unwrap_or(0))
+                    .collect()
+            };
+            let total: Vec<u32> = self
+                .period_ticks
+                .iter()
+                .map(|p| p.iter().fold(0u32, |a, &x| a.saturating_add(x)))
+                .collect();
             s.firmware_profile = Some(StepProfile {
-                steps: t.len(),
-                min: f64::from(t.first().copied().unwrap_or(0)) * f,
-                median: q(0.5),
-                p99: q(0.99),
-                max: f64::from(t.last().copied().unwrap_or(0)) * f,
-                mean: t.iter().map(|&x| f64::from(x)).sum::<f64>() / t.len().max(1) as f64 * f,
+                steps: self.step_ticks.len(),
+                min: step.min,
+                median: step.median,
+                p99: step.p99,
+                max: step.max,
+                mean: step.mean,
                 unit,
                 stack_bytes: self.stack_bytes,
+                period: PeriodProfile {
+                    periods: self.period_ticks.len(),
+                    receive_decode: Spread::of(&part(0), f),
+                    reference: Spread::of(&part(1), f),
+                    step: Spread::of(&part(2), f),
+                    encode_send: Spread::of(&part(3), f),
+                    total: Spread::of(&total, f),
+                    overruns: self.overruns,
+                },
             });
         }
         Some(s)

@@ -85,4 +85,59 @@ pub struct StepProfile {
     pub unit: &'static str,
     /// The firmware's stack high-water mark (bytes), by stack painting.
     pub stack_bytes: u32,
+    /// The whole control period's work on the firmware, by part (from the Telemetry's
+    /// `period`; each period reported by the next one's Telemetry).
+    pub period: PeriodProfile,
+}
+
+/// The firmware's work per control period, by part, in instructions: from the first
+/// byte of a measurement taken from the receiver (its receive interrupt included) to the
+/// last byte of its replies handed to the transmitter.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct PeriodProfile {
+    /// Periods measured.
+    pub periods: usize,
+    /// Taking the bytes from the receiver, COBS, CRC, parsing.
+    pub receive_decode: Spread,
+    /// The reference trajectory at the measurement's time, and the conversions.
+    pub reference: Spread,
+    /// The controller step.
+    pub step: Spread,
+    /// Encoding the Command and Telemetry and handing them to the transmitter.
+    pub encode_send: Spread,
+    /// The four together, period by period.
+    pub total: Spread,
+    /// Periods whose work took longer than the control period (the firmware's count).
+    pub overruns: u32,
+}
+
+/// Minimum, median, 99th percentile, maximum and mean of a count.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct Spread {
+    /// Minimum.
+    pub min: f64,
+    /// Median.
+    pub median: f64,
+    /// 99th percentile.
+    pub p99: f64,
+    /// Maximum.
+    pub max: f64,
+    /// Mean.
+    pub mean: f64,
+}
+
+impl Spread {
+    /// The spread of `ticks`, each scaled by `factor` (instructions a tick).
+    pub fn of(ticks: &[u32], factor: f64) -> Spread {
+        let mut t = ticks.to_vec();
+        t.sort_unstable();
+        let q = |p: f64| f64::from(crate::link::quantile(&t, p)) * factor;
+        Spread {
+            min: f64::from(t.first().copied().unwrap_or(0)) * factor,
+            median: q(0.5),
+            p99: q(0.99),
+            max: f64::from(t.last().copied().unwrap_or(0)) * factor,
+            mean: t.iter().map(|&x| f64::from(x)).sum::<f64>() / t.len().max(1) as f64 * factor,
+        }
+    }
 }

@@ -277,6 +277,13 @@ pub fn table(s: &Summary) -> String {
             "firmware step: min/median/p99/max {:.0}/{:.0}/{:.0}/{:.0} instructions, mean {:.0}, over {} steps ({}); stack high-water {} bytes",
             p.min, p.median, p.p99, p.max, p.mean, p.steps, p.unit, p.stack_bytes
         );
+        let d = &p.period;
+        let _ = writeln!(
+            o,
+            "firmware period (mean, instructions): receive+decode {:.0} · reference {:.0} · step {:.0} · encode+send {:.0} · total {:.0} (median {:.0}, p99 {:.0}, max {:.0}) over {} periods; overruns {}",
+            d.receive_decode.mean, d.reference.mean, d.step.mean, d.encode_send.mean,
+            d.total.mean, d.total.median, d.total.p99, d.total.max, d.periods, d.overruns
+        );
     }
     let _ = writeln!(
         o,
