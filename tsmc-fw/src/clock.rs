@@ -45,7 +45,9 @@ pub fn now() -> u32 {
 }
 
 /// The raw SysTick count (24 bits, counting down), for timing inside an interrupt
-/// handler, where the wrap exception may be pending and [`now`] could miss a wrap.
+/// handler, where the wrap exception may be pending and [`now`] could miss a wrap (used
+/// by the boards that receive by interrupt).
+#[cfg_attr(not(feature = "f405"), allow(dead_code))]
 pub fn raw() -> u32 {
     SYST::get_current()
 }
