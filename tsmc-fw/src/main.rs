@@ -10,7 +10,8 @@
 //! every Telemetry frame (`step_ticks`); see [`clock`] for ticks as instructions under
 //! QEMU.
 //!
-//! The reference trajectory is the paper's Section 4, compiled in.
+//! The reference trajectory is the paper's Section 4, compiled in as a
+//! [`PhasedSines`] (integer phase, `f32`: no double precision on the target).
 #![no_std]
 #![no_main]
 #![deny(unsafe_op_in_unsafe_fn)]
@@ -21,7 +22,7 @@ mod stack;
 
 use board::{Active, Board, PanicPipe};
 use cortex_m_rt::entry;
-use tsmc_core::{SumOfSines, TwoLinkParams};
+use tsmc_core::{PhasedSines, TwoLinkParams};
 use tsmc_proto::{encode, status, Command, Message, Node, Outbox, MAX_FRAME};
 
 /// The controller's arm model: the two-link model (28) of Section 4, seven parameters;
@@ -44,6 +45,10 @@ fn model() -> Model {
 fn model() -> Model {
     tsmc_core::PlanarParams::from_two_link(&TwoLinkParams::<f32>::section4()).model()
 }
+
+/// Section 4's reference, computed by the compiler: integer phase and `f32` on the
+/// target, the same bits as the host's `f32` runs (`tsmc_proto::node::Reference`).
+const SECTION4: PhasedSines<2, 2> = PhasedSines::section4();
 
 /// Parks the core for good (the host's drive timeout holds zero torque from then on).
 fn park() -> ! {
@@ -73,36 +78,38 @@ fn main() -> ! {
 /// period of SysTick time.
 fn run<B: Board>(mut board: B) -> ! {
     let mut frames: u32 = 0;
-    let mut node: Node<f32, Model, SumOfSines<f64, 2, 2>, 2, Q> =
-        Node::new(model(), SumOfSines::section4());
+    let mut node: Node<f32, Model, PhasedSines<2, 2>, 2, Q> = Node::new(model(), SECTION4);
     let mut out = Outbox::new();
     let mut rx = [0u8; 64];
     let mut next_tick: Option<u32> = None;
     let mut rx_extra: u32 = 0;
+    // bytes held in `rx`, across passes: the node is handed a frame once it is complete
+    // (or the buffer full), not a call a byte as the bytes trickle in
+    let mut held = 0;
     loop {
         let started = clock::now();
-        let mut n = 0;
-        for slot in rx.iter_mut() {
+        let mut took = false;
+        let mut complete = false;
+        while let Some(slot) = rx.get_mut(held).filter(|_| board.frame_waiting()) {
             match board.try_read() {
                 Some(b) => {
                     *slot = b;
-                    n += 1;
+                    held += 1;
+                    took = true;
                     if b == 0 {
-                        break; // a frame is complete: answer it before reading on
+                        complete = true; // answer it before reading on
+                        break;
                     }
                 }
                 None => break,
             }
         }
-        if let Some(bytes) = rx.get(..n) {
-            if !bytes.is_empty() {
+        if complete || held == rx.len() {
+            if let Some(bytes) = rx.get(..held) {
                 node.receive_timed(bytes, &mut out, clock::now);
-                // the scan walks up to 4 K words: once in 1024 passes, and at the start
-                if frames % 1024 == 1 {
-                    node.set_stack_bytes(stack::used());
-                }
                 frames = frames.wrapping_add(1);
             }
+            held = 0;
         }
         // the node's watchdog: one tick a control period of SysTick time
         let period = node
@@ -130,8 +137,13 @@ fn run<B: Board>(mut board: B) -> ! {
         rx_extra = rx_extra.wrapping_add(board.take_rx_ticks());
         if node.end_period(started, ended, rx_extra, period) {
             rx_extra = 0;
-        } else if n > 0 {
+        } else if took {
             rx_extra = rx_extra.wrapping_add(ended.wrapping_sub(started));
+        }
+        // the stack scan walks up to 4 K words: once in 1024 frames (and at the start),
+        // after the replies are out, outside the measured period
+        if complete && frames % 1024 == 1 {
+            node.set_stack_bytes(stack::used());
         }
     }
 }

@@ -115,26 +115,40 @@ pub fn encode<const N: usize, const Q: usize>(
     msg: &Message<N, Q>,
     buf: &mut [u8],
 ) -> Result<usize, EncodeError> {
+    encode_with(seq, msg, &mut [0u8; MAX_FRAME], buf)
+}
+
+/// As [`encode`], with the unstuffed frame built in `scratch`: a caller that keeps one
+/// (the node does) saves clearing a frame-sized buffer on every call.
+pub fn encode_with<const N: usize, const Q: usize>(
+    seq: u32,
+    msg: &Message<N, Q>,
+    scratch: &mut [u8; MAX_FRAME],
+    buf: &mut [u8],
+) -> Result<usize, EncodeError> {
     let tag = (VERSION << 4) | msg.kind() as u8;
     match msg {
-        Message::Hello(h) => write(&(tag, seq, h), buf),
-        Message::HelloAck | Message::Heartbeat => write(&(tag, seq), buf),
-        Message::HelloReject(r) => write(&(tag, seq, r), buf),
-        Message::Measurement(m) => write(&(tag, seq, m), buf),
-        Message::Command(c) => write(&(tag, seq, c), buf),
-        Message::Telemetry(t) => write(&(tag, seq, t), buf),
-        Message::Fault(f) => write(&(tag, seq, f), buf),
+        Message::Hello(h) => write(&(tag, seq, h), scratch, buf),
+        Message::HelloAck | Message::Heartbeat => write(&(tag, seq), scratch, buf),
+        Message::HelloReject(r) => write(&(tag, seq, r), scratch, buf),
+        Message::Measurement(m) => write(&(tag, seq, m), scratch, buf),
+        Message::Command(c) => write(&(tag, seq, c), scratch, buf),
+        Message::Telemetry(t) => write(&(tag, seq, t), scratch, buf),
+        Message::Fault(f) => write(&(tag, seq, f), scratch, buf),
     }
 }
 
-fn write<T: Serialize>(value: &T, buf: &mut [u8]) -> Result<usize, EncodeError> {
+fn write<T: Serialize>(
+    value: &T,
+    raw: &mut [u8; MAX_FRAME],
+    buf: &mut [u8],
+) -> Result<usize, EncodeError> {
     // the unstuffed frame: tag, seq and body, then the CRC; at most MAX_FRAME − 3 bytes
     // fit a MAX_FRAME frame (two COBS code bytes and the delimiter)
-    let mut raw = [0u8; MAX_FRAME];
-    let n = postcard::to_slice(value, &mut raw)
+    let n = postcard::to_slice(value, raw)
         .map_err(|_| EncodeError)?
         .len();
-    seal(&mut raw, n, buf)
+    seal(raw, n, buf)
 }
 
 /// Appends the CRC to the `n` serialised bytes of `raw` and COBS-encodes them into

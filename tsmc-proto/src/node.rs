@@ -37,9 +37,9 @@ use tsmc_core::{
     ArmModel, Config, Controller, Gains, Measurement as CoreMeasurement, OddRatio, Options,
     ParamBox, Real,
 };
-use tsmc_core::{Output, ReferencePoint, SumOfSines};
+use tsmc_core::{Output, PhasedSines, ReferencePoint, SumOfSines};
 
-use crate::frame::{encode, DecodeError, Decoder, MAX_FRAME};
+use crate::frame::{encode_with, DecodeError, Decoder, MAX_FRAME};
 use crate::message::{
     options, status, Command, Fault, FaultCode, Hello, HelloReject, Measurement, Message,
     RejectReason, Telemetry, SCALAR_F32, SCALAR_F64, VERSION,
@@ -119,12 +119,31 @@ pub trait Reference<T: Real, const N: usize> {
     fn at(&self, time_us: u64) -> ReferencePoint<T, N>;
 }
 
-/// [`SumOfSines::evaluate_reduced`] at the sample time: arguments reduced in `f64`
-/// (time in whole microseconds is exact there), sines in `T`. Host and node run this
-/// same code, so they see the same reference bits.
+/// At the sample time, in `T`: for `f32` through [`PhasedSines`] (integer phase, no
+/// `f64` on the target; what the firmware holds as a constant), for `f64` with
+/// [`SumOfSines::evaluate_reduced`] (arguments reduced in `f64`, where time in whole
+/// microseconds is exact). Host and node run this same code, so they see the same
+/// reference bits.
 impl<T: Real, const N: usize, const K: usize> Reference<T, N> for SumOfSines<f64, N, K> {
     fn at(&self, time_us: u64) -> ReferencePoint<T, N> {
-        self.evaluate_reduced(micros_to_seconds(time_us))
+        let single = T::EPSILON.to_f64() >= f64::from(f32::EPSILON);
+        match PhasedSines::from_sines(self) {
+            Some(p) if single => Reference::<T, N>::at(&p, time_us),
+            _ => self.evaluate_reduced(micros_to_seconds(time_us)),
+        }
+    }
+}
+
+/// [`PhasedSines::at`], widened to `T` (exactly; the identity for `f32`).
+impl<T: Real, const N: usize, const K: usize> Reference<T, N> for PhasedSines<N, K> {
+    fn at(&self, time_us: u64) -> ReferencePoint<T, N> {
+        let p = PhasedSines::at(self, time_us);
+        let to_t = |x: f32| T::of(f64::from(x));
+        ReferencePoint {
+            q: p.q.map(to_t),
+            qd: p.qd.map(to_t),
+            qdd: p.qdd.map(to_t),
+        }
     }
 }
 
@@ -292,6 +311,10 @@ pub struct Node<T: Real, M, R, const N: usize, const Q: usize> {
     overruns: u32,
     last_output: Option<(u32, Output<T, N, Q>)>,
     stats: NodeStats,
+    /// Encoding buffers, kept so that a reply does not clear two frames' worth of
+    /// stack each time.
+    scratch: [u8; MAX_FRAME],
+    frame: [u8; MAX_FRAME],
 }
 
 /// The names of the four parts of a control period's work in
@@ -335,6 +358,8 @@ where
             overruns: 0,
             last_output: None,
             stats: NodeStats::default(),
+            scratch: [0; MAX_FRAME],
+            frame: [0; MAX_FRAME],
         }
     }
 
@@ -412,8 +437,8 @@ where
     }
 
     fn send(&mut self, seq: u32, msg: &Message<N, Q>, out: &mut Outbox) {
-        let mut buf = [0u8; MAX_FRAME];
-        match encode(seq, msg, &mut buf) {
+        let (scratch, buf) = (&mut self.scratch, &mut self.frame);
+        match encode_with(seq, msg, scratch, buf) {
             Ok(n) => match buf.get(..n) {
                 Some(bytes) if out.extend_from_slice(bytes).is_ok() => {}
                 _ => self.stats.tx_overflow = self.stats.tx_overflow.saturating_add(1),

@@ -43,6 +43,9 @@ static mut RX_QUEUE: Queue<u8, RX_RING> = Queue::new();
 static RX_PRODUCER: Mutex<Cell<Option<Producer<'static, u8, RX_RING>>>> =
     Mutex::new(Cell::new(None));
 
+/// Delimiters (`0x00`) received and not yet read: whole frames waiting in the ring.
+static FRAMES_WAITING: AtomicU32 = AtomicU32::new(0);
+
 /// SysTick ticks spent in the receive interrupt, taken by [`Board::take_rx_ticks`].
 static RX_TICKS: AtomicU32 = AtomicU32::new(0);
 
@@ -115,7 +118,9 @@ fn USART2() {
             // CRC and the node counts it (the main loop drains the ring every pass, so
             // 1,023 bytes of room are never used up by a host that waits for replies)
             if let Some(p) = producer.as_mut() {
-                let _ = p.enqueue(byte);
+                if p.enqueue(byte).is_ok() && byte == 0 {
+                    FRAMES_WAITING.fetch_add(1, Ordering::Relaxed);
+                }
             }
             slot.set(producer);
         });
@@ -127,7 +132,15 @@ impl Board for F405 {
     const TICKS_PER_US: u32 = 168;
 
     fn try_read(&mut self) -> Option<u8> {
-        self.rx.dequeue()
+        let b = self.rx.dequeue();
+        if b == Some(0) {
+            FRAMES_WAITING.fetch_sub(1, Ordering::Relaxed);
+        }
+        b
+    }
+
+    fn frame_waiting(&self) -> bool {
+        FRAMES_WAITING.load(Ordering::Relaxed) > 0
     }
 
     fn write(&mut self, byte: u8) {

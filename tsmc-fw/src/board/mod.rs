@@ -13,6 +13,12 @@ pub trait Board {
     const TICKS_PER_US: u32;
     /// A received byte, if one is waiting (never blocks).
     fn try_read(&mut self) -> Option<u8>;
+    /// Whether a whole frame (its `0x00` delimiter) has arrived and not yet been read:
+    /// a board that receives by interrupt counts delimiters, so that the loop takes
+    /// bytes once a frame, not once a byte; a polled board cannot know, and says `true`.
+    fn frame_waiting(&self) -> bool {
+        true
+    }
     /// Sends a byte, waiting while the transmitter is busy.
     fn write(&mut self, byte: u8);
     /// SysTick ticks the receive interrupt has spent since the last call (0 for a
