@@ -77,12 +77,41 @@ impl<const N: usize, const K: usize> PhasedSines<N, K> {
     /// From `f64` coefficients (row: joint, column: term). `None` if any is not finite
     /// or an `|ω|` is above [`MAX_OMEGA`]. A `const fn`, so that a firmware can hold its
     /// reference as a constant and never compute in `f64` on the target.
+    // `get` is not a `const fn`: the indices are bounded by the loops (`i < N`, `j < K`
+    // over `[_; N]` and `[_; K]`), so no check can fail and the compiler removes them
+    #[allow(clippy::indexing_slicing)]
     pub const fn new(
         offset: [f64; N],
         amplitude: [[f64; K]; N],
         omega: [[f64; K]; N],
         phase: [[f64; K]; N],
     ) -> Option<Self> {
+        let mut i = 0;
+        while i < N {
+            if !offset[i].is_finite() {
+                return None;
+            }
+            let mut j = 0;
+            while j < K {
+                let (a, w, ph) = (amplitude[i][j], omega[i][j], phase[i][j]);
+                if !(a.is_finite() && w.is_finite() && ph.is_finite()) || w.abs() > MAX_OMEGA {
+                    return None;
+                }
+                j += 1;
+            }
+            i += 1;
+        }
+        Some(Self::build(offset, amplitude, omega, phase))
+    }
+
+    /// [`PhasedSines::new`] for coefficients already checked.
+    #[allow(clippy::indexing_slicing)] // as in `new`
+    const fn build(
+        offset: [f64; N],
+        amplitude: [[f64; K]; N],
+        omega: [[f64; K]; N],
+        phase: [[f64; K]; N],
+    ) -> Self {
         let mut out = PhasedSines {
             offset: [0; N],
             gains: [[[0; 3]; K]; N],
@@ -91,30 +120,24 @@ impl<const N: usize, const K: usize> PhasedSines<N, K> {
         };
         let mut i = 0;
         while i < N {
-            if !offset[i].is_finite() {
-                return None;
-            }
             out.offset[i] = (offset[i] as f32).to_bits();
             let mut j = 0;
             while j < K {
                 let (a, w, ph) = (amplitude[i][j], omega[i][j], phase[i][j]);
-                if !(a.is_finite() && w.is_finite() && ph.is_finite()) || w.abs() > MAX_OMEGA {
-                    return None;
-                }
                 // the products in f32, as the f64 path forms them in the scalar
                 let (a32, w32) = (a as f32, w as f32);
                 let aw = a32 * w32;
                 out.gains[i][j] = [a32.to_bits(), aw.to_bits(), (aw * w32).to_bits()];
                 out.increment[i][j] = round_i64(w * UNITS_PER_RAD_PER_US) as u64;
                 let turns = fract_turn(ph / core::f64::consts::TAU);
-                // [0, 1) turn in units; a value that rounds up to 2⁶⁴ wraps to 0 (the
-                // cast saturates at u64::MAX, one unit short of it: 3e-19 rad)
+                // [0, 1) turn in units (the cast saturates one unit short of a turn for
+                // a value that would round up to it: 3e-19 rad)
                 out.phase0[i][j] = (turns * UNITS_PER_TURN) as u64;
                 j += 1;
             }
             i += 1;
         }
-        Some(out)
+        out
     }
 
     /// The same trajectory as `s`, or `None` as for [`PhasedSines::new`].
@@ -172,17 +195,13 @@ impl PhasedSines<2, 2> {
     /// `f64` arithmetic is done by the compiler.
     pub const fn section4() -> Self {
         let h = -core::f64::consts::FRAC_PI_2;
-        match Self::new(
+        // finite and slow: what `new` would check (the test below compares the two)
+        Self::build(
             [0.61, 1.1],
             [[0.3, 0.3], [0.5, 0.5]],
             [[0.7, 0.1], [0.9, 0.1]],
             [[h, h], [h, h]],
-        ) {
-            Some(s) => s,
-            // Section 4's coefficients are finite and slow, so this is never reached;
-            // evaluated as a `const` (as the firmware does), it would fail the build
-            None => panic!("Section 4's coefficients are representable"),
-        }
+        )
     }
 }
 
