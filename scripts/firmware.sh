@@ -10,10 +10,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/../tsmc-fw"
 
-# The flash gate (text + rodata + vector table + data, bytes): over it fails the
-# script. The issue's budget is 32 KiB; the README's size table says by how much each
-# build misses it; this gate stops the size from growing further meanwhile.
-FLASH_BUDGET=${FLASH_BUDGET:-38400}
+# The flash budget (text + rodata + vector table + data, bytes) of every build: 32 KiB.
+# Over it fails the script.
+FLASH_BUDGET=${FLASH_BUDGET:-32768}
 
 bin="$(dirname "$(find "$(rustc --print sysroot)" -name llvm-size -type f | head -n 1)")"
 test -x "$bin/llvm-size" || { echo "llvm-size not found: rustup component add llvm-tools"; exit 1; }

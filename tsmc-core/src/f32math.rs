@@ -12,9 +12,9 @@
 //! | [`exp2`] | `−149 < x < 128` | 3 ulp |
 //! | [`pow`] | `x > 0`, `|y log2 x| < 126` | `(4 + 2|y log2 x|)` ulp |
 //!
-//! Outside `|x| ≤ 8192` [`sincos`] reduces the argument in `f64` first (exact to 1e-10
-//! rad up to `|x| = 1e6`, the controller's input limit), so it is never far wrong, only
-//! slower; non-finite arguments give NaN (the controller rejects them before). Polynomials: Cephes' single-precision minimax coefficients for `sin`
+//! Outside `|x| ≤ 8192` [`sincos`] first reduces the argument by whole turns in integer
+//! arithmetic (to 3e-12 rad, then one `f32` rounding, up to `|x| = 2²⁴`; the controller's
+//! input limit is 1e6), so it is never far wrong, only slower, and needs no `f64`; non-finite arguments give NaN (the controller rejects them before). Polynomials: Cephes' single-precision minimax coefficients for `sin`
 //! and `cos` on `[−π/4, π/4]`; the atanh series `ln m = 2(s + s³/3 + …)` for `log2`;
 //! a degree-7 Taylor polynomial of `2^f` on `[−½, ½]` for `exp2`.
 
@@ -59,12 +59,9 @@ pub fn sincos(x: f32) -> (f32, f32) {
         return (f32::NAN, f32::NAN);
     }
     if x.abs() > 8192.0 {
-        // rare (a joint angle of over 1300 turns): reduce in f64, exact to 1e-10 rad up
-        // to |x| = 1e6, then the fast path; no 6 KB `rem_pio2f` table in the firmware
-        let xd = f64::from(x);
-        let tau = core::f64::consts::TAU;
-        let r = (xd - tau * libm::floor(xd / tau)) as f32;
-        return sincos(if r >= core::f32::consts::TAU { 0.0 } else { r });
+        // rare (a joint angle of over 1300 turns): reduce exactly in integers, then the
+        // fast path; no f64 and no 6 KB `rem_pio2f` table in the firmware
+        return sincos(reduce_turns(x));
     }
     // k = nearest integer to x·2/π (|k| ≤ 5216: exact in f32)
     let kf = round_small(x * TWO_OVER_PI);
@@ -76,6 +73,36 @@ pub fn sincos(x: f32) -> (f32, f32) {
         2 => (-s, -c),
         _ => (-c, s),
     }
+}
+
+/// 2⁶⁴/(2π) rounded to an integer (2935890503282001226.496…): radians to turns in units
+/// of 2⁻⁶⁴ turn.
+const TURNS_PER_RAD_Q64: u64 = 2_935_890_503_282_001_226;
+/// 2π/2³²: radians per unit of the top 32 bits of a turn.
+const RAD_PER_TURN_HI: f32 = core::f32::consts::TAU / 4_294_967_296.0;
+
+/// `x` reduced to `[−π, π)` by whole turns, in integer arithmetic: `x = m·2^e` exactly
+/// (its significand and exponent), `m·2^e/(2π)` in 2⁻⁶⁴-turn fixed point (a 128-bit
+/// product), the fraction of a turn back to radians. For `|x| < 2²⁴` the error is at
+/// most `2²³·2^e` units (3e-12 rad) plus the final `f32` rounding (1.2e-7 rad); beyond,
+/// where an `f32`'s spacing exceeds 2 rad and no angle is meaningful, the result is
+/// deterministic but not accurate (the controller refuses inputs above 1e6 anyway).
+fn reduce_turns(x: f32) -> f32 {
+    let bits = x.to_bits();
+    let e = ((bits >> 23) & 0xFF) as i32 - 150; // x = m · 2^e
+    let m = u128::from((bits & 0x007F_FFFF) | 0x0080_0000);
+    let p = m * u128::from(TURNS_PER_RAD_Q64);
+    let turns = if e >= 0 {
+        p.wrapping_shl(e as u32) as u64
+    } else {
+        p.wrapping_shr(e.unsigned_abs()) as u64
+    };
+    let turns = if bits >> 31 != 0 {
+        turns.wrapping_neg()
+    } else {
+        turns
+    };
+    ((turns >> 32) as u32 as i32) as f32 * RAD_PER_TURN_HI
 }
 
 /// `log2 x` for `x > 0` (finite); `−∞` at `0`, NaN below.
@@ -191,11 +218,26 @@ mod tests {
         }
         assert!(worst < 2e-7, "sincos error {worst:e}");
         assert_eq!(sincos(0.0), (0.0, 1.0));
-        let (s, c) = sincos(1e6);
-        assert!(
-            (f64::from(s) - 1e6f64.sin()).abs() < 1e-6
-                && (f64::from(c) - 1e6f64.cos()).abs() < 1e-6
-        );
+        // the integer reduction: 3e-12 rad, the f32 angle's rounding 1.2e-7 rad, the fast
+        // path 2e-7: 4e-7 in all, on both signs and across the range to 2²⁴
+        for x in [
+            8192.5f32,
+            -8193.0,
+            12_345.678,
+            1e5,
+            -1e5,
+            1e6,
+            -1e6,
+            9_999_999.0,
+            16_777_215.0,
+        ] {
+            let (s, c) = sincos(x);
+            let xd = f64::from(x);
+            assert!(
+                (f64::from(s) - xd.sin()).abs() < 4e-7 && (f64::from(c) - xd.cos()).abs() < 4e-7,
+                "sincos({x}) = ({s}, {c})"
+            );
+        }
     }
 
     #[test]

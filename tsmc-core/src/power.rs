@@ -51,6 +51,13 @@ impl OddRatio {
                 reason: "z1 must be smaller than z2",
             });
         }
+        if z2 >= 1 << 24 {
+            return Err(Error::InvalidRatio {
+                z1,
+                z2,
+                reason: "z2 must be below 2^24 (exact in f32)",
+            });
+        }
         Ok(OddRatio { z1, z2 })
     }
 
@@ -69,9 +76,16 @@ impl OddRatio {
         2 * (self.z1 as u64) > self.z2 as u64
     }
 
-    /// The ratio as a scalar.
+    /// The ratio as a scalar, correctly rounded. In `f32` it is divided in `f32`: both
+    /// terms are exact there (below 2²⁴, [`OddRatio::new`] checks) and the quotient of a
+    /// non-dyadic ratio is never within 2⁻⁴⁹ of an `f32` rounding midpoint, so it is the
+    /// same value as the `f64` quotient rounded to `f32`, without `f64` on the target.
     pub fn value<T: Real>(self) -> T {
-        T::of(f64::from(self.z1) / f64::from(self.z2))
+        if T::EPSILON.to_f64() >= f64::from(f32::EPSILON) {
+            T::of(f64::from(self.z1 as f32 / self.z2 as f32))
+        } else {
+            T::of(f64::from(self.z1) / f64::from(self.z2))
+        }
     }
 }
 
@@ -162,6 +176,28 @@ mod tests {
         assert_eq!(sgn(0.0_f32), 0.0);
     }
 
+    /// The `f32` value divided in `f32` is the `f64` quotient rounded to `f32`, for every
+    /// odd ratio with a denominator up to 2001 and near the 2²⁴ limit.
+    #[test]
+    fn f32_value_is_the_f64_quotient_rounded() {
+        let check = |z1: u32, z2: u32| {
+            let r = OddRatio::new(z1, z2).unwrap();
+            assert_eq!(
+                r.value::<f32>(),
+                (f64::from(z1) / f64::from(z2)) as f32,
+                "{z1}/{z2}"
+            );
+        };
+        for z2 in (3..=2001).step_by(2) {
+            for z1 in (1..z2).step_by(2) {
+                check(z1, z2);
+            }
+        }
+        for z1 in (1..200_001).step_by(2) {
+            check(z1, (1 << 24) - 1);
+        }
+    }
+
     #[test]
     fn ratio_validation() {
         assert!(OddRatio::new(9, 11).is_ok());
@@ -173,6 +209,7 @@ mod tests {
             (3, 4, "z1 and z2 must both be odd"),
             (5, 5, "z1 must be smaller than z2"),
             (15, 13, "z1 must be smaller than z2"),
+            (1, (1 << 24) + 1, "z2 must be below 2^24 (exact in f32)"),
         ];
         for (z1, z2, reason) in reasons {
             assert_eq!(

@@ -138,6 +138,26 @@ pub fn encode_with<const N: usize, const Q: usize>(
     }
 }
 
+/// As [`encode_with`], for the kinds a node sends (HelloAck, HelloReject, Command,
+/// Telemetry, Fault, Heartbeat); a Hello or a Measurement is refused. A node built on this
+/// carries no serialiser for the host's kinds (the Hello's is the largest).
+pub fn encode_reply_with<const N: usize, const Q: usize>(
+    seq: u32,
+    msg: &Message<N, Q>,
+    scratch: &mut [u8; MAX_FRAME],
+    buf: &mut [u8],
+) -> Result<usize, EncodeError> {
+    let tag = (VERSION << 4) | msg.kind() as u8;
+    match msg {
+        Message::HelloAck | Message::Heartbeat => write(&(tag, seq), scratch, buf),
+        Message::HelloReject(r) => write(&(tag, seq, r), scratch, buf),
+        Message::Command(c) => write(&(tag, seq, c), scratch, buf),
+        Message::Telemetry(t) => write(&(tag, seq, t), scratch, buf),
+        Message::Fault(f) => write(&(tag, seq, f), scratch, buf),
+        Message::Hello(_) | Message::Measurement(_) => Err(EncodeError),
+    }
+}
+
 fn write<T: Serialize>(
     value: &T,
     raw: &mut [u8; MAX_FRAME],

@@ -31,7 +31,10 @@ pub mod frame;
 pub mod message;
 pub mod node;
 
-pub use frame::{encode, encode_with, parse, DecodeError, Decoder, EncodeError, Header, MAX_FRAME};
+pub use frame::{
+    encode, encode_reply_with, encode_with, parse, DecodeError, Decoder, EncodeError, Header,
+    MAX_FRAME,
+};
 pub use message::{
     status, Command, Fault, FaultCode, Heartbeat, Hello, HelloReject, Kind, Measurement, Message,
     RejectReason, Telemetry, VERSION,

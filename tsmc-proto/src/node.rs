@@ -39,7 +39,7 @@ use tsmc_core::{
 };
 use tsmc_core::{Output, PhasedSines, ReferencePoint, SumOfSines};
 
-use crate::frame::{encode_with, DecodeError, Decoder, MAX_FRAME};
+use crate::frame::{encode_reply_with, DecodeError, Decoder, MAX_FRAME};
 use crate::message::{
     options, status, Command, Fault, FaultCode, Hello, HelloReject, Measurement, Message,
     RejectReason, Telemetry, SCALAR_F32, SCALAR_F64, VERSION,
@@ -144,6 +144,24 @@ impl<T: Real, const N: usize, const K: usize> Reference<T, N> for PhasedSines<N,
             qd: p.qd.map(to_t),
             qdd: p.qdd.map(to_t),
         }
+    }
+}
+
+/// `dt_us` microseconds in seconds, in `T`, as the node and the host's ideal link both
+/// compute it: correctly rounded. In `f32` it is divided in `f32` (exact below 2²⁴ µs,
+/// 16.7 s, longer than any `max_dt` a wire carries), so no soft `f64` runs on the target;
+/// in `f64` it is `dt_us · 1e-6`.
+///
+/// ```
+/// use tsmc_proto::node::dt_seconds;
+/// assert_eq!(dt_seconds::<f32>(1000), 0.001_f32);
+/// assert_eq!(dt_seconds::<f64>(1000), 1000.0 * 1e-6);
+/// ```
+pub fn dt_seconds<T: Real>(dt_us: u32) -> T {
+    if T::EPSILON.to_f64() >= f64::from(f32::EPSILON) {
+        T::of(f64::from(dt_us as f32 / 1e6))
+    } else {
+        T::of(f64::from(dt_us) * 1e-6)
     }
 }
 
@@ -438,7 +456,7 @@ where
 
     fn send(&mut self, seq: u32, msg: &Message<N, Q>, out: &mut Outbox) {
         let (scratch, buf) = (&mut self.scratch, &mut self.frame);
-        match encode_with(seq, msg, scratch, buf) {
+        match encode_reply_with(seq, msg, scratch, buf) {
             Ok(n) => match buf.get(..n) {
                 Some(bytes) if out.extend_from_slice(bytes).is_ok() => {}
                 _ => self.stats.tx_overflow = self.stats.tx_overflow.saturating_add(1),
@@ -585,7 +603,14 @@ where
                 if let Some(c) = &self.controller {
                     // once a handshake, in integers from then on (no soft f64 a period)
                     // (saturating at 71 minutes: a longer max_dt is no use across a wire)
-                    self.max_gap_us = (c.config().options.max_dt.to_f64() * 1e6) as u32;
+                    // (in T: for f32 a multiply and a hardware conversion, no soft f64 —
+                    // the widening and narrowing of an f32 cancel)
+                    let us = (c.config().options.max_dt * T::of(1e6)).to_f64();
+                    self.max_gap_us = if T::EPSILON.to_f64() >= f64::from(f32::EPSILON) {
+                        (us as f32) as u32
+                    } else {
+                        us as u32
+                    };
                 }
                 self.hello = Some(*h);
                 self.fault = None;
@@ -653,7 +678,7 @@ where
             return;
         };
         let t0 = clock();
-        let result = ctl.step(&meas, &reference, T::of(f64::from(dt_us) * 1e-6));
+        let result = ctl.step(&meas, &reference, dt_seconds::<T>(dt_us));
         let t1 = clock();
         self.step_ticks = t1.wrapping_sub(t0);
         self.marks = Some(Marks {

@@ -52,6 +52,21 @@ fn decode_all(bytes: &[u8]) -> Vec<Result<(Header, M), DecodeError>> {
     bytes.iter().filter_map(|&b| d.feed(b)).collect()
 }
 
+/// What a node sends encodes to the same bytes through the node's encoder; the host's
+/// kinds (Hello, Measurement) are refused there.
+#[test]
+fn the_node_encoder_is_the_encoder_for_the_node_kinds() {
+    let mut scratch = [0u8; MAX_FRAME];
+    let mut buf = [0u8; MAX_FRAME];
+    for m in all_messages() {
+        let got = encode_reply_with(9, &m, &mut scratch, &mut buf).map(|n| buf[..n].to_vec());
+        match m {
+            M::Hello(_) | M::Measurement(_) => assert_eq!(got, Err(EncodeError)),
+            _ => assert_eq!(got, Ok(frame(9, &m)), "{m:?}"),
+        }
+    }
+}
+
 #[test]
 fn every_message_round_trips() {
     for (i, m) in all_messages().iter().enumerate() {

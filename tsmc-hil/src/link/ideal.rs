@@ -62,7 +62,8 @@ pub fn step_controller<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: u
         q: to_t(&sample.q),
         qd: to_t(&sample.qd),
     };
-    let out = controller.step(&m, &rt, T::of(dt_us as f64 * 1e-6))?;
+    let dt = tsmc_proto::node::dt_seconds::<T>(u32::try_from(dt_us).unwrap_or(u32::MAX));
+    let out = controller.step(&m, &rt, dt)?;
     Ok(Reply {
         seq: sample.seq,
         arrival,
