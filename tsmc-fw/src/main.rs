@@ -57,8 +57,18 @@ fn park() -> ! {
     }
 }
 
+/// The node of this build.
+type FwNode = Node<f32, Model, PhasedSines<2, 2>, 2, Q>;
+
 #[entry]
 fn main() -> ! {
+    // The node (its decoder, encoding buffers and controller, 2.6 KB) and the outbox
+    // live in statics, which cortex-m-rt hands to the entry function once as
+    // `&'static mut`: the stack holds call frames only.
+    // (`MaybeUninit`, so that it is .bss: an `Option`'s `None` is not all zeros and would
+    // put a 3.5 KB image of it in flash)
+    static mut NODE: core::mem::MaybeUninit<FwNode> = core::mem::MaybeUninit::uninit();
+    static mut OUT: Outbox = Outbox::new();
     let Some(mut core) = cortex_m::Peripherals::take() else {
         // taken once, at reset: cannot fail; park safely if it ever did
         park()
@@ -71,15 +81,14 @@ fn main() -> ! {
     let Some(board) = Active::init(&mut core) else {
         park()
     };
-    run(board)
+    let node = NODE.write(Node::new(model(), SECTION4));
+    run(board, node, OUT)
 }
 
 /// The node's loop on `board`: bytes in, replies out, the watchdog ticked once a control
 /// period of SysTick time.
-fn run<B: Board>(mut board: B) -> ! {
+fn run<B: Board>(mut board: B, node: &mut FwNode, out: &mut Outbox) -> ! {
     let mut frames: u32 = 0;
-    let mut node: Node<f32, Model, PhasedSines<2, 2>, 2, Q> = Node::new(model(), SECTION4);
-    let mut out = Outbox::new();
     let mut rx = [0u8; 64];
     let mut next_tick: Option<u32> = None;
     let mut rx_extra: u32 = 0;
@@ -106,7 +115,7 @@ fn run<B: Board>(mut board: B) -> ! {
         }
         if complete || held == rx.len() {
             if let Some(bytes) = rx.get(..held) {
-                node.receive_timed(bytes, &mut out, clock::now);
+                node.receive_timed(bytes, out, clock::now);
                 frames = frames.wrapping_add(1);
             }
             held = 0;
@@ -119,7 +128,7 @@ fn run<B: Board>(mut board: B) -> ! {
             let now = clock::now();
             let due = *next_tick.get_or_insert(now.wrapping_add(period));
             if now.wrapping_sub(due) < u32::MAX / 2 {
-                node.tick(&mut out);
+                node.tick(out);
                 next_tick = Some(due.wrapping_add(period));
             }
         }
