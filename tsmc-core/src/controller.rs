@@ -286,20 +286,27 @@ impl<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize> Controller<T
             adaptation_rate(&reg.y, &sf.s, &w, e_f, &g.adaptation, g.gamma, self.r)
         };
 
-        if !all_finite(&torque) {
-            return Err(Error::NonFiniteResult { quantity: "torque" });
-        }
-        // (the Kahan compensation needs no check of its own: it is (Â' − Â) − y of
-        // finite values whenever the new Â is finite)
-        if !(all_finite(&rate) && all_finite(&a_hat)) {
-            return Err(Error::NonFiniteResult {
-                quantity: "parameter estimate",
-            });
-        }
-        if !(all_finite(&z) && y.finite() && e_f.finite()) {
-            return Err(Error::NonFiniteResult {
-                quantity: "filter state",
-            });
+        // One test on the sum in the common case: a NaN or an infinity anywhere makes
+        // it non-finite. Only then (or on an overflow of the sum of huge finite values)
+        // are the parts checked one by one, which decides, so the result is the same as
+        // checking every value.
+        let sum = torque.sum() + rate.sum() + a_hat.sum() + z.sum() + y + e_f;
+        if !sum.finite() {
+            if !all_finite(&torque) {
+                return Err(Error::NonFiniteResult { quantity: "torque" });
+            }
+            // (the Kahan compensation needs no check of its own: it is (Â' − Â) − y of
+            // finite values whenever the new Â is finite)
+            if !(all_finite(&rate) && all_finite(&a_hat)) {
+                return Err(Error::NonFiniteResult {
+                    quantity: "parameter estimate",
+                });
+            }
+            if !(all_finite(&z) && y.finite() && e_f.finite()) {
+                return Err(Error::NonFiniteResult {
+                    quantity: "filter state",
+                });
+            }
         }
 
         // Commit.
@@ -348,11 +355,16 @@ fn check_input<T: Real, const N: usize>(
     limit: T,
 ) -> Result<(), Error> {
     for (index, x) in v.iter().enumerate() {
-        if !x.finite() {
-            return Err(Error::NonFiniteInput { field, index });
-        }
-        if x.abs() > limit {
-            return Err(Error::InputOutOfRange { field, index });
+        // one comparison in the common case: false for NaN and for |x| above the limit
+        // (infinities included); which of the two is decided only then (the negated
+        // comparison is the point: it is what makes NaN fail it)
+        #[allow(clippy::neg_cmp_op_on_partial_ord)]
+        if !(x.abs() <= limit) {
+            return Err(if x.finite() {
+                Error::InputOutOfRange { field, index }
+            } else {
+                Error::NonFiniteInput { field, index }
+            });
         }
     }
     Ok(())
