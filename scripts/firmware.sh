@@ -39,6 +39,14 @@ for spec in "mps2:mps2" "mps2-planar:mps2,planar" "f405:f405,qemu" "f405-planar:
     "$bin/llvm-objdump" -d -C --no-show-raw-insn "$elf" | grep -E 'bl?(\.w)?\s.*<core::panicking' | head -n 10 || true
     status=1
   fi
+  # flip-link: the initial stack pointer (the vector table's first word) is the start
+  # of the statics, so the stack grows away from them into the bottom of RAM
+  sp="$("$bin/llvm-nm" "$elf" | awk '$3=="_stack_start"{print $1}')"
+  statics="$("$bin/llvm-nm" "$elf" | awk '$3=="__sdata"{print $1}')"
+  if [ -z "$sp" ] || [ "$sp" != "$statics" ]; then
+    echo "FAIL: $name: the stack top ($sp) is not the start of the statics ($statics): is flip-link the linker?"
+    status=1
+  fi
   if [ "$flash" -gt "$FLASH_BUDGET" ]; then
     echo "FAIL: $name uses $flash bytes of flash, over the budget of $FLASH_BUDGET"
     status=1

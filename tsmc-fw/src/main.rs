@@ -116,7 +116,6 @@ fn run<B: Board>(mut board: B, node: &mut FwNode, out: &mut Outbox) -> ! {
         if complete || held == rx.len() {
             if let Some(bytes) = rx.get(..held) {
                 node.receive_timed(bytes, out, clock::now);
-                frames = frames.wrapping_add(1);
             }
             held = 0;
         }
@@ -151,8 +150,11 @@ fn run<B: Board>(mut board: B, node: &mut FwNode, out: &mut Outbox) -> ! {
         }
         // the stack scan walks up to 4 K words: once in 1024 frames (and at the start),
         // after the replies are out, outside the measured period
-        if complete && frames % 1024 == 1 {
-            node.set_stack_bytes(stack::used());
+        if complete {
+            frames = frames.wrapping_add(1);
+            if frames % 1024 == 1 {
+                node.set_stack_bytes(stack::used());
+            }
         }
     }
 }

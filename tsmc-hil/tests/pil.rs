@@ -42,6 +42,8 @@ fn pil_matches_sil(mut scenario: Scenario, board: Board) -> RunResult {
     );
     // a 1 ms period is tens of thousands of instructions' worth: no overrun
     assert_eq!(d.overruns, 0, "{d:?}");
+    // the stack budget (4 KiB), measured by painting: a real count, within it
+    assert!(p.stack_bytes > 256 && p.stack_bytes <= 4096, "{p:?}");
     for j in &pil.summary.joints {
         assert!(j.max_abs_error_after_1s.unwrap() < 0.05, "{j:?}");
     }

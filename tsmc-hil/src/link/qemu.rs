@@ -135,7 +135,7 @@ pub fn build(board: Board, model: Firmware) -> Result<PathBuf, Error> {
         .map_err(|e| Error::Firmware(format!("cargo build in {}: {e}", dir.display())))?;
     if !status.success() {
         return Err(Error::Firmware(format!(
-            "firmware build for {} failed in {} (is the thumbv7em-none-eabihf target installed? `rustup target add thumbv7em-none-eabihf`)",
+            "firmware build for {} failed in {} (are the thumbv7em-none-eabihf target and the flip-link linker installed? `rustup target add thumbv7em-none-eabihf`, `cargo install flip-link`)",
             board.name(),
             dir.display()
         )));
