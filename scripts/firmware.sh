@@ -2,11 +2,12 @@
 # Builds and checks the firmware for every board and model: clippy, the release ELF,
 # its size against the flash budget, and that no panic path is linked in.
 #
-#   scripts/firmware.sh            all four builds (mps2, f405) x (two-link, planar)
+#   scripts/firmware.sh            mps2 and f405 x (two-link, planar), and the build-only boards
 #
 # Each build goes to tsmc-fw/target/<board>[-planar], where `tsmc-hil --controller qemu`
 # and the PIL tests look for it. Also builds the silicon variant of the F405 (without
-# the `qemu` feature) to check that it compiles and fits; it is not run here.
+# the `qemu` feature) and the STM32G431 to check that they compile and fit; they are
+# not run here.
 set -euo pipefail
 cd "$(dirname "$0")/../tsmc-fw"
 
@@ -19,7 +20,7 @@ test -x "$bin/llvm-size" || { echo "llvm-size not found: rustup component add ll
 
 status=0
 printf '%-22s %8s %8s %8s %8s  %s\n' build text rodata flash ram panics
-for spec in "mps2:mps2" "mps2-planar:mps2,planar" "f405:f405,qemu" "f405-planar:f405,qemu,planar" "f405-silicon:f405"; do
+for spec in "mps2:mps2" "mps2-planar:mps2,planar" "f405:f405,qemu" "f405-planar:f405,qemu,planar" "f405-silicon:f405" "g431:g431"; do
   name="${spec%%:*}"
   features="${spec#*:}"
   cargo clippy --quiet --release --no-default-features --features "$features" --target-dir "target/$name" -- -D warnings

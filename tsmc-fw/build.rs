@@ -5,6 +5,8 @@ fn main() {
     let out = PathBuf::from(env::var_os("OUT_DIR").unwrap_or_default());
     let layout = if env::var_os("CARGO_FEATURE_F405").is_some() {
         "memory/f405.x"
+    } else if env::var_os("CARGO_FEATURE_G431").is_some() {
+        "memory/g431.x"
     } else {
         "memory/mps2.x"
     };

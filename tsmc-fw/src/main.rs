@@ -77,7 +77,7 @@ fn main() -> ! {
     stack::paint();
     #[cfg(feature = "mps2")]
     let board = Active::init(&mut core);
-    #[cfg(feature = "f405")]
+    #[cfg(any(feature = "f405", feature = "g431"))]
     let Some(board) = Active::init(&mut core) else {
         park()
     };

@@ -4,8 +4,9 @@
 //! extended to 32 bits by [`crate::clock`]), and a safe state for the outputs. Everything
 //! else — framing, handshake, watchdog, the control law — is `tsmc-proto`'s node, the
 //! same code the host's emulation runs. One board is compiled in, chosen by a cargo
-//! feature: `mps2` (the default; QEMU's `mps2-an386`) or `f405` (STM32F405, the MCU of
-//! ODrive v3; QEMU's `netduinoplus2` with the `qemu` feature).
+//! feature: `mps2` (the default; QEMU's `mps2-an386`), `f405` (STM32F405, the MCU of
+//! ODrive v3; QEMU's `netduinoplus2` with the `qemu` feature) or `g431` (STM32G431 of
+//! the B-G431B-ESC1; built, not run: QEMU has no model of it).
 
 /// What the control loop needs from a board.
 pub trait Board {
@@ -39,12 +40,14 @@ pub trait PanicPipe {
     fn panic_write(bytes: &[u8]);
 }
 
-#[cfg(all(feature = "mps2", feature = "f405"))]
-compile_error!(
-    "choose one board: `--features mps2` (the default) or `--no-default-features --features f405`"
-);
-#[cfg(not(any(feature = "mps2", feature = "f405")))]
-compile_error!("no board chosen: build with the default `mps2` feature or `--no-default-features --features f405`");
+#[cfg(any(
+    all(feature = "mps2", feature = "f405"),
+    all(feature = "mps2", feature = "g431"),
+    all(feature = "f405", feature = "g431")
+))]
+compile_error!("choose one board: `--features mps2` (the default), or `--no-default-features --features f405` (or `g431`)");
+#[cfg(not(any(feature = "mps2", feature = "f405", feature = "g431")))]
+compile_error!("no board chosen: build with the default `mps2` feature, or `--no-default-features --features f405` (or `g431`)");
 
 #[cfg(feature = "mps2")]
 pub mod mps2;
@@ -55,3 +58,8 @@ pub use mps2::Mps2 as Active;
 pub mod f405;
 #[cfg(feature = "f405")]
 pub use f405::F405 as Active;
+
+#[cfg(feature = "g431")]
+pub mod g431;
+#[cfg(feature = "g431")]
+pub use g431::G431 as Active;

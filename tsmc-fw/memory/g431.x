@@ -1,0 +1,7 @@
+/* STM32G431CB: 128 KB flash at 0x0800_0000; 32 KB SRAM contiguous at 0x2000_0000
+   (SRAM1 16 KB, SRAM2 6 KB, and the 10 KB CCM SRAM aliased after them). */
+MEMORY
+{
+  FLASH : ORIGIN = 0x08000000, LENGTH = 128K
+  RAM   : ORIGIN = 0x20000000, LENGTH = 32K
+}
