@@ -143,7 +143,9 @@ fn run<B: Board>(mut board: B, node: &mut FwNode, out: &mut Outbox) -> ! {
         // receiver, and the receive interrupt's time.
         let ended = clock::now();
         rx_extra = rx_extra.wrapping_add(board.take_rx_ticks());
-        if node.end_period(started, ended, rx_extra, period) {
+        if node.end_period(started, ended, rx_extra, period) || complete {
+            // a period ended, or a frame that was not a measurement (a Hello, a
+            // heartbeat) did: that work belongs to no control period
             rx_extra = 0;
         } else if took {
             rx_extra = rx_extra.wrapping_add(ended.wrapping_sub(started));

@@ -39,8 +39,9 @@ use super::{Board, PanicPipe};
 const RX_RING: usize = 1024;
 
 static mut RX_QUEUE: Queue<u8, RX_RING> = Queue::new();
-/// The interrupt's end of the ring (handed over once, at init).
-static RX_PRODUCER: Mutex<Cell<Option<Producer<'static, u8, RX_RING>>>> =
+/// The interrupt's end of the ring, handed over once at init; the handler moves it into
+/// its own state on its first run.
+static RX_HANDOFF: Mutex<Cell<Option<Producer<'static, u8, RX_RING>>>> =
     Mutex::new(Cell::new(None));
 
 /// Delimiters (`0x00`) received and not yet read: whole frames waiting in the ring.
@@ -91,7 +92,7 @@ impl F405 {
         // consumer, which `spsc` makes safe to use concurrently.
         let queue: &'static mut Queue<u8, RX_RING> = unsafe { &mut *addr_of_mut!(RX_QUEUE) };
         let (producer, consumer) = queue.split();
-        critical_section::with(|cs| RX_PRODUCER.borrow(cs).set(Some(producer)));
+        critical_section::with(|cs| RX_HANDOFF.borrow(cs).set(Some(producer)));
         // SAFETY: the handler below is ready and its state initialised.
         unsafe { cortex_m::peripheral::NVIC::unmask(pac::Interrupt::USART2) };
         Some(F405 {
@@ -104,26 +105,27 @@ impl F405 {
 
 #[interrupt]
 fn USART2() {
+    // the handler's own end of the ring (cortex-m-rt gives it as `&mut`, to this
+    // handler only): no critical section a byte
+    static mut PRODUCER: Option<Producer<'static, u8, RX_RING>> = None;
     let start = crate::clock::raw();
+    if PRODUCER.is_none() {
+        *PRODUCER = critical_section::with(|cs| RX_HANDOFF.borrow(cs).take());
+    }
     // SAFETY: reads of USART2's status and data registers; reading SR then DR clears
     // RXNE and an overrun, which is what this handler is for.
     let usart = unsafe { &*pac::USART2::ptr() };
     let sr = usart.sr().read();
     if sr.rxne().bit_is_set() || sr.ore().bit_is_set() {
         let byte = usart.dr().read().dr().bits() as u8;
-        critical_section::with(|cs| {
-            let slot = RX_PRODUCER.borrow(cs);
-            let mut producer = slot.take();
-            // a byte with no room is dropped; the frame it belonged to then fails its
-            // CRC and the node counts it (the main loop drains the ring every pass, so
-            // 1,023 bytes of room are never used up by a host that waits for replies)
-            if let Some(p) = producer.as_mut() {
-                if p.enqueue(byte).is_ok() && byte == 0 {
-                    FRAMES_WAITING.fetch_add(1, Ordering::Relaxed);
-                }
+        // a byte with no room is dropped; the frame it belonged to then fails its CRC
+        // and the node counts it (the main loop drains the ring every pass, so 1,023
+        // bytes of room are never used up by a host that waits for replies)
+        if let Some(p) = PRODUCER.as_mut() {
+            if p.enqueue(byte).is_ok() && byte == 0 {
+                FRAMES_WAITING.fetch_add(1, Ordering::Relaxed);
             }
-            slot.set(producer);
-        });
+        }
     }
     RX_TICKS.fetch_add(crate::clock::raw_since(start), Ordering::Relaxed);
 }
