@@ -156,6 +156,14 @@ pub fn qemu_binary() -> PathBuf {
     PathBuf::from("qemu-system-arm")
 }
 
+/// Extra arguments for QEMU from `TSMC_QEMU_ARGS` (split at whitespace), for tracing a
+/// run: e.g. `-d in_asm,exec,nochain -D qemu.log`, what `scripts/cycles.py` reads.
+fn extra_args() -> Vec<String> {
+    std::env::var("TSMC_QEMU_ARGS")
+        .map(|a| a.split_whitespace().map(str::to_owned).collect())
+        .unwrap_or_default()
+}
+
 /// A running QEMU with the firmware, and the socket to its UART.
 pub struct Qemu {
     child: Child,
@@ -188,6 +196,7 @@ impl Qemu {
             .arg("-kernel")
             .arg(elf)
             .args(board.serial_args(&format!("tcp:127.0.0.1:{port},nodelay=on")))
+            .args(extra_args())
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(Stdio::piped())
