@@ -20,7 +20,7 @@ test -x "$bin/llvm-size" || { echo "llvm-size not found: rustup component add ll
 
 status=0
 printf '%-22s %8s %8s %8s %8s  %s\n' build text rodata flash ram panics
-for spec in "mps2:mps2" "mps2-planar:mps2,planar" "f405:f405,qemu" "f405-planar:f405,qemu,planar" "f405-silicon:f405" "g431:g431"; do
+for spec in "mps2:mps2" "mps2-planar:mps2,planar" "f405:f405,qemu" "f405-planar:f405,qemu,planar" "f405-silicon:f405" "f405-defmt:f405,defmt" "g431:g431"; do
   name="${spec%%:*}"
   features="${spec#*:}"
   cargo clippy --quiet --release --no-default-features --features "$features" --target-dir "target/$name" -- -D warnings

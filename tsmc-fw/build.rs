@@ -14,5 +14,8 @@ fn main() {
         panic!("copying {layout} to OUT_DIR: {e}");
     }
     println!("cargo:rustc-link-search={}", out.display());
+    if env::var_os("CARGO_FEATURE_DEFMT").is_some() {
+        println!("cargo:rustc-link-arg=-Tdefmt.x"); // defmt's interned strings
+    }
     println!("cargo:rerun-if-changed=memory");
 }

@@ -18,6 +18,7 @@
 
 mod board;
 mod clock;
+mod log;
 mod stack;
 
 use board::{Active, Board, PanicPipe};
@@ -92,6 +93,8 @@ fn run<B: Board>(mut board: B, node: &mut FwNode, out: &mut Outbox) -> ! {
     let mut rx = [0u8; 64];
     let mut next_tick: Option<u32> = None;
     let mut rx_extra: u32 = 0;
+    log::started();
+    let mut was = (None, None);
     // bytes held in `rx`, across passes: the node is handed a frame once it is complete
     // (or the buffer full), not a call a byte as the bytes trickle in
     let mut held = 0;
@@ -149,6 +152,13 @@ fn run<B: Board>(mut board: B, node: &mut FwNode, out: &mut Outbox) -> ! {
             rx_extra = 0;
         } else if took {
             rx_extra = rx_extra.wrapping_add(ended.wrapping_sub(started));
+        }
+        // the handshake and the faults, as they change (nothing a pass otherwise),
+        // outside the measured period
+        let now_state = (node.period_us(), node.fault());
+        if now_state != was {
+            log::state(now_state.0, now_state.1);
+            was = now_state;
         }
         // the stack scan walks up to 4 K words: once in 1024 frames (and at the start),
         // after the replies are out, outside the measured period
