@@ -100,7 +100,7 @@ pub use controller::{Controller, Flags, Measurement, Output};
 pub use error::Error;
 pub use filter::LowPass;
 pub use model::{ArmModel, Regressors};
-pub use phase::PhasedSines;
+pub use phase::{PhasedSines, MAX_OMEGA};
 pub use planar::{two_link_map, Planar, PlanarLink, PlanarParams};
 pub use power::{sgn, signed_pow, OddRatio};
 pub use reference::{ReferencePoint, SumOfSines};

@@ -158,6 +158,36 @@ impl<const N: usize, const K: usize> PhasedSines<N, K> {
         Self::new(offset, rows(&s.amplitude), rows(&s.omega), rows(&s.phase))
     }
 
+    /// The raw form, what a wire carries: the offsets, each term's `A`, `Aω`, `Aω²` in
+    /// `f32`, its increment `Δ` and initial phase `φ₀` (2⁻⁶⁴ turn).
+    #[allow(clippy::type_complexity)]
+    pub fn to_raw(&self) -> ([f32; N], [[[f32; 3]; K]; N], [[u64; K]; N], [[u64; K]; N]) {
+        (
+            self.offset.map(f32::from_bits),
+            self.gains.map(|row| row.map(|g| g.map(f32::from_bits))),
+            self.increment,
+            self.phase0,
+        )
+    }
+
+    /// From the raw form ([`PhasedSines::to_raw`]), bit for bit; `None` if an offset or
+    /// a gain is not finite (every increment and phase is valid: they are angles).
+    pub fn from_raw(
+        offset: [f32; N],
+        gains: [[[f32; 3]; K]; N],
+        increment: [[u64; K]; N],
+        phase0: [[u64; K]; N],
+    ) -> Option<Self> {
+        let finite = offset.iter().all(|x| x.is_finite())
+            && gains.iter().flatten().flatten().all(|x| x.is_finite());
+        finite.then(|| PhasedSines {
+            offset: offset.map(f32::to_bits),
+            gains: gains.map(|row| row.map(|g| g.map(f32::to_bits))),
+            increment,
+            phase0,
+        })
+    }
+
     /// Position, velocity and acceleration at `time_us` microseconds: `N·K` integer
     /// phases and `f32` `sincos` calls, no `f64`.
     pub fn at(&self, time_us: u64) -> ReferencePoint<f32, N> {
@@ -252,6 +282,17 @@ mod tests {
         for t in [0u64, 17, 123_456_789, 987_654_321_012] {
             assert_eq!(s.at(t), s.at(t + 1_000_000));
         }
+    }
+
+    /// The raw form round-trips bit for bit; a non-finite gain is refused.
+    #[test]
+    fn raw_form_round_trips() {
+        let s = PhasedSines::<2, 2>::section4();
+        let (o, g, i, p) = s.to_raw();
+        assert_eq!(PhasedSines::from_raw(o, g, i, p), Some(s));
+        let mut bad = g;
+        bad[1][0][2] = f32::NAN;
+        assert_eq!(PhasedSines::from_raw(o, bad, i, p), None);
     }
 
     /// Coefficients that cannot be represented are refused.

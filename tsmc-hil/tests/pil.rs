@@ -127,3 +127,25 @@ fn firmware_session_crosses_the_32_bit_microsecond_point() {
     let last = pil.rows.last().unwrap();
     assert!(last.t() > 4296.4, "{}", last.t());
 }
+
+/// Another reference than the one the firmware is built with (Section 4's offsets,
+/// amplitudes, frequencies and phases all changed), sent over the wire as a Trajectory:
+/// the firmware follows it, bit-exact with the host, on both boards.
+#[test]
+#[ignore = "needs QEMU and the thumbv7em target: run by .ci/run after scripts/install-qemu.sh"]
+fn firmware_follows_a_reference_sent_over_the_wire() {
+    let overrides = [
+        "reference.offset=[0.7, 1.2]".to_string(),
+        "reference.amplitude=[[0.25, 0.3], [0.45, 0.5]]".to_string(),
+        "reference.omega=[[0.8, 0.15], [1.0, 0.12]]".to_string(),
+        "reference.phase=[[-1.4, -1.6], [-1.5, -1.7]]".to_string(),
+    ];
+    let s = Scenario::load(None, &overrides).unwrap();
+    assert_ne!(
+        s.reference::<2>().unwrap(),
+        tsmc_core::SumOfSines::section4()
+    );
+    for board in Board::ALL {
+        pil_matches_sil(s.clone(), board);
+    }
+}

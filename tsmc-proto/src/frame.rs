@@ -21,7 +21,7 @@ use crc::{Crc, CRC_32_ISO_HDLC};
 use serde::Serialize;
 
 use crate::message::{
-    Command, Fault, Hello, HelloReject, Kind, Measurement, Message, Telemetry, VERSION,
+    Command, Fault, Hello, HelloReject, Kind, Measurement, Message, Telemetry, Trajectory, VERSION,
 };
 
 /// The CRC of every frame.
@@ -135,11 +135,12 @@ pub fn encode_with<const N: usize, const Q: usize>(
         Message::Command(c) => write(&(tag, seq, c), scratch, buf),
         Message::Telemetry(t) => write(&(tag, seq, t), scratch, buf),
         Message::Fault(f) => write(&(tag, seq, f), scratch, buf),
+        Message::Trajectory(t) => write(&(tag, seq, t), scratch, buf),
     }
 }
 
 /// As [`encode_with`], for the kinds a node sends (HelloAck, HelloReject, Command,
-/// Telemetry, Fault, Heartbeat); a Hello or a Measurement is refused. A node built on this
+/// Telemetry, Fault, Heartbeat); a Hello, a Measurement or a Trajectory is refused. A node built on this
 /// carries no serialiser for the host's kinds (the Hello's is the largest).
 pub fn encode_reply_with<const N: usize, const Q: usize>(
     seq: u32,
@@ -154,7 +155,7 @@ pub fn encode_reply_with<const N: usize, const Q: usize>(
         Message::Command(c) => write(&(tag, seq, c), scratch, buf),
         Message::Telemetry(t) => write(&(tag, seq, t), scratch, buf),
         Message::Fault(f) => write(&(tag, seq, f), scratch, buf),
-        Message::Hello(_) | Message::Measurement(_) => Err(EncodeError),
+        Message::Hello(_) | Message::Measurement(_) | Message::Trajectory(_) => Err(EncodeError),
     }
 }
 
@@ -239,6 +240,7 @@ pub fn parse<const N: usize, const Q: usize>(
             body::<()>(rest)?;
             Message::Heartbeat
         }
+        Kind::Trajectory => Message::Trajectory(body::<Trajectory<N>>(rest)?),
     };
     Ok((Header { version, kind, seq }, msg))
 }

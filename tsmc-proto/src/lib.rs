@@ -37,6 +37,6 @@ pub use frame::{
 };
 pub use message::{
     status, Command, Fault, FaultCode, Heartbeat, Hello, HelloReject, Kind, Measurement, Message,
-    RejectReason, Telemetry, VERSION,
+    RejectReason, Telemetry, Trajectory, VERSION,
 };
 pub use node::{Node, NodeStats, Outbox};

@@ -25,6 +25,9 @@ pub enum Kind {
     Fault = 6,
     /// Either way: keep-alive.
     Heartbeat = 7,
+    /// Host → node: the reference trajectory (after the handshake; answered with a
+    /// HelloAck, or a HelloReject with [`RejectReason::Trajectory`]).
+    Trajectory = 8,
 }
 
 impl Kind {
@@ -39,6 +42,7 @@ impl Kind {
             5 => Kind::Telemetry,
             6 => Kind::Fault,
             7 => Kind::Heartbeat,
+            8 => Kind::Trajectory,
             _ => return None,
         })
     }
@@ -138,6 +142,98 @@ pub enum RejectReason {
     Options = 6,
     /// `watchdog_periods = 0`: a watchdog that would trip at the first tick.
     Watchdog = 7,
+    /// A [`Trajectory`] with a non-finite coefficient, or sent before a handshake.
+    Trajectory = 8,
+}
+
+/// The reference trajectory, host → node: a sum of two sines a joint in the
+/// integer-phase form the node evaluates ([`tsmc_core::PhasedSines`]), bit for bit. For
+/// joint `i` and term `j`: `q_i = offset_i + Σ_j a_j[i]·sin(φ)`, `q̇_i = Σ_j aw_j[i]·cos(φ)`,
+/// `q̈_i = −Σ_j aww_j[i]·sin(φ)`, with the phase `φ = ph_j[i] + t_µs·inc_j[i]` in 2⁻⁶⁴
+/// turn (wrapping). Sent after each accepted Hello; a node without one follows the
+/// trajectory it was built with.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Trajectory<const N: usize> {
+    /// `c_i`.
+    #[serde(with = "crate::array")]
+    pub offset: [f32; N],
+    /// `A_i0`.
+    #[serde(with = "crate::array")]
+    pub a0: [f32; N],
+    /// `A_i1`.
+    #[serde(with = "crate::array")]
+    pub a1: [f32; N],
+    /// `A_i0 ω_i0` (rounded in `f32` as the node forms it).
+    #[serde(with = "crate::array")]
+    pub aw0: [f32; N],
+    /// `A_i1 ω_i1`.
+    #[serde(with = "crate::array")]
+    pub aw1: [f32; N],
+    /// `A_i0 ω_i0²`.
+    #[serde(with = "crate::array")]
+    pub aww0: [f32; N],
+    /// `A_i1 ω_i1²`.
+    #[serde(with = "crate::array")]
+    pub aww1: [f32; N],
+    /// Phase increments a microsecond, term 0 (2⁻⁶⁴ turn).
+    #[serde(with = "crate::array")]
+    pub inc0: [u64; N],
+    /// Term 1.
+    #[serde(with = "crate::array")]
+    pub inc1: [u64; N],
+    /// Initial phases, term 0 (2⁻⁶⁴ turn).
+    #[serde(with = "crate::array")]
+    pub ph0: [u64; N],
+    /// Term 1.
+    #[serde(with = "crate::array")]
+    pub ph1: [u64; N],
+}
+
+impl<const N: usize> Trajectory<N> {
+    /// The wire form of `s`.
+    pub fn of(s: &tsmc_core::PhasedSines<N, 2>) -> Self {
+        let (offset, g, inc, ph) = s.to_raw();
+        let term = |j: usize, k: usize| {
+            g.map(|row| row.get(j).and_then(|t| t.get(k)).copied().unwrap_or(0.0))
+        };
+        let int = |v: &[[u64; 2]; N], j: usize| v.map(|row| row.get(j).copied().unwrap_or(0));
+        Trajectory {
+            offset,
+            a0: term(0, 0),
+            a1: term(1, 0),
+            aw0: term(0, 1),
+            aw1: term(1, 1),
+            aww0: term(0, 2),
+            aww1: term(1, 2),
+            inc0: int(&inc, 0),
+            inc1: int(&inc, 1),
+            ph0: int(&ph, 0),
+            ph1: int(&ph, 1),
+        }
+    }
+
+    /// The trajectory the node evaluates; `None` if a coefficient is not finite.
+    pub fn sines(&self) -> Option<tsmc_core::PhasedSines<N, 2>> {
+        let mut gains = [[[0.0f32; 3]; 2]; N];
+        let mut inc = [[0u64; 2]; N];
+        let mut ph = [[0u64; 2]; N];
+        for (i, ((g, n), p)) in gains
+            .iter_mut()
+            .zip(inc.iter_mut())
+            .zip(ph.iter_mut())
+            .enumerate()
+        {
+            let at = |v: &[f32; N]| v.get(i).copied().unwrap_or(f32::NAN);
+            let at_u = |v: &[u64; N]| v.get(i).copied().unwrap_or(0);
+            *g = [
+                [at(&self.a0), at(&self.aw0), at(&self.aww0)],
+                [at(&self.a1), at(&self.aw1), at(&self.aww1)],
+            ];
+            *n = [at_u(&self.inc0), at_u(&self.inc1)];
+            *p = [at_u(&self.ph0), at_u(&self.ph1)];
+        }
+        tsmc_core::PhasedSines::from_raw(self.offset, gains, inc, ph)
+    }
 }
 
 /// Handshake refused.
@@ -263,6 +359,8 @@ pub enum Message<const N: usize, const Q: usize> {
     Fault(Fault),
     /// Keep-alive.
     Heartbeat,
+    /// See [`Trajectory`].
+    Trajectory(Trajectory<N>),
 }
 
 impl<const N: usize, const Q: usize> Message<N, Q> {
@@ -277,6 +375,7 @@ impl<const N: usize, const Q: usize> Message<N, Q> {
             Message::Telemetry(_) => Kind::Telemetry,
             Message::Fault(_) => Kind::Fault,
             Message::Heartbeat => Kind::Heartbeat,
+            Message::Trajectory(_) => Kind::Trajectory,
         }
     }
 }

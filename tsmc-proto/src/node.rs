@@ -42,7 +42,7 @@ use tsmc_core::{Output, PhasedSines, ReferencePoint, SumOfSines};
 use crate::frame::{encode_reply_with, DecodeError, Decoder, MAX_FRAME};
 use crate::message::{
     options, status, Command, Fault, FaultCode, Hello, HelloReject, Measurement, Message,
-    RejectReason, Telemetry, SCALAR_F32, SCALAR_F64, VERSION,
+    RejectReason, Telemetry, Trajectory, SCALAR_F32, SCALAR_F64, VERSION,
 };
 
 /// Bytes waiting to be sent.
@@ -325,6 +325,9 @@ pub struct Node<T: Real, M, R, const N: usize, const Q: usize> {
     step_ticks: u32,
     stack_bytes: u32,
     marks: Option<Marks>,
+    /// The reference sent over the wire since the last accepted Hello, if any (it
+    /// replaces the one the node was built with).
+    trajectory: Option<PhasedSines<N, 2>>,
     prev_period: [u32; 4],
     overruns: u32,
     last_output: Option<(u32, Output<T, N, Q>)>,
@@ -372,6 +375,7 @@ where
             step_ticks: 0,
             stack_bytes: 0,
             marks: None,
+            trajectory: None,
             prev_period: [0; 4],
             overruns: 0,
             last_output: None,
@@ -512,6 +516,7 @@ where
                             self.on_measurement(header.seq, &m, out, &mut clock)
                         }
                         Message::Heartbeat => self.send(header.seq, &Message::Heartbeat, out),
+                        Message::Trajectory(t) => self.on_trajectory(header.seq, &t, out),
                         _ => self.stats.unexpected = self.stats.unexpected.saturating_add(1),
                     }
                 }
@@ -613,6 +618,7 @@ where
                     };
                 }
                 self.hello = Some(*h);
+                self.trajectory = None; // a new session follows the built-in one until told
                 self.fault = None;
                 self.refused_in_row = 0;
                 self.last_seq = None;
@@ -623,6 +629,22 @@ where
             }
             Err(reason) => {
                 self.stats.hello_rejected = self.stats.hello_rejected.saturating_add(1);
+                self.send(seq, &Message::HelloReject(HelloReject { reason }), out);
+            }
+        }
+    }
+
+    /// A reference over the wire: accepted after a handshake, with finite coefficients
+    /// (HelloAck), else refused (HelloReject, [`RejectReason::Trajectory`]).
+    fn on_trajectory(&mut self, seq: u32, t: &Trajectory<N>, out: &mut Outbox) {
+        match (self.hello, t.sines()) {
+            (Some(_), Some(p)) => {
+                self.trajectory = Some(p);
+                self.send(seq, &Message::HelloAck, out);
+            }
+            _ => {
+                self.stats.hello_rejected = self.stats.hello_rejected.saturating_add(1);
+                let reason = RejectReason::Trajectory;
                 self.send(seq, &Message::HelloReject(HelloReject { reason }), out);
             }
         }
@@ -672,7 +694,10 @@ where
             q: SVector::from_iterator(m.q.iter().map(|&x| T::of(f64::from(x)))),
             qd: SVector::from_iterator(m.qd.iter().map(|&x| T::of(f64::from(x)))),
         };
-        let reference = self.reference.at(m.time_us);
+        let reference = match &self.trajectory {
+            Some(p) => Reference::<T, N>::at(p, m.time_us),
+            None => self.reference.at(m.time_us),
+        };
         let Some(ctl) = self.controller.as_mut() else {
             self.safe(seq, status::UNCONFIGURED, out);
             return;

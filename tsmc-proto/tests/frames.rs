@@ -38,6 +38,7 @@ fn all_messages() -> Vec<M> {
             code: FaultCode::Watchdog,
         }),
         M::Heartbeat,
+        M::Trajectory(Trajectory::of(&tsmc_core::PhasedSines::section4())),
     ]
 }
 
@@ -61,7 +62,9 @@ fn the_node_encoder_is_the_encoder_for_the_node_kinds() {
     for m in all_messages() {
         let got = encode_reply_with(9, &m, &mut scratch, &mut buf).map(|n| buf[..n].to_vec());
         match m {
-            M::Hello(_) | M::Measurement(_) => assert_eq!(got, Err(EncodeError)),
+            M::Hello(_) | M::Measurement(_) | M::Trajectory(_) => {
+                assert_eq!(got, Err(EncodeError))
+            }
             _ => assert_eq!(got, Ok(frame(9, &m)), "{m:?}"),
         }
     }
@@ -304,7 +307,23 @@ fn frame_sizes_for_every_kind() {
         reason: RejectReason::Watchdog,
     });
     let max = u32::MAX;
-    let cases: [(&str, usize, usize); 8] = [
+    // every varint of a trajectory at its shortest (0) and its longest (u64::MAX)
+    let traj = |x: u64| {
+        M::Trajectory(Trajectory {
+            offset: [0.0; 2],
+            a0: [0.0; 2],
+            a1: [0.0; 2],
+            aw0: [0.0; 2],
+            aw1: [0.0; 2],
+            aww0: [0.0; 2],
+            aww1: [0.0; 2],
+            inc0: [x; 2],
+            inc1: [x; 2],
+            ph0: [x; 2],
+            ph1: [x; 2],
+        })
+    };
+    let cases: [(&str, usize, usize); 9] = [
         (
             "Measurement",
             frame(0, &meas(0)).len(),
@@ -337,18 +356,25 @@ fn frame_sizes_for_every_kind() {
             frame(0, &M::Heartbeat).len(),
             frame(max, &M::Heartbeat).len(),
         ),
+        (
+            "Trajectory",
+            frame(0, &traj(0)).len(),
+            frame(max, &traj(u64::MAX)).len(),
+        ),
     ];
     let want = [
         // 1 tag + 1–5 seq + 1–6 time + 4 f32 + 4 CRC + 2
         ("Measurement", 25, 34),
         ("Command", 17, 21),
-        // 10 f32 (S, e_f, Â) and two u32 varints
+        // 10 f32 (S, e_f, Â) and seven u32 varints (step, stack, four parts, overruns)
         ("Telemetry", 55, 87),
         ("Hello", 184, 196),
         ("HelloAck", 8, 12),
         ("HelloReject", 9, 13),
         ("Fault", 9, 13),
         ("Heartbeat", 8, 12),
+        // 1 tag + 1–5 seq + 14 f32 + eight u64 varints of 1–10 bytes + 4 CRC + 2
+        ("Trajectory", 72, 148),
     ];
     assert_eq!(cases, want);
     // the 64-bit time at its very longest (10 bytes): 4 more than at 2⁴⁰

@@ -380,3 +380,50 @@ fn hello_rejects_name_the_reason() {
     assert_eq!(n.stats().hello_rejected, 4);
     assert!(n.controller().is_none(), "nothing was configured");
 }
+
+/// A trajectory over the wire: refused before a handshake and with a non-finite
+/// coefficient; accepted after one, and then followed (a measurement on the built-in
+/// reference gets another torque than the same measurement on a moved reference, and
+/// exactly the torque of a node built with the moved one); forgotten at the next Hello.
+#[test]
+fn a_trajectory_over_the_wire_is_checked_followed_and_forgotten_at_a_hello() {
+    let moved = SumOfSines::<f64, 2, 2> {
+        offset: nalgebra::SVector::<f64, 2>::new(0.2, 0.9),
+        ..SumOfSines::section4()
+    };
+    let wire = Trajectory::of(&tsmc_core::PhasedSines::from_sines(&moved).unwrap());
+    let mut n = node();
+    assert_eq!(
+        reject(&exchange(&mut n, &bytes(1, &M::Trajectory(wire)))),
+        Some(RejectReason::Trajectory)
+    );
+    exchange(&mut n, &bytes(2, &hello(5)));
+    let mut bad = wire;
+    bad.aw1[1] = f32::INFINITY;
+    assert_eq!(
+        reject(&exchange(&mut n, &bytes(3, &M::Trajectory(bad)))),
+        Some(RejectReason::Trajectory)
+    );
+    let ack = exchange(&mut n, &bytes(4, &M::Trajectory(wire)));
+    assert_eq!(ack, vec![(4, M::HelloAck)]);
+    let on_wire = command(&exchange(&mut n, &bytes(5, &meas(1)))).unwrap().1;
+    // a node built with the moved reference: the same torque, bit for bit
+    let mut built: Node<f32, TwoLink<f32>, SumOfSines<f64, 2, 2>, 2, 7> =
+        Node::new(TwoLinkParams::<f32>::section4().model(), moved);
+    exchange(&mut built, &bytes(2, &hello(5)));
+    let want = command(&exchange(&mut built, &bytes(5, &meas(1))))
+        .unwrap()
+        .1;
+    assert_eq!(on_wire.torque, want.torque);
+    // the built-in reference gives another torque
+    let mut plain = node();
+    exchange(&mut plain, &bytes(2, &hello(5)));
+    let other = command(&exchange(&mut plain, &bytes(5, &meas(1))))
+        .unwrap()
+        .1;
+    assert_ne!(on_wire.torque, other.torque);
+    // a new Hello: back to the built-in reference
+    exchange(&mut n, &bytes(6, &hello(6)));
+    let again = command(&exchange(&mut n, &bytes(7, &meas(1)))).unwrap().1;
+    assert_eq!(again.torque, other.torque);
+}

@@ -13,7 +13,7 @@ use std::time::{Duration, Instant};
 
 use nalgebra::SVector;
 use tsmc_core::{SumOfSines, TwoLink};
-use tsmc_proto::{status, Decoder, Hello, Message, Node, Outbox};
+use tsmc_proto::{status, Decoder, Hello, Message, Node, Outbox, Trajectory};
 
 use crate::link::{frame_bytes, hello_bytes, Link, Reply, Sample, Telemetry};
 use crate::link::{LinkStats, PeriodProfile, Spread, StepProfile};
@@ -32,6 +32,22 @@ pub fn open_port(path: &str, baud: u32) -> Result<Box<dyn serialport::SerialPort
         .map_err(|e| Error::Link(format!("{path}: {e}")))
 }
 
+/// The scenario's reference in the form a node evaluates, for
+/// [`SerialLink::new`]: what the node then follows, bit for bit what the host's `f32`
+/// runs compute ([`tsmc_proto::node::Reference`]).
+pub fn trajectory_of<const N: usize>(
+    scenario: &crate::scenario::Scenario,
+) -> Result<Trajectory<N>, Error> {
+    let sines = scenario.reference::<N>()?;
+    let phased = tsmc_core::PhasedSines::from_sines(&sines).ok_or_else(|| {
+        Error::Link(format!(
+            "the reference cannot be sent to the node: a frequency above {} rad/s",
+            tsmc_core::MAX_OMEGA
+        ))
+    })?;
+    Ok(Trajectory::of(&phased))
+}
+
 /// The host side of a real serial link.
 pub struct SerialLink<P: Read + Write, const N: usize = 2, const Q: usize = 7> {
     port: P,
@@ -47,12 +63,20 @@ pub struct SerialLink<P: Read + Write, const N: usize = 2, const Q: usize = 7> {
     stack_bytes: u32,
     ticks_to_instructions: Option<(f64, &'static str)>,
     hello: Hello<N, Q>,
+    trajectory: Option<Trajectory<N>>,
     need_hello: bool,
 }
 
 impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
-    /// Handshakes over `port`; `timeout` bounds every wait for an answer.
-    pub fn new(port: P, hello: Hello<N, Q>, timeout: Duration) -> Result<Self, Error> {
+    /// Handshakes over `port` and, given one, sends the reference `trajectory` (else the
+    /// node follows the one it was built with); `timeout` bounds every wait for an
+    /// answer.
+    pub fn new(
+        port: P,
+        hello: Hello<N, Q>,
+        trajectory: Option<Trajectory<N>>,
+        timeout: Duration,
+    ) -> Result<Self, Error> {
         let mut link = SerialLink {
             port,
             decoder: Decoder::new(),
@@ -67,6 +91,7 @@ impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
             stack_bytes: 0,
             ticks_to_instructions: None,
             hello,
+            trajectory,
             need_hello: false,
         };
         link.handshake()?;
@@ -79,31 +104,50 @@ impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
     /// and a node ignores the tail of a frame it saw only in part. Each resend is
     /// preceded by a lone `0x00`, which ends any partial frame at the node. A repeated
     /// Hello is harmless: the same Hello again restarts the same controller.
+    ///
+    /// Then, if the link has a trajectory, sends it the same way: a node follows the
+    /// trajectory of its last accepted Trajectory frame, or the one it was built with.
     fn handshake(&mut self) -> Result<(), Error> {
-        let frame = hello_bytes(self.hello)?;
+        let hello = hello_bytes(self.hello)?;
         self.stats.handshakes += 1;
+        self.exchange(&hello, "handshake")?;
+        if let Some(t) = self.trajectory {
+            let frame = frame_bytes(0, &Message::<N, Q>::Trajectory(t));
+            if frame.is_empty() {
+                return Err(Error::Link(format!(
+                    "the trajectory for {N} joints does not fit a frame"
+                )));
+            }
+            self.exchange(&frame, "trajectory")?;
+        }
+        Ok(())
+    }
+
+    /// Sends `frame` and waits for a HelloAck (or HelloReject), resending every
+    /// [`HELLO_RETRY`] until the timeout.
+    fn exchange(&mut self, frame: &[u8], what: &str) -> Result<(), Error> {
         let deadline = Instant::now() + self.timeout;
-        self.send(&frame)?;
+        self.send(frame)?;
         loop {
             let retry = (Instant::now() + HELLO_RETRY).min(deadline);
             match self.next_message(retry)? {
                 Some(Message::HelloAck) => return Ok(()),
                 Some(Message::HelloReject(r)) => {
                     return Err(Error::Link(format!(
-                        "node refused the handshake: {:?}",
+                        "node refused the {what}: {:?}",
                         r.reason
                     )))
                 }
                 Some(_) => {}
                 None if Instant::now() >= deadline => {
                     return Err(Error::Link(format!(
-                        "no answer to the handshake within {:.1} s",
+                        "no answer to the {what} within {:.1} s",
                         self.timeout.as_secs_f64()
                     )))
                 }
                 None => {
                     self.send(&[0])?;
-                    self.send(&frame)?;
+                    self.send(frame)?;
                 }
             }
         }

@@ -160,7 +160,8 @@ impl Experiment {
                 };
                 let port = crate::link::serial::open_port(port, *baud)?;
                 let hello = hello_of(&s.config::<f32, 2, 7>()?, s.period, &s.link);
-                let mut link = SerialLink::new(port, hello, SERIAL_TIMEOUT)?;
+                let trajectory = crate::link::serial::trajectory_of::<2>(s)?;
+                let mut link = SerialLink::new(port, hello, Some(trajectory), SERIAL_TIMEOUT)?;
                 run_watched(s, *arm, &mut link, watch)
             }
             Target::Ideal | Target::Uart => {

@@ -4,8 +4,6 @@
 
 use std::time::Duration;
 
-use tsmc_core::SumOfSines;
-
 use super::{run_watched, RunResult, Watch};
 use crate::link::emulated::hello_of;
 use crate::link::qemu::{build, Board, Firmware, Qemu};
@@ -14,20 +12,16 @@ use crate::scenario::arm::Arm;
 use crate::scenario::{ArmSpec, Precision, Scenario};
 use crate::Error;
 
-/// Whether the firmware can run `scenario`: it is built for `f32`, Section 4's
-/// reference trajectory, and the two-link model (28) (or, in its `planar` build, a
-/// planar chain of two links).
+/// Whether the firmware can run `scenario`: it is built for `f32` and the two-link
+/// model (28) (or, in its `planar` build, a planar chain of two links); the reference
+/// trajectory goes over the wire (any sum of two sines a joint).
 pub fn check(scenario: &Scenario) -> Result<(), Error> {
     if scenario.precision != Precision::F32 {
         return Err(Error::Link(
             "the firmware runs f32: use --precision f32".into(),
         ));
     }
-    if scenario.reference::<2>().ok() != Some(SumOfSines::section4()) {
-        return Err(Error::Link(
-            "the firmware is built for Section 4's two-joint reference trajectory".into(),
-        ));
-    }
+    crate::link::serial::trajectory_of::<2>(scenario)?;
     if let ArmSpec::Planar(p) = &scenario.arm {
         if p.links.len() != 2 {
             return Err(Error::Link(
@@ -76,8 +70,10 @@ fn lock_step<A: Arm<2, Q>, const Q: usize>(
         .stream
         .try_clone()
         .map_err(|e| Error::Firmware(e.to_string()))?;
-    let mut link = SerialLink::<_, 2, Q>::new(stream, hello, Duration::from_secs(10))?
-        .with_step_profile(board.instructions_per_tick(), unit(board));
+    let trajectory = crate::link::serial::trajectory_of::<2>(scenario)?;
+    let mut link =
+        SerialLink::<_, 2, Q>::new(stream, hello, Some(trajectory), Duration::from_secs(10))?
+            .with_step_profile(board.instructions_per_tick(), unit(board));
     progress.set_message("processor in the loop");
     let r = run_watched(scenario, arm, &mut link, watch)?;
     drop(qemu);
