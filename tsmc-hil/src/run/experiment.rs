@@ -90,8 +90,8 @@ const SERIAL_TIMEOUT: Duration = Duration::from_secs(2);
 impl Experiment {
     /// Checks that `target` can run `scenario`: the node on a port and the firmware run
     /// `f32` and the two-link model of Section 4 (the firmware also a planar two-link
-    /// chain, and only Section 4's reference). The scenario itself was validated when
-    /// it was made.
+    /// chain; the reference goes to either over the wire). The scenario itself was
+    /// validated when it was made.
     pub fn new(scenario: Scenario, target: Target) -> Result<Experiment, Error> {
         match &target {
             Target::Ideal | Target::Uart => {}
