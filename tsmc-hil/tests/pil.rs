@@ -71,7 +71,8 @@ fn firmware_in_the_loop_tracks_and_matches_the_host() {
 }
 
 /// The same arm and experiment with the generic planar model, on the `planar` build of
-/// the firmware: the generic code path runs on the target and matches the host too.
+/// the firmware for each board: the generic code path runs on the target and matches
+/// the host too.
 #[test]
 #[ignore = "needs QEMU and the thumbv7em target: run by .ci/run after scripts/install-qemu.sh"]
 fn planar_firmware_in_the_loop_matches_the_host() {
@@ -80,8 +81,10 @@ fn planar_firmware_in_the_loop_matches_the_host() {
         "/../scenarios/section4_planar.toml"
     ))
     .unwrap();
-    let pil = pil_matches_sil(Scenario::parse(&text, &[]).unwrap(), Board::Mps2);
-    assert_eq!(pil.summary.true_parameters.len(), 6);
+    for board in Board::ALL {
+        let pil = pil_matches_sil(Scenario::parse(&text, &[]).unwrap(), board);
+        assert_eq!(pil.summary.true_parameters.len(), 6);
+    }
 }
 
 /// The paper's scenario on the STM32F405 build (USART2 by interrupt into a ring, SysTick
@@ -92,19 +95,6 @@ fn f405_firmware_in_the_loop_matches_the_host() {
     let pil = pil_matches_sil(Scenario::section4(), Board::F405);
     let p = pil.summary.link_stats.unwrap().firmware_profile.unwrap();
     assert!(p.unit.contains("STM32F405"), "{p:?}");
-}
-
-/// The planar build on the STM32F405: bit-exact with the host.
-#[test]
-#[ignore = "needs QEMU and the thumbv7em target: run by .ci/run after scripts/install-qemu.sh"]
-fn f405_planar_firmware_in_the_loop_matches_the_host() {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../scenarios/section4_planar.toml"
-    ))
-    .unwrap();
-    let pil = pil_matches_sil(Scenario::parse(&text, &[]).unwrap(), Board::F405);
-    assert_eq!(pil.summary.true_parameters.len(), 6);
 }
 
 /// A session that crosses 2³² µs (4,294.967 s) on the firmware: started at 4,293.5 s

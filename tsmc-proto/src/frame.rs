@@ -140,8 +140,10 @@ pub fn encode_with<const N: usize, const Q: usize>(
 }
 
 /// As [`encode_with`], for the kinds a node sends (HelloAck, HelloReject, Command,
-/// Telemetry, Fault, Heartbeat); a Hello, a Measurement or a Trajectory is refused. A node built on this
-/// carries no serialiser for the host's kinds (the Hello's is the largest).
+/// Telemetry, Fault, Heartbeat); the host's kinds (Hello, Measurement, Trajectory) are
+/// refused. A node built on this carries no serialiser for them (the Hello's is the
+/// largest: 5 KB of the firmware). The arms repeat those of [`encode_with`] on purpose:
+/// `encode_with` delegating to this one made the firmware 4 KB larger (measured).
 pub fn encode_reply_with<const N: usize, const Q: usize>(
     seq: u32,
     msg: &Message<N, Q>,
