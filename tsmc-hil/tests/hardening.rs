@@ -198,6 +198,23 @@ fn invalid_inputs_are_refused_naming_the_field() {
             "100000000 values",
         ),
         (
+            "board",
+            &["--controller", "qemu", "--board", "f999"],
+            "`f999` is not a board",
+        ),
+        (
+            "reference too fast for a node",
+            &[
+                "--controller",
+                "qemu",
+                "--precision",
+                "f32",
+                "--set",
+                "reference.omega=[[4e6, 0.1], [0.9, 0.1]]",
+            ],
+            "reference.omega",
+        ),
+        (
             "cell limit",
             &[
                 "sweep",

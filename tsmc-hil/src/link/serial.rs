@@ -39,11 +39,13 @@ pub fn trajectory_of<const N: usize>(
     scenario: &crate::scenario::Scenario,
 ) -> Result<Trajectory<N>, Error> {
     let sines = scenario.reference::<N>()?;
-    let phased = tsmc_core::PhasedSines::from_sines(&sines).ok_or_else(|| {
-        Error::Link(format!(
-            "the reference cannot be sent to the node: a frequency above {} rad/s",
+    let phased = tsmc_core::PhasedSines::from_sines(&sines).ok_or_else(|| Error::Input {
+        field: "reference.omega".into(),
+        message: format!(
+            "a frequency above {} rad/s cannot be sent to a node (its phase increment a \
+             microsecond would not fit the wire's 64 bits)",
             tsmc_core::MAX_OMEGA
-        ))
+        ),
     })?;
     Ok(Trajectory::of(&phased))
 }
