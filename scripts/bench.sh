@@ -26,8 +26,13 @@ run_wall() {
 # The firmware's step profile of a 2 s run under QEMU into $1 (more flags after).
 firmware_profile() {
   local dir=$1; shift
-  "$bin" --controller qemu --duration 2 --quiet --no-plots --out "$dir" "$@" >/dev/null
+  "$bin" --controller qemu --precision f32 --duration 2 --quiet --no-plots --out "$dir" "$@" >/dev/null
   field "$dir" "'min/median/p99/max %(min)d/%(median)d/%(p99)d/%(max)d instructions, mean %(mean).0f' % d['link_stats']['firmware_profile']"
+}
+
+# The whole control period of the run in $1 (written by firmware_profile).
+firmware_period() {
+  field "$1" "'mean %(mean).0f, median %(median).0f, p99 %(p99).0f, max %(max).0f instructions' % d['link_stats']['firmware_profile']['period']['total']"
 }
 {
   echo "# Benchmarks"
@@ -64,6 +69,9 @@ PY
     echo "| firmware step under QEMU (f32, N = 2) | ${fw} |"
     fwp=$(firmware_profile out/bench-pil-planar --scenario scenarios/section4_planar.toml)
     echo "| firmware step under QEMU, planar model of the same arm (f32, N = 2, Q = 6) | ${fwp} |"
+    fwf=$(firmware_profile out/bench-pil-f405 --board f405)
+    echo "| firmware step under QEMU, STM32F405 (netduinoplus2) | ${fwf} |"
+    echo "| firmware whole control period, STM32F405 | $(firmware_period out/bench-pil-f405) |"
   else
     echo "| firmware step under QEMU | not measured: run scripts/install-qemu.sh |"
   fi
