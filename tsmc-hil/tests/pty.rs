@@ -10,6 +10,7 @@ use tsmc_hil::link::serial::SerialLink;
 use tsmc_hil::run::run;
 use tsmc_hil::scenario::Scenario;
 use tsmc_plant::TwoLinkArm;
+use tsmc_proto::node::SineReference;
 
 #[test]
 fn two_processes_over_a_pty() {
@@ -132,7 +133,7 @@ fn serial_host_recovers_from_a_latched_fault() {
     use tsmc_proto::{encode, Decoder, Message, Node, Outbox, MAX_FRAME};
 
     struct NodePort {
-        node: Node<f32, TwoLink<f32>, SumOfSines<f64, 2, 2>, 2, 7>,
+        node: Node<f32, TwoLink<f32>, SineReference<2, 2>, 2, 7>,
         decoder: Decoder<2, 7>,
         inbox: VecDeque<u8>,
         measurements: usize,
@@ -178,7 +179,10 @@ fn serial_host_recovers_from_a_latched_fault() {
     let mut scenario = Scenario::section4();
     scenario.duration = 3.0;
     let port = NodePort {
-        node: Node::new(TwoLink { g: 9.81 }, SumOfSines::section4()),
+        node: Node::new(
+            TwoLink { g: 9.81 },
+            SineReference::new(SumOfSines::section4()),
+        ),
         decoder: Decoder::new(),
         inbox: VecDeque::new(),
         measurements: 0,

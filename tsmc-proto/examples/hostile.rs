@@ -5,6 +5,7 @@
 //! follows garbage (resynchronisation on the next delimiter).
 
 use tsmc_core::{SumOfSines, TwoLink, TwoLinkParams};
+use tsmc_proto::node::SineReference;
 use tsmc_proto::{encode, Measurement, Message, Node, Outbox, MAX_FRAME};
 
 /// xorshift64*, seeded: no dependency, repeatable.
@@ -23,9 +24,9 @@ fn main() {
         .nth(1)
         .and_then(|s| s.parse().ok())
         .unwrap_or(1_000_000);
-    let mut node: Node<f32, TwoLink<f32>, SumOfSines<f64, 2, 2>, 2, 7> = Node::new(
+    let mut node: Node<f32, TwoLink<f32>, SineReference<2, 2>, 2, 7> = Node::new(
         TwoLinkParams::<f32>::section4().model(),
-        SumOfSines::section4(),
+        SineReference::new(SumOfSines::section4()),
     );
     let mut out = Outbox::new();
     let mut buf = [0u8; MAX_FRAME];

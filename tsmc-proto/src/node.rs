@@ -119,17 +119,52 @@ pub trait Reference<T: Real, const N: usize> {
     fn at(&self, time_us: u64) -> ReferencePoint<T, N>;
 }
 
-/// At the sample time, in `T`: for `f32` through [`PhasedSines`] (integer phase, no
-/// `f64` on the target; what the firmware holds as a constant), for `f64` with
+/// A sum of sines as the host's links evaluate it, with its [`PhasedSines`] form worked
+/// out once when the run is set up (not at every sample: converting is ≈ 280 host
+/// instructions, more than evaluating).
+///
+/// At the sample time, in `T`: for `f32` through [`PhasedSines`] (integer phase, no `f64`
+/// on the target; what the firmware holds as a constant), for `f64` (or a reference too
+/// fast for the integer phase, see [`PhasedSines::from_sines`]) with
 /// [`SumOfSines::evaluate_reduced`] (arguments reduced in `f64`, where time in whole
 /// microseconds is exact). Host and node run this same code, so they see the same
 /// reference bits.
-impl<T: Real, const N: usize, const K: usize> Reference<T, N> for SumOfSines<f64, N, K> {
+///
+/// ```
+/// use tsmc_core::{ReferencePoint, SumOfSines};
+/// use tsmc_proto::node::{Reference, SineReference};
+/// let r = SineReference::new(SumOfSines::<f64, 2, 2>::section4());
+/// let p: ReferencePoint<f32, 2> = r.at(1_000);
+/// let want = SumOfSines::<f64, 2, 2>::section4().evaluate(1e-3);
+/// assert!((f64::from(p.q[0]) - want.q[0]).abs() < 1e-6);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SineReference<const N: usize, const K: usize> {
+    sines: SumOfSines<f64, N, K>,
+    phased: Option<PhasedSines<N, K>>,
+}
+
+impl<const N: usize, const K: usize> SineReference<N, K> {
+    /// The reference `sines`, converted once.
+    pub fn new(sines: SumOfSines<f64, N, K>) -> Self {
+        SineReference {
+            phased: PhasedSines::from_sines(&sines),
+            sines,
+        }
+    }
+
+    /// The sines this reference evaluates.
+    pub fn sines(&self) -> &SumOfSines<f64, N, K> {
+        &self.sines
+    }
+}
+
+impl<T: Real, const N: usize, const K: usize> Reference<T, N> for SineReference<N, K> {
     fn at(&self, time_us: u64) -> ReferencePoint<T, N> {
         let single = T::EPSILON.to_f64() >= f64::from(f32::EPSILON);
-        match PhasedSines::from_sines(self) {
-            Some(p) if single => Reference::<T, N>::at(&p, time_us),
-            _ => self.evaluate_reduced(micros_to_seconds(time_us)),
+        match &self.phased {
+            Some(p) if single => Reference::<T, N>::at(p, time_us),
+            _ => self.sines.evaluate_reduced(micros_to_seconds(time_us)),
         }
     }
 }

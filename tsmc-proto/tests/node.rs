@@ -4,12 +4,12 @@ use tsmc_core::{SumOfSines, TwoLink, TwoLinkParams};
 use tsmc_proto::*;
 
 type M = Message<2, 7>;
-type TestNode = Node<f32, TwoLink<f32>, SumOfSines<f64, 2, 2>, 2, 7>;
+type TestNode = Node<f32, TwoLink<f32>, node::SineReference<2, 2>, 2, 7>;
 
 fn node() -> TestNode {
     Node::new(
         TwoLinkParams::<f32>::section4().model(),
-        SumOfSines::section4(),
+        node::SineReference::new(SumOfSines::section4()),
     )
 }
 
@@ -408,8 +408,10 @@ fn a_trajectory_over_the_wire_is_checked_followed_and_forgotten_at_a_hello() {
     assert_eq!(ack, vec![(4, M::HelloAck)]);
     let on_wire = command(&exchange(&mut n, &bytes(5, &meas(1)))).unwrap().1;
     // a node built with the moved reference: the same torque, bit for bit
-    let mut built: Node<f32, TwoLink<f32>, SumOfSines<f64, 2, 2>, 2, 7> =
-        Node::new(TwoLinkParams::<f32>::section4().model(), moved);
+    let mut built: TestNode = Node::new(
+        TwoLinkParams::<f32>::section4().model(),
+        node::SineReference::new(moved),
+    );
     exchange(&mut built, &bytes(2, &hello(5)));
     let want = command(&exchange(&mut built, &bytes(5, &meas(1))))
         .unwrap()

@@ -2,8 +2,8 @@
 //! by the caller.
 
 use nalgebra::{DMatrix, SVector};
-use tsmc_core::{ArmModel, Flags, Measurement, Output, Real, ReferencePoint, SumOfSines};
-use tsmc_proto::node::Reference;
+use tsmc_core::{ArmModel, Flags, Measurement, Output, Real, ReferencePoint};
+use tsmc_proto::node::{Reference, SineReference};
 
 use super::vector;
 use crate::link::Micros;
@@ -48,7 +48,7 @@ trait Erased: Send + Sync {
 
 struct Sized<T: Real, M, const N: usize, const Q: usize> {
     controller: tsmc_core::Controller<T, M, N, Q>,
-    reference: SumOfSines<f64, N, 2>,
+    reference: SineReference<N, 2>,
 }
 
 fn to_f<T: Real, const N: usize>(v: &SVector<T, N>) -> Vec<f64> {
@@ -196,7 +196,7 @@ impl Controller {
                         .map_err(|e| Error::Scenario(crate::ScenarioError::new(e.to_string())))?;
                     Ok(Box::new(Sized {
                         controller,
-                        reference: s.reference::<N>()?,
+                        reference: SineReference::new(s.reference::<N>()?),
                     }))
                 }
                 match s.precision {

@@ -15,6 +15,7 @@ use nalgebra::SVector;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use tsmc_core::{ArmModel, Config, Real, SumOfSines};
+use tsmc_proto::node::SineReference;
 use tsmc_proto::{status, Decoder, Hello, Measurement, Message, Node, Outbox};
 
 use super::ideal::diagnostics_of;
@@ -45,7 +46,7 @@ pub struct EmulatedLink<T: Real, M, const N: usize, const Q: usize> {
     cfg: LinkConfig,
     period: f64,
     hello: Hello<N, Q>,
-    node: Node<T, M, SumOfSines<f64, N, 2>, N, Q>,
+    node: Node<T, M, SineReference<N, 2>, N, Q>,
     rng: ChaCha8Rng,
     up: Wire,
     down: Wire,
@@ -101,7 +102,7 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize>
         cfg: LinkConfig,
     ) -> Result<Self, Error> {
         let hello = hello_of(config, period, &cfg);
-        let node = Node::new(model, reference);
+        let node = Node::new(model, SineReference::new(reference));
         let mut link = EmulatedLink {
             rng: ChaCha8Rng::seed_from_u64(cfg.seed),
             cfg,
@@ -150,7 +151,7 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize>
     }
 
     /// The node.
-    pub fn node(&self) -> &Node<T, M, SumOfSines<f64, N, 2>, N, Q> {
+    pub fn node(&self) -> &Node<T, M, SineReference<N, 2>, N, Q> {
         &self.node
     }
 

@@ -6,7 +6,7 @@ use nalgebra::SVector;
 use tsmc_core::{
     ArmModel, Config, Controller, Measurement, Output, Real, ReferencePoint, SumOfSines,
 };
-use tsmc_proto::node::Reference;
+use tsmc_proto::node::{Reference, SineReference};
 
 use super::{time_us, Diagnostics, Link, Reply, Sample};
 use crate::Error;
@@ -15,7 +15,7 @@ use crate::Error;
 #[derive(Debug, Clone)]
 pub struct IdealLink<T: Real, M, const N: usize, const Q: usize> {
     controller: Controller<T, M, N, Q>,
-    reference: SumOfSines<f64, N, 2>,
+    reference: SineReference<N, 2>,
     last_us: Option<u64>,
     period_us: u64,
     last_refusal: Option<tsmc_core::Error>,
@@ -32,7 +32,7 @@ impl<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize> IdealLink<T,
         let controller = Controller::new(model, config).map_err(|e| Error::Link(e.to_string()))?;
         Ok(IdealLink {
             controller,
-            reference,
+            reference: SineReference::new(reference),
             last_us: None,
             period_us: time_us(period),
             last_refusal: None,
@@ -50,7 +50,7 @@ impl<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize> IdealLink<T,
 /// [`Reference`] rule; converts the output to a reply arriving at `arrival`.
 pub fn step_controller<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize>(
     controller: &mut Controller<T, M, N, Q>,
-    reference: &SumOfSines<f64, N, 2>,
+    reference: &SineReference<N, 2>,
     sample: &Sample<N>,
     dt_us: u64,
     arrival: f64,

@@ -13,6 +13,7 @@ use std::time::{Duration, Instant};
 
 use nalgebra::SVector;
 use tsmc_core::{SumOfSines, TwoLink};
+use tsmc_proto::node::SineReference;
 use tsmc_proto::{status, Decoder, Hello, Message, Node, Outbox, Trajectory};
 
 use crate::link::{frame_bytes, hello_bytes, Link, Reply, Sample, Telemetry};
@@ -319,7 +320,8 @@ pub fn serve<P: Read + Write>(
     g: f64,
     max_idle: Duration,
 ) -> Result<tsmc_proto::NodeStats, Error> {
-    let mut node: Node<f32, TwoLink<f32>, _, 2, 7> = Node::new(TwoLink { g: g as f32 }, reference);
+    let mut node: Node<f32, TwoLink<f32>, _, 2, 7> =
+        Node::new(TwoLink { g: g as f32 }, SineReference::new(reference));
     let mut buf = [0u8; 256];
     let mut last_byte = Instant::now();
     let mut next_tick: Option<Instant> = None;
