@@ -92,6 +92,10 @@ struct Common {
     /// most 200,000 evenly spaced rows).
     #[arg(long, global = true)]
     stream_trace: bool,
+    /// Also write trace.arrow: the same columns as an Apache Arrow IPC file (Feather
+    /// v2), typed, each value in its own precision, for pandas/polars/pyarrow.
+    #[arg(long, global = true)]
+    arrow: bool,
     /// No progress bar.
     #[arg(long, global = true)]
     quiet: bool,
@@ -197,8 +201,9 @@ enum SweepCommand {
 }
 
 /// The files a run writes into `--out`.
-const RUN_FILES: [&str; 5] = [
+const RUN_FILES: [&str; 6] = [
     "trace.csv",
+    "trace.arrow",
     "summary.json",
     "fig2_tracking_errors.png",
     "fig3_torques.png",
@@ -296,13 +301,15 @@ impl Staging {
         })
     }
 
-    /// Writes the summary (and the trace, unless it was streamed, and the figures)
-    /// into the staging folder, then moves everything into `out`.
+    /// Writes the summary (and the trace, unless it was streamed: `trace.csv`, and
+    /// `trace.arrow` if `arrow`; and the figures) into the staging folder, then moves
+    /// everything into `out`.
     fn finish(
         &self,
         run: &RunResult,
         plots: bool,
         trace: bool,
+        arrow: bool,
     ) -> Result<(), Box<dyn std::error::Error>> {
         let io = |p: &Path, e: std::io::Error| format!("{}: {e}", p.display());
         // the trace is written on its own thread while the figures are drawn
@@ -316,12 +323,24 @@ impl Staging {
                     )
                 })
             });
+            let arrow = (trace && arrow).then(|| {
+                scope.spawn(|| {
+                    tsmc_hil::report::arrow::write_trace_arrow(
+                        &self.dir.join("trace.arrow"),
+                        &run.rows,
+                        run.summary.precision,
+                    )
+                })
+            });
             write_json(&self.dir.join("summary.json"), &run.summary)?;
             if plots {
                 paper_figures(&self.dir, &run.rows, &run.summary.true_parameters)?;
             }
             if let Some(h) = csv {
                 h.join().map_err(|_| "the trace writer panicked")??;
+            }
+            if let Some(h) = arrow {
+                h.join().map_err(|_| "the Arrow trace writer panicked")??;
             }
             Ok(())
         });
@@ -349,8 +368,13 @@ impl Drop for Staging {
 }
 
 /// Writes a run's outputs into `dir` through a [`Staging`] folder.
-fn write_run(dir: &Path, run: &RunResult, plots: bool) -> Result<(), Box<dyn std::error::Error>> {
-    Staging::new(dir)?.finish(run, plots, true)
+fn write_run(
+    dir: &Path,
+    run: &RunResult,
+    plots: bool,
+    arrow: bool,
+) -> Result<(), Box<dyn std::error::Error>> {
+    Staging::new(dir)?.finish(run, plots, true, arrow)
 }
 
 /// Which earlier outputs a failed run left in `dir`, for its error message.
@@ -391,6 +415,9 @@ fn warnings(c: &Common, command: &Command) -> Vec<String> {
     }
     if c.board.is_some() && c.controller != ControllerKind::Qemu {
         w.push("warning: --board has no effect without --controller qemu".into());
+    }
+    if c.arrow && !matches!(command, Command::Run | Command::Compare) {
+        w.push("warning: --arrow has no effect here (only run and compare write a trace)".into());
     }
     if c.controller == ControllerKind::Qemu && c.link != LinkKind::Uart {
         w.push("warning: --link has no effect with --controller qemu (the firmware is in lock step over its UART)".into());
@@ -458,14 +485,34 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
             } else {
                 None
             };
+            let arrow = if c.stream_trace && c.arrow {
+                Some(tsmc_hil::report::arrow::ArrowFile::create(
+                    &staging.dir.join("trace.arrow"),
+                    experiment.scenario().precision,
+                )?)
+            } else {
+                None
+            };
+            let both = file
+                .as_ref()
+                .zip(arrow.as_ref())
+                .map(|(f, a)| tsmc_hil::report::arrow::Both(f, a));
+            let sink: Option<&dyn tsmc_hil::run::TraceSink> = match (&both, &file) {
+                (Some(b), _) => Some(b),
+                (None, Some(f)) => Some(f),
+                (None, None) => None,
+            };
             let watch = tsmc_hil::run::Watch {
                 progress: &bar,
                 deadline: None,
-                trace: file.as_ref().map(|f| f as &dyn tsmc_hil::run::TraceSink),
+                trace: sink,
             };
             let run = experiment.run(&watch)?;
             if let Some(f) = &file {
                 f.finish()?;
+            }
+            if let Some(a) = &arrow {
+                a.finish()?;
             }
             bar.finish_and_clear();
             let outcome = &run.summary.outcome;
@@ -474,11 +521,12 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
                 eprintln!("{h}");
                 say!("{h}");
             }
-            staging.finish(&run, !c.no_plots, file.is_none())?;
+            staging.finish(&run, !c.no_plots, file.is_none(), c.arrow)?;
             say!("{}", table(&run.summary).trim_end());
             say!(
-                "wrote {}/trace.csv, summary.json{} (status {})",
+                "wrote {}/trace.csv{}, summary.json{} (status {})",
                 c.out.display(),
+                if c.arrow { ", trace.arrow" } else { "" },
                 if c.no_plots { "" } else { ", fig2–fig4 PNGs" },
                 outcome.status
             );
@@ -727,7 +775,7 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
             bar.finish_and_clear();
             std::fs::create_dir_all(&c.out).map_err(|e| format!("{}: {e}", c.out.display()))?;
             for r in &runs {
-                write_run(&c.out.join(r.summary.law.name()), r, !c.no_plots)?;
+                write_run(&c.out.join(r.summary.law.name()), r, !c.no_plots, c.arrow)?;
             }
             write_json(&c.out.join("compare.json"), &cmp)?;
             if !c.no_plots {

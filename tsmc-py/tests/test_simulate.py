@@ -134,3 +134,35 @@ def test_plot_draws_the_paper_figures():
     r = tsmc.simulate(tsmc.Scenario.section4().with_(duration=0.5))
     figs = r.plot()
     assert [f._suptitle.get_text()[:6] for f in figs] == ["Fig. 2", "Fig. 3", "Fig. 4"]
+
+
+@pytest.mark.parametrize("precision", ["f64", "f32"])
+def test_cli_trace_arrow_reads_in_pyarrow_pandas_polars(cli, tmp_path, precision):
+    """`--arrow`'s trace.arrow: the columns of trace.csv, typed (an f32 controller's as
+    float32), read by pyarrow, pandas (read_feather) and polars (read_ipc) alike, and
+    equal bit for bit to the values Python's own simulate returns."""
+    import polars as pl  # both in the [test] extra: a missing one fails, never skips
+    import pyarrow.feather as pa_feather
+    out = tmp_path / "run"
+    args = [str(cli), "--quiet", "--no-plots", "--arrow", "--out", str(out), "--link", "ideal",
+            "--set", "duration=3", "--set", f'precision="{precision}"']
+    assert subprocess.run(args).returncode == 0
+    table = pa_feather.read_table(out / "trace.arrow")
+    meta = {k.decode(): v.decode() for k, v in table.schema.metadata.items()}
+    assert meta == {"precision": precision, "joints": "2", "parameters": "7"}
+    with open(out / "trace.csv") as f:
+        header = next(csv.reader(f))
+    assert table.column_names == header
+    narrow = header.index("tau1")
+    for i, field in enumerate(table.schema):
+        want = "float" if precision == "f32" and i >= narrow else "double"
+        assert str(field.type) == want, field
+    ours = tsmc.simulate(tsmc.Scenario.section4().with_overrides(["duration=3", f'precision="{precision}"']),
+                         link="ideal").to_pandas()
+    df = pa_feather.read_feather(out / "trace.arrow")
+    assert list(df.columns) == header and len(df) == len(ours) == 3000
+    for name in header:
+        np.testing.assert_array_equal(df[name].to_numpy().astype(np.float64), ours[name].to_numpy())
+    frame = pl.read_ipc(out / "trace.arrow")
+    assert frame.shape == (3000, len(header))
+    np.testing.assert_array_equal(frame["a1"].to_numpy().astype(np.float64), ours["a1"].to_numpy())

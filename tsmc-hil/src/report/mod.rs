@@ -1,6 +1,7 @@
 //! Writing a run: `trace.csv`, `summary.json`, the terminal table, and the paper's
 //! figures ([`figures`], drawn with [`plots`]).
 
+pub mod arrow;
 pub mod figures;
 pub mod plots;
 
