@@ -122,12 +122,15 @@ pub fn log2(x: f32) -> f32 {
         bits = (x * 33_554_432.0).to_bits();
         e = -25;
     }
-    e += ((bits >> 23) & 0xFF) as i32 - 127;
-    let mut m = f32::from_bits((bits & 0x007F_FFFF) | 0x3F80_0000); // [1, 2)
-    if m > core::f32::consts::SQRT_2 {
-        m *= 0.5;
-        e += 1;
-    }
+    // x = 2^e · m with m in (√½, √2], from the bits without a comparison: adding
+    // 0x3F80_0000 − T (T = 0x3F35_04F4, the bits of the smallest m above √½) carries
+    // into the exponent exactly when the significand 1.f exceeds the f32 √2, which is
+    // when m is to be halved; the same m and e as `if m > √2 { m /= 2; e += 1 }` on
+    // m in [1, 2), bit for bit, without the data-dependent branch
+    const T: u32 = 0x3F35_04F4;
+    let ix = bits.wrapping_add(0x3F80_0000 - T);
+    e += (ix >> 23) as i32 - 127;
+    let m = f32::from_bits((ix & 0x007F_FFFF) + T);
     // m in (√½, √2]: ln m = 2 atanh(s), s = (m − 1)/(m + 1), |s| < 0.1716
     let s = (m - 1.0) / (m + 1.0);
     let z = s * s;

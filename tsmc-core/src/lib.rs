@@ -77,6 +77,7 @@ mod config;
 mod controller;
 mod error;
 pub mod f32math;
+pub mod f64math;
 mod filter;
 pub mod identities;
 mod model;

@@ -33,10 +33,11 @@ pub trait Real: RealField + Copy {
     ///
     /// Cheaper than `libm::pow` (the `pow` rows of `benches/math.rs`, quoted in the
     /// README's performance table), which handles every special case this controller never
-    /// passes (negative bases, infinities, integer exponents). Accuracy: the rounding
-    /// of `ln x` is scaled by `|y ln x|` before `exp`, so the relative error is at most
-    /// about `(2 + |y ln x|)` ulps: 20 ulps at `x = 1e-8`, `y = 13/15` (tested).
-    /// `x = 0` gives `0` for `y > 0`.
+    /// passes (negative bases, infinities, integer exponents): [`crate::f64math::pow`]
+    /// and [`crate::f32math::pow`]. Accuracy: the rounding of `ln x` and of `y ln x`
+    /// is scaled by `|y ln x|` in `exp`, so the relative error is at most about
+    /// `(2 + 2|y ln x|)` ulps in `f64`, `(4 + 2|y log2 x|)` in `f32`: 34 ulps at `x =
+    /// 1e-8`, `y = 13/15` (tested in both modules). `x = 0` gives `0` for `y > 0`.
     fn m_pow(x: Self, y: Self) -> Self;
     /// `e^x − 1`, accurate for small `x`.
     fn m_expm1(x: Self) -> Self;
@@ -90,9 +91,10 @@ impl Real for f64 {
     fn m_sincos(x: Self) -> (Self, Self) {
         libm::sincos(x)
     }
+    /// Branch-light kernels ([`crate::f64math::pow`]): the same bound, a shorter chain.
     #[inline]
     fn m_pow(x: Self, y: Self) -> Self {
-        libm::exp(y * libm::log(x))
+        crate::f64math::pow(x, y)
     }
     #[inline]
     fn m_expm1(x: Self) -> Self {

@@ -58,18 +58,17 @@ impl<T: Real, const N: usize> SurfaceLaw<T, N> {
         let mut gain = SVector::<T, N>::zeros();
         let mut guarded = false;
         for ((&ei, ep), g) in e.iter().zip(e_pow.iter_mut()).zip(gain.iter_mut()) {
+            // Both cases computed, one selected: the guard acts on about half the steps
+            // of a converged run, a branch on it would be mispredicted as often.
+            // `|e|^p` is `0` at `e = 0` (`p > 0`), so `E^p` needs no guard.
             let a = ei.abs();
-            if a < self.floor {
-                // Guard: below ε, hold |e|^(p−1) at ε^(p−1); E^p itself is continuous
-                // and needs no guard.
-                *g = self.floor_pow;
-                *ep = crate::signed_pow(ei, self.p);
-                guarded = true;
-            } else {
-                let m = T::m_pow(a, self.p);
-                *ep = if ei < T::zero() { -m } else { m };
-                *g = m / a;
-            }
+            let m = T::m_pow(a, self.p);
+            *ep = if ei < T::zero() { -m } else { m };
+            let ratio = m / a; // NaN at a = 0, then not selected
+                               // Guard: below ε, hold |e|^(p−1) at ε^(p−1).
+            let guard = a < self.floor;
+            *g = if guard { self.floor_pow } else { ratio };
+            guarded |= guard;
         }
         let le = self.lambda.component_mul(&e_pow);
         let s = e_dot + le;
