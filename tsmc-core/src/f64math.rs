@@ -26,8 +26,8 @@
 
 /// `ln 2` in two parts: the high part has 32 significant bits, so `k · LN2_HI` is exact
 /// for every exponent `k` of an `f64` (fdlibm's split).
-const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-1;
-const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
+const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000); // 6.93147180369123816490e-1
+const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76); // 1.90821492927058770002e-10
 /// 1.5 · 2⁵²: adding and subtracting it rounds to the nearest integer (|x| < 2⁵¹).
 const SHIFT: f64 = 6_755_399_441_055_744.0;
 
