@@ -118,12 +118,13 @@ pub fn pow(x: f64, y: f64) -> f64 {
     if y == 1.0 {
         return x; // x¹ = x exactly (the linear surface of the baselines)
     }
-    // (a negated range test: false for NaN as well)
-    #[allow(clippy::neg_cmp_op_on_partial_ord)]
-    if !(x >= f64::MIN_POSITIVE && x <= f64::MAX) {
+    // false for NaN as well
+    if !(f64::MIN_POSITIVE..=f64::MAX).contains(&x) {
         return libm::exp(y * libm::log(x));
     }
     let t = y * ln_normal(x);
+    // negated, so that a NaN `t` (from y = NaN) takes libm's path too
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
     if !(t.abs() < 700.0) {
         return libm::exp(y * libm::log(x));
     }
