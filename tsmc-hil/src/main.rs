@@ -301,20 +301,20 @@ impl Staging {
         })
     }
 
-    /// Writes the summary (and the trace, unless it was streamed: `trace.csv`, and
-    /// `trace.arrow` if `arrow`; and the figures) into the staging folder, then moves
-    /// everything into `out`.
+    /// Writes the summary (and `trace.csv` if `csv`, `trace.arrow` if `arrow`, from the
+    /// rows kept; and the figures) into the staging folder, then moves everything into
+    /// `out`.
     fn finish(
         &self,
         run: &RunResult,
         plots: bool,
-        trace: bool,
+        csv: bool,
         arrow: bool,
     ) -> Result<(), Box<dyn std::error::Error>> {
         let io = |p: &Path, e: std::io::Error| format!("{}: {e}", p.display());
         // the trace is written on its own thread while the figures are drawn
         let written = std::thread::scope(|scope| -> Result<(), Box<dyn std::error::Error>> {
-            let csv = trace.then(|| {
+            let csv = csv.then(|| {
                 scope.spawn(|| {
                     write_trace(
                         &self.dir.join("trace.csv"),
@@ -323,7 +323,7 @@ impl Staging {
                     )
                 })
             });
-            let arrow = (trace && arrow).then(|| {
+            let arrow = arrow.then(|| {
                 scope.spawn(|| {
                     tsmc_hil::report::arrow::write_trace_arrow(
                         &self.dir.join("trace.arrow"),
@@ -474,43 +474,37 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
             if let Some(w) = experiment.feasibility()? {
                 eprintln!("{w}");
             }
-            // with --stream-trace the trace goes into the folder of the outputs being
-            // written (renamed in with the rest at the end)
+            // trace.csv is written as the run goes, formatted on a thread of its own
+            // (the simulation keeps its core), into the folder of the outputs being
+            // written (renamed in with the rest at the end); with --stream-trace the run
+            // keeps only a bounded copy of the rows (and writes trace.arrow as it goes)
             let staging = Staging::new(&c.out)?;
-            let file = if c.stream_trace {
-                Some(tsmc_hil::report::TraceFile::create(
-                    &staging.dir.join("trace.csv"),
-                    experiment.scenario().precision,
-                )?)
-            } else {
-                None
-            };
+            let precision = experiment.scenario().precision;
+            let file =
+                tsmc_hil::report::TraceFile::create(&staging.dir.join("trace.csv"), precision)?;
             let arrow = if c.stream_trace && c.arrow {
                 Some(tsmc_hil::report::arrow::ArrowFile::create(
                     &staging.dir.join("trace.arrow"),
-                    experiment.scenario().precision,
+                    precision,
                 )?)
             } else {
                 None
             };
-            let both = file
+            let both = arrow
                 .as_ref()
-                .zip(arrow.as_ref())
-                .map(|(f, a)| tsmc_hil::report::arrow::Both(f, a));
-            let sink: Option<&dyn tsmc_hil::run::TraceSink> = match (&both, &file) {
-                (Some(b), _) => Some(b),
-                (None, Some(f)) => Some(f),
-                (None, None) => None,
+                .map(|a| tsmc_hil::report::arrow::Both(&file, a));
+            let streamed: &dyn tsmc_hil::run::TraceSink = match &both {
+                Some(b) => b,
+                None => &file,
             };
+            let mirror = tsmc_hil::run::Mirror(streamed);
             let watch = tsmc_hil::run::Watch {
                 progress: &bar,
                 deadline: None,
-                trace: sink,
+                trace: Some(if c.stream_trace { streamed } else { &mirror }),
             };
             let run = experiment.run(&watch)?;
-            if let Some(f) = &file {
-                f.finish()?;
-            }
+            file.finish()?;
             if let Some(a) = &arrow {
                 a.finish()?;
             }
@@ -521,7 +515,7 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
                 eprintln!("{h}");
                 say!("{h}");
             }
-            staging.finish(&run, !c.no_plots, file.is_none(), c.arrow)?;
+            staging.finish(&run, !c.no_plots, false, c.arrow && !c.stream_trace)?;
             say!("{}", table(&run.summary).trim_end());
             say!(
                 "wrote {}/trace.csv{}, summary.json{} (status {})",

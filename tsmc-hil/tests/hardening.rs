@@ -667,3 +667,39 @@ fn emulated_link_across_the_seq_wrap() {
     let st = link.node().stats();
     assert_eq!((st.steps, st.out_of_order, st.duplicates), (40, 0, 0));
 }
+
+/// A trace that cannot be written (a full disk: Linux's /dev/full refuses every write
+/// with ENOSPC) is an error naming the file, from the row that found it or at the
+/// finish, for `trace.csv` (written on its own thread) and `trace.arrow`; never a
+/// silent short file.
+#[test]
+fn a_full_disk_is_an_error_naming_the_trace() {
+    use tsmc_hil::report::arrow::ArrowFile;
+    use tsmc_hil::report::TraceFile;
+    use tsmc_hil::run::TraceSink;
+    let full = Path::new("/dev/full");
+    assert!(full.exists(), "this test needs Linux's /dev/full");
+    let mut s = Scenario::section4();
+    s.duration = 10.0;
+    let run = tsmc_hil::simulate(&s, LinkKind::Ideal).unwrap();
+    let csv = TraceFile::create(full, s.precision).unwrap();
+    let arrow = ArrowFile::create(full, s.precision).unwrap();
+    for (name, sink, finish) in [
+        (
+            "trace.csv",
+            &csv as &dyn TraceSink,
+            Box::new(|| csv.finish()) as Box<dyn Fn() -> _>,
+        ),
+        ("trace.arrow", &arrow, Box::new(|| arrow.finish())),
+    ] {
+        let fed = run.rows.iter().try_for_each(|r| sink.row(r));
+        let err = match fed {
+            Err(e) => e,
+            Ok(()) => finish().expect_err(name).to_string(),
+        };
+        assert!(
+            err.contains("/dev/full") && err.contains("space"),
+            "{name}: {err}"
+        );
+    }
+}

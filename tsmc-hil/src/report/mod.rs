@@ -28,8 +28,11 @@ pub fn write_trace(path: &Path, rows: &[Row], precision: Precision) -> Result<()
     file.finish()
 }
 
-/// `trace.csv` written row by row as a run makes them (a [`TraceSink`]): the header
-/// with the first row, a 1 MiB buffer, flushed at [`TraceFile::finish`].
+/// `trace.csv` written row by row as a run makes them (a [`TraceSink`]): rows are
+/// gathered in batches of [`CSV_BATCH_ROWS`] and formatted and written on a thread of
+/// their own (through a 1 MiB buffer), so that a run streaming its trace keeps one core
+/// for the simulation; [`TraceFile::finish`] writes the last batch and reports any
+/// error of the writer.
 ///
 /// Each value is the shortest text that reads back to it in its own precision (`ryu`;
 /// scientific notation where that is shorter): the plant's and the reference's columns
@@ -39,8 +42,22 @@ pub fn write_trace(path: &Path, rows: &[Row], precision: Precision) -> Result<()
 /// values back exactly), as `f64` otherwise.
 pub struct TraceFile {
     path: std::path::PathBuf,
+    state: std::sync::Mutex<CsvState>,
+}
+
+/// Rows in one batch handed to the writer thread.
+pub const CSV_BATCH_ROWS: usize = 4096;
+
+/// The batch being filled and the writer thread (started by the first row, when the
+/// columns are known).
+struct CsvState {
     precision: Precision,
-    writer: std::sync::Mutex<(std::io::BufWriter<fs::File>, bool, String)>,
+    file: Option<fs::File>,
+    /// Values a row, fixed by the first row.
+    width: usize,
+    batch: Vec<f64>,
+    to_writer: Option<std::sync::mpsc::SyncSender<Vec<f64>>>,
+    writer: Option<std::thread::JoinHandle<Result<(), String>>>,
 }
 
 impl TraceFile {
@@ -49,59 +66,136 @@ impl TraceFile {
         let f = fs::File::create(path).map_err(|e| io_err(path, e))?;
         Ok(TraceFile {
             path: path.to_owned(),
-            precision,
-            writer: std::sync::Mutex::new((
-                std::io::BufWriter::with_capacity(1 << 20, f),
-                false,
-                String::with_capacity(1024),
-            )),
+            state: std::sync::Mutex::new(CsvState {
+                precision,
+                file: Some(f),
+                width: 0,
+                batch: Vec::new(),
+                to_writer: None,
+                writer: None,
+            }),
         })
     }
 
-    fn write(&self, row: &Row) -> Result<(), Error> {
-        use std::io::Write as _;
-        let path = &self.path;
-        let mut g = self
-            .writer
+    fn lock(&self) -> Result<std::sync::MutexGuard<'_, CsvState>, Error> {
+        self.state
             .lock()
-            .map_err(|_| io_err(path, "writer poisoned"))?;
-        let (w, started, line) = &mut *g;
-        let n = row.q().len();
-        if !*started {
-            let mut h = Row::header(n, row.a().len()).join(",");
-            h.push('\n');
-            w.write_all(h.as_bytes()).map_err(|e| io_err(path, e))?;
-            *started = true;
-        }
-        line.clear();
-        // the controller's columns start at tau (group 5 of the per-joint groups)
-        let narrow_from = 1 + 5 * n;
-        let narrow = self.precision == Precision::F32;
-        let (mut b32, mut b64) = (ryu::Buffer::new(), ryu::Buffer::new());
-        for (i, &x) in row.values().iter().enumerate() {
-            if i > 0 {
-                line.push(',');
-            }
-            if narrow && i >= narrow_from {
-                line.push_str(b32.format(x as f32));
-            } else {
-                line.push_str(b64.format(x));
-            }
-        }
-        line.push('\n');
-        w.write_all(line.as_bytes()).map_err(|e| io_err(path, e))
+            .map_err(|_| io_err(&self.path, "writer poisoned"))
     }
 
-    /// Flushes what is buffered (an empty trace gets an empty file).
-    pub fn finish(&self) -> Result<(), Error> {
-        use std::io::Write as _;
-        let path = &self.path;
-        let mut g = self
-            .writer
-            .lock()
-            .map_err(|_| io_err(path, "writer poisoned"))?;
-        g.0.flush().map_err(|e| io_err(path, e))
+    fn write(&self, row: &Row) -> Result<(), Error> {
+        let mut st = self.lock()?;
+        let values = row.values();
+        if st.writer.is_none() {
+            let file = st
+                .file
+                .take()
+                .ok_or_else(|| io_err(&self.path, "already finished"))?;
+            let (n, q) = (row.q().len(), row.a().len());
+            // at most two batches queued: the run waits rather than piling up memory
+            let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<f64>>(2);
+            let precision = st.precision;
+            let width = values.len();
+            st.writer = Some(std::thread::spawn(move || {
+                write_csv(file, n, q, width, precision, &rx).map_err(|e| e.to_string())
+            }));
+            st.to_writer = Some(tx);
+            st.width = width;
+            st.batch = Vec::with_capacity(width * CSV_BATCH_ROWS);
+        }
+        if values.len() != st.width {
+            return Err(io_err(
+                &self.path,
+                format!(
+                    "a row of {} values in a trace of {}",
+                    values.len(),
+                    st.width
+                ),
+            ));
+        }
+        st.batch.extend_from_slice(values);
+        if st.batch.len() >= st.width * CSV_BATCH_ROWS {
+            let fresh = Vec::with_capacity(st.width * CSV_BATCH_ROWS);
+            let full = std::mem::replace(&mut st.batch, fresh);
+            self.send(&mut st, full)?;
+        }
+        Ok(())
     }
+
+    /// Hands a batch to the writer; if the writer has stopped, its error.
+    fn send(&self, st: &mut CsvState, batch: Vec<f64>) -> Result<(), Error> {
+        let sent = st.to_writer.as_ref().map(|tx| tx.send(batch));
+        if let Some(Err(_)) = sent {
+            // the writer ended early: its own error says why
+            st.to_writer = None;
+            return Err(self
+                .join(st)
+                .err()
+                .unwrap_or_else(|| io_err(&self.path, "the trace writer stopped")));
+        }
+        Ok(())
+    }
+
+    fn join(&self, st: &mut CsvState) -> Result<(), Error> {
+        match st.writer.take().map(|h| h.join()) {
+            None | Some(Ok(Ok(()))) => Ok(()),
+            Some(Ok(Err(e))) => Err(io_err(&self.path, e)),
+            Some(Err(_)) => Err(io_err(&self.path, "the trace writer panicked")),
+        }
+    }
+
+    /// Writes what is left and waits for the writer (an empty trace gets an empty
+    /// file).
+    pub fn finish(&self) -> Result<(), Error> {
+        let mut st = self.lock()?;
+        let last = std::mem::take(&mut st.batch);
+        if !last.is_empty() {
+            self.send(&mut st, last)?;
+        }
+        st.to_writer = None; // the writer ends when the channel closes
+        self.join(&mut st)
+    }
+}
+
+/// The writer thread: the header, then each batch as it comes.
+fn write_csv(
+    file: fs::File,
+    joints: usize,
+    parameters: usize,
+    width: usize,
+    precision: Precision,
+    rx: &std::sync::mpsc::Receiver<Vec<f64>>,
+) -> std::io::Result<()> {
+    use std::io::Write as _;
+    let mut w = std::io::BufWriter::with_capacity(1 << 20, file);
+    let mut h = Row::header(joints, parameters).join(",");
+    h.push('\n');
+    w.write_all(h.as_bytes())?;
+    // the controller's columns start at tau (group 5 of the per-joint groups)
+    let narrow_from = match precision {
+        Precision::F32 => 1 + 5 * joints,
+        Precision::F64 => usize::MAX,
+    };
+    let (mut b32, mut b64) = (ryu::Buffer::new(), ryu::Buffer::new());
+    let mut line = String::with_capacity(1024);
+    for batch in rx {
+        for row in batch.chunks_exact(width.max(1)) {
+            line.clear();
+            for (i, &x) in row.iter().enumerate() {
+                if i > 0 {
+                    line.push(',');
+                }
+                if i >= narrow_from {
+                    line.push_str(b32.format(x as f32));
+                } else {
+                    line.push_str(b64.format(x));
+                }
+            }
+            line.push('\n');
+            w.write_all(line.as_bytes())?;
+        }
+    }
+    w.flush()
 }
 
 impl TraceSink for TraceFile {

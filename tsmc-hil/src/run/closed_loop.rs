@@ -54,8 +54,8 @@ pub fn run_watched<A: Arm<N, Q>, const N: usize, const Q: usize>(
     let all_rows = steps / scenario.decimate as usize + 1;
     // streamed: keep every `keep`-th row for the figures; in memory: all, if they fit
     let keep = match watch.trace {
-        Some(_) => all_rows.div_ceil(KEPT_ROWS).max(1),
-        None => {
+        Some(sink) if !sink.keep_all_rows() => all_rows.div_ceil(KEPT_ROWS).max(1),
+        _ => {
             crate::scenario::validate::trace_fits(scenario)?;
             1
         }

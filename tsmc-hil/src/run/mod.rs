@@ -197,6 +197,28 @@ pub trait TraceSink: Sync {
     /// One row; an error ends the run (`link_failed` is not it: the run returns the
     /// error).
     fn row(&self, row: &Row) -> Result<(), String>;
+
+    /// `true` if the run should still keep every row in [`RunResult::rows`] (a sink
+    /// that mirrors the rows to a file as they are made, for a caller that needs them
+    /// all afterwards, as the CLI's figures do); `false` (the default) keeps at most
+    /// [`KEPT_ROWS`].
+    fn keep_all_rows(&self) -> bool {
+        false
+    }
+}
+
+/// A sink whose run keeps every row as well ([`TraceSink::keep_all_rows`]): the rows
+/// go to the inner sink as they are made and stay in memory.
+pub struct Mirror<'a>(pub &'a dyn TraceSink);
+
+impl TraceSink for Mirror<'_> {
+    fn row(&self, row: &Row) -> Result<(), String> {
+        self.0.row(row)
+    }
+
+    fn keep_all_rows(&self) -> bool {
+        true
+    }
 }
 
 /// The most rows a run keeps in memory when its trace is streamed to a
