@@ -7,9 +7,44 @@ cd "$(dirname "$0")/.."
 out=out/bench.md
 mkdir -p out
 log=$(mktemp)
-cargo bench -q -p tsmc-core -p tsmc-proto -p tsmc-hil --bench step --bench math --bench codec --bench closed_loop -- --warm-up-time 1 --measurement-time 3 2>/dev/null | tee "$log" >/dev/null
+cargo bench -q -p tsmc-core -p tsmc-proto -p tsmc-hil --bench step --bench math --bench codec --bench closed_loop --bench outputs -- --warm-up-time 1 --measurement-time 3 2>/dev/null | tee "$log" >/dev/null
 cargo build --release -q -p tsmc-hil
+cargo build --release -q -p tsmc-core --example step_count
 bin=target/release/tsmc-hil
+
+# Instructions counted by callgrind (all threads), repeatable on a loaded machine.
+instructions() {
+  valgrind --tool=callgrind --callgrind-out-file=/dev/null "$@" 2>&1 >/dev/null | sed -n 's/.*Collected : \([0-9]*\).*/\1/p'
+}
+# Instructions a unit of work: the difference of two counts over the difference of the
+# work ($1 and $2 in the command's own count, $3 units a count; the command after, with
+# UNITS in place of the count), which cancels the start-up.
+per_unit() {
+  local a=$1 b=$2 scale=$3; shift 3
+  local ca cb
+  ca=$(instructions "${@/UNITS/$a}")
+  cb=$(instructions "${@/UNITS/$b}")
+  python3 -c "import sys; a,b,s,ca,cb=map(float,sys.argv[1:]); print('{:,.0f}'.format((cb-ca)/((b-a)*s)))" "$a" "$b" "$scale" "$ca" "$cb"
+}
+
+# Median wall time of a whole command: hyperfine where installed (apt install
+# hyperfine), else five runs timed here.
+whole() {
+  if command -v hyperfine >/dev/null; then
+    hyperfine -N -w 1 -r 10 --export-json "$log.json" "$*" >/dev/null 2>&1
+    python3 -c "import json,sys; r=json.load(open(sys.argv[1]))['results'][0]; print('%.3f s (hyperfine, median of %d)' % (r['median'], len(r['times'])))" "$log.json"
+  else
+    python3 - "$@" <<'PY'
+import statistics, subprocess, sys, time
+ts = []
+for _ in range(5):
+    t0 = time.perf_counter()
+    subprocess.run(sys.argv[1:], stdout=subprocess.DEVNULL, check=True)
+    ts.append(time.perf_counter() - t0)
+print("%.3f s (median of 5)" % statistics.median(ts))
+PY
+  fi
+}
 
 # A field of a run's summary.json (the numbers come from the JSON, not from the
 # human-readable table, so a change of wording cannot silently empty a row).
@@ -42,23 +77,35 @@ firmware_period() {
   echo
   echo "| benchmark | median |"
   echo "| --- | --- |"
-  awk '/time:/ { name=$1; if (name == "time:") name=prev; gsub(/\[/,"",$0); split($0, a, "time:"); split(a[2], t, " "); print "| " name " | " t[3] " " t[4] " |" } { prev=$1 }' "$log"
+  # a benchmark's name and median (criterion's "name time: [lo median hi]", the name
+  # on the line before when it is long), its throughput if it has one; the "change:"
+  # block against an earlier run is skipped
+  awk 'function flush() { if (pending) print row " |"; pending = 0 }
+       /^ *change:/ { flush(); inchange = 1; next }
+       /time:/ { if (inchange && $1 == "time:") next
+                 inchange = 0; flush(); name = $1; if (name == "time:") name = prev
+                 gsub(/\[/, "", $0); split($0, a, "time:"); split(a[2], t, " ")
+                 row = "| " name " | " t[3] " " t[4]; pending = 1; next }
+       /thrpt:/ { if (inchange) next
+                  gsub(/\[/, "", $0); split($0, a, "thrpt:"); split(a[2], t, " ")
+                  row = row " (" t[3] " " t[4] ")"; next }
+       { inchange = 0; flush(); prev = $1 }
+       END { flush() }' "$log"
   ideal=$(run_wall out/bench-ideal --link ideal)
   uart=$(run_wall out/bench-uart)
   echo "| 60 s paper run, ideal link (loop wall time) | ${ideal} |"
   echo "| 60 s paper run, emulated UART + node | ${uart} |"
   # the whole default main job with all its outputs, as a user waits for it
-  job=$(python3 - "$bin" <<'PY'
-import statistics, subprocess, sys, time
-ts = []
-for _ in range(5):
-    t0 = time.perf_counter()
-    subprocess.run([sys.argv[1], "--quiet", "--out", "out/bench-job"], stdout=subprocess.DEVNULL, check=True)
-    ts.append(time.perf_counter() - t0)
-print("%.3f s" % statistics.median(ts))
-PY
-)
-  echo "| the default main job, whole process with all outputs (median of 5) | ${job} |"
+  echo "| the default main job, whole process with all outputs | $(whole "$bin" --quiet --out out/bench-job) |"
+  echo "| the ideal-link run, whole process with all outputs | $(whole "$bin" --quiet --link ideal --out out/bench-job-ideal) |"
+  if command -v valgrind >/dev/null; then
+    echo "| \`Controller::step\`, f32, instructions a step (callgrind) | $(per_unit 20000 40000 1 target/release/examples/step_count f32 UNITS) |"
+    echo "| \`Controller::step\`, f64, instructions a step (callgrind) | $(per_unit 20000 40000 1 target/release/examples/step_count f64 UNITS) |"
+    echo "| closed loop, ideal link, instructions a period (callgrind; one trace row in 10⁵) | $(per_unit 5 10 1000 "$bin" --quiet --no-plots --link ideal --decimate 100000 --duration UNITS --out out/bench-cg) |"
+    echo "| closed loop, emulated UART + node, instructions a period (callgrind; one trace row in 10⁵) | $(per_unit 5 10 1000 "$bin" --quiet --no-plots --decimate 100000 --duration UNITS --out out/bench-cg) |"
+  else
+    echo "| instruction counts | not measured: apt install valgrind |"
+  fi
   if python3 -c "import tsmc" 2>/dev/null; then python3 scripts/bench_py.py; elif [ -x .venv/bin/python ] && .venv/bin/python -c "import tsmc" 2>/dev/null; then .venv/bin/python scripts/bench_py.py; else echo "| Python package | not measured: pip install ./tsmc-py |"; fi
   t0=$(date +%s.%N)
   "$bin" sweep --quiet --no-plots --out out/bench-sweep --set sensor.position_noise=1e-6 --vary sensor.seed=1:100:100 >/dev/null
@@ -76,5 +123,5 @@ PY
     echo "| firmware step under QEMU | not measured: run scripts/install-qemu.sh |"
   fi
 } > "$out"
-rm -f "$log"
+rm -f "$log" "$log.json"
 cat "$out"
