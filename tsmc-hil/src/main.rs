@@ -185,6 +185,11 @@ enum Command {
     },
     /// List every scenario key with its unit, default and allowed range.
     Keys,
+    /// Which parameters the scenario's trajectory excites: runs it through the ideal
+    /// link (the regressors need the controller's diagnostics) and prints the ranks,
+    /// conditioning, weakest and unidentifiable parameter combinations of ∫YᵀY and
+    /// ∫WWᵀ and the prediction-error term's time constants; writes excitation.json.
+    Excitation,
 }
 
 #[derive(Subcommand, Debug)]
@@ -459,6 +464,57 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
     let mut code = ExitCode::SUCCESS;
     match command {
         Command::Keys => {}
+        Command::Excitation => {
+            let experiment = Experiment::new(scenario, Target::of(LinkKind::Ideal)?)?;
+            let run = experiment.run(&tsmc_hil::run::Watch {
+                progress: &bar,
+                deadline: None,
+                trace: None,
+            })?;
+            bar.finish_and_clear();
+            let x = &run.summary.excitation;
+            let outcome = &run.summary.outcome;
+            if let Some(h) = outcome.headline() {
+                eprintln!("{h}");
+                say!("{h}");
+            }
+            say!(
+                "excitation of {} over {} s (ideal link, {} controller)",
+                run.summary.scenario,
+                run.summary.duration,
+                match run.summary.precision {
+                    tsmc_hil::Precision::F32 => "f32",
+                    tsmc_hil::Precision::F64 => "f64",
+                }
+            );
+            say!("{}", tsmc_hil::report::excitation_lines(x).trim_end());
+            let ev = |v: &[f64]| {
+                v.iter()
+                    .map(|x| format!("{x:.3e}"))
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            };
+            say!("eig ∫YᵀYdt, ascending: {}", ev(&x.yy_eigenvalues));
+            say!("eig ∫WWᵀdt, ascending: {}", ev(&x.ww_eigenvalues));
+            say!("param   τ of the prediction-error term alone, 1/(γ Γᵢᵢ Mᵢᵢ), M = ∫WWᵀdt/T (s)");
+            for (i, t) in x.composite_time_constants_s.iter().enumerate() {
+                say!(
+                    "{:<7} {}",
+                    format!("a{}", i + 1),
+                    t.map_or("never (not adapted by that term)".to_owned(), |t| format!(
+                        "{t:.3e}"
+                    ))
+                );
+            }
+            std::fs::create_dir_all(&c.out).map_err(|e| format!("{}: {e}", c.out.display()))?;
+            tsmc_hil::report::write_json(&c.out.join("excitation.json"), x)?;
+            say!(
+                "wrote {}/excitation.json (status {})",
+                c.out.display(),
+                outcome.status
+            );
+            code = ExitCode::from(outcome.status.exit_code());
+        }
         Command::Run => {
             bar.set_message(format!("{} ({})", scenario.name, scenario.controller.law));
             let target = match (c.controller, c.link) {

@@ -204,6 +204,52 @@ impl TraceSink for TraceFile {
     }
 }
 
+/// The excitation report's conclusions (empty where the link carried no regressors):
+/// rank and conditioning of both matrices, their weakest directions, what the trajectory
+/// cannot identify, the slowest time constant of the prediction-error term.
+pub fn excitation_lines(x: &crate::run::excitation::Excitation) -> String {
+    let mut o = String::new();
+    let (Some(rw), Some(ry)) = (x.ww_rank, x.yy_rank) else {
+        return o;
+    };
+    let q = x.yy_eigenvalues.len();
+    let cond = |c: Option<f64>| c.map_or("∞ (rank deficient)".to_owned(), |c| format!("{c:.2e}"));
+    let _ = writeln!(
+        o,
+        "excitation: rank ∫YᵀY {ry}/{q}, condition {} · rank ∫WWᵀ {rw}/{q}, condition {}",
+        cond(x.yy_condition),
+        cond(x.ww_condition)
+    );
+    if let Some(d) = &x.yy_weakest {
+        let _ = writeln!(
+            o,
+            "excitation: weakest of ∫YᵀY ({:.2e}): {}",
+            d.eigenvalue, d.combination
+        );
+    }
+    if let Some(d) = &x.ww_weakest {
+        let _ = writeln!(
+            o,
+            "excitation: weakest of ∫WWᵀ ({:.2e}): {}",
+            d.eigenvalue, d.combination
+        );
+    }
+    for d in &x.unidentifiable {
+        let _ = writeln!(
+            o,
+            "excitation: NOT IDENTIFIABLE from this trajectory: {}",
+            d.combination
+        );
+    }
+    let _ = writeln!(
+        o,
+        "excitation: slowest direction of the prediction-error term (linearised): {}",
+        x.slowest_composite_time_constant_s
+            .map_or("never adapts".to_owned(), |t| format!("τ = {t:.3e} s"))
+    );
+    o
+}
+
 /// Writes any serialisable value as pretty JSON.
 pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<(), Error> {
     let text = serde_json::to_string_pretty(value).map_err(|e| io_err(path, e))?;
@@ -327,6 +373,7 @@ pub fn table(s: &Summary) -> String {
         "excitation, eig ∫YᵀYdt: {}",
         ev(&s.excitation.yy_eigenvalues)
     );
+    o.push_str(&excitation_lines(&s.excitation));
     if let Some(l) = &s.link_stats {
         let _ = writeln!(
             o,

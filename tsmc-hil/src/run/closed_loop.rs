@@ -63,7 +63,8 @@ pub fn run_watched<A: Arm<N, Q>, const N: usize, const Q: usize>(
     let mut rows = Vec::with_capacity(all_rows.min(KEPT_ROWS.max(all_rows / keep + 1)));
     let mut made = 0usize;
     let mut replies: Vec<Reply<N, Q>> = Vec::with_capacity(4);
-    let a_hat0 = scenario.config::<f64, N, Q>()?.a_hat0;
+    let config = scenario.config::<f64, N, Q>()?;
+    let a_hat0 = config.a_hat0;
     let mut a_hat = a_hat0;
     let (mut a_min, mut a_max) = (a_hat, a_hat);
     let mut s = SVector::<f64, N>::repeat(f64::NAN);
@@ -232,7 +233,7 @@ pub fn run_watched<A: Arm<N, Q>, const N: usize, const Q: usize>(
         parameter_error_initial: parameter_error(&a_hat0, &a_true),
         parameter_error_final: parameter_error(&a_hat, &a_true),
         joints: metrics.joints(),
-        excitation: metrics.excitation(),
+        excitation: metrics.excitation(&config.gains.adaptation, config.gains.gamma),
         max_abs_prediction_error: metrics.max_abs_ef(),
         non_finite_samples: metrics.non_finite(),
         controller: scenario.controller.clone(),

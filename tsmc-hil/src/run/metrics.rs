@@ -1,6 +1,6 @@
 //! The numbers a reader needs to judge a run, accumulated while it runs.
 
-use nalgebra::{DMatrix, SMatrix, SVector, SymmetricEigen};
+use nalgebra::{SMatrix, SVector};
 use serde::Serialize;
 
 use crate::link::Diagnostics;
@@ -69,14 +69,7 @@ pub struct JointMetrics {
     pub guard_fraction: Option<f64>,
 }
 
-/// Excitation of the run: eigenvalues of `∫ W Wᵀ dt` and `∫ Yᵀ Y dt`, ascending.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Excitation {
-    /// Eigenvalues of `∫ W Wᵀ dt` (J² s).
-    pub ww_eigenvalues: Vec<f64>,
-    /// Eigenvalues of `∫ Yᵀ Y dt`.
-    pub yy_eigenvalues: Vec<f64>,
-}
+pub use super::excitation::Excitation;
 
 /// Streaming accumulator of [`JointMetrics`] and [`Excitation`].
 #[derive(Debug, Clone)]
@@ -103,6 +96,8 @@ pub struct Metrics<const N: usize, const Q: usize> {
     guarded: usize,
     ww: SMatrix<f64, Q, Q>,
     yy: SMatrix<f64, Q, Q>,
+    /// Samples whose regressors are in `ww` and `yy`.
+    regressor_samples: usize,
     max_abs_ef: f64,
     non_finite: usize,
 }
@@ -133,6 +128,7 @@ impl<const N: usize, const Q: usize> Metrics<N, Q> {
             guarded: 0,
             ww: SMatrix::zeros(),
             yy: SMatrix::zeros(),
+            regressor_samples: 0,
             max_abs_ef: 0.0,
             non_finite: 0,
         }
@@ -194,6 +190,7 @@ impl<const N: usize, const Q: usize> Metrics<N, Q> {
             }
             self.ww += d.w * d.w.transpose() * self.period;
             self.yy += d.regressor.transpose() * d.regressor * self.period;
+            self.regressor_samples += 1;
             self.max_abs_ef = self.max_abs_ef.max(d.e_f.abs());
             if let Some(req) = required {
                 self.diag_samples += 1;
@@ -257,26 +254,17 @@ impl<const N: usize, const Q: usize> Metrics<N, Q> {
             .collect()
     }
 
-    /// The excitation eigenvalues (empty where the link carried no regressors).
-    pub fn excitation(&self) -> Excitation {
-        if self.ww == SMatrix::<f64, Q, Q>::zeros() && self.yy == SMatrix::<f64, Q, Q>::zeros() {
-            return Excitation {
-                ww_eigenvalues: Vec::new(),
-                yy_eigenvalues: Vec::new(),
-            };
-        }
-        let eig = |m: &SMatrix<f64, Q, Q>| {
-            // dynamic size: a fixed-size eigen-decomposition would put nalgebra's
-            // dimension bounds on every generic caller; this runs once a run
-            let d = DMatrix::from_column_slice(Q, Q, m.as_slice());
-            let mut v: Vec<f64> = SymmetricEigen::new(d).eigenvalues.iter().copied().collect();
-            v.sort_by(f64::total_cmp);
-            v
-        };
-        Excitation {
-            ww_eigenvalues: eig(&self.ww),
-            yy_eigenvalues: eig(&self.yy),
-        }
+    /// The excitation report ([`Excitation::analyse`]) for adaptation gains
+    /// `adaptation` (`Γ`'s diagonal) and `gamma`; empty where the link carried no
+    /// regressors.
+    pub fn excitation(&self, adaptation: &SVector<f64, Q>, gamma: f64) -> Excitation {
+        Excitation::analyse(
+            self.ww.as_slice(),
+            self.yy.as_slice(),
+            self.regressor_samples as f64 * self.period,
+            adaptation.as_slice(),
+            gamma,
+        )
     }
 }
 
