@@ -188,7 +188,8 @@ enum Command {
     /// Which parameters the scenario's trajectory excites: runs it through the ideal
     /// link (the regressors need the controller's diagnostics) and prints the ranks,
     /// conditioning, weakest and unidentifiable parameter combinations of ∫YᵀY and
-    /// ∫WWᵀ and the prediction-error term's time constants; writes excitation.json.
+    /// ∫WWᵀ and the prediction-error term's time constants; writes excitation.json
+    /// (with the eigenvalues' growth over the run) and excitation.png.
     Excitation,
 }
 
@@ -507,10 +508,22 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
                 );
             }
             std::fs::create_dir_all(&c.out).map_err(|e| format!("{}: {e}", c.out.display()))?;
-            tsmc_hil::report::write_json(&c.out.join("excitation.json"), x)?;
+            let spectra: Vec<_> = x.growth.iter().map(|g| g.eigenvalues()).collect();
+            let mut json = serde_json::to_value(x)?;
+            if let Some(m) = json.as_object_mut() {
+                m.insert("growth".into(), serde_json::to_value(&spectra)?);
+            }
+            tsmc_hil::report::write_json(&c.out.join("excitation.json"), &json)?;
+            if !c.no_plots {
+                tsmc_hil::report::figures::excitation_figure(
+                    &c.out.join("excitation.png"),
+                    &spectra,
+                )?;
+            }
             say!(
-                "wrote {}/excitation.json (status {})",
+                "wrote {}/excitation.json{} (status {})",
                 c.out.display(),
+                if c.no_plots { "" } else { ", excitation.png" },
                 outcome.status
             );
             code = ExitCode::from(outcome.status.exit_code());

@@ -181,4 +181,27 @@ fn cli_excitation_report() {
         json["composite_time_constants_s"].as_array().unwrap().len(),
         7
     );
+    // the growth: 100 spectra in time order, the last one the run's own; an
+    // information matrix only grows (each eigenvalue of a sum of positive semidefinite
+    // terms is non-decreasing: Weyl), to the rounding of a 7 × 7 eigen-decomposition
+    // (1e-12 of the largest eigenvalue)
+    let growth = json["growth"].as_array().unwrap();
+    assert_eq!(growth.len(), 100);
+    let last = growth.last().unwrap();
+    assert_eq!(last["t"].as_f64().unwrap(), 20.0);
+    assert_eq!(last["yy_eigenvalues"], json["yy_eigenvalues"]);
+    for pair in growth.windows(2) {
+        for key in ["yy_eigenvalues", "ww_eigenvalues"] {
+            let (a, b) = (
+                pair[0][key].as_array().unwrap(),
+                pair[1][key].as_array().unwrap(),
+            );
+            let scale = b.last().unwrap().as_f64().unwrap();
+            for (x, y) in a.iter().zip(b) {
+                let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+                assert!(y >= x - 1e-12 * scale, "{key}: {x} then {y}");
+            }
+        }
+    }
+    assert!(dir.path().join("excitation.png").exists());
 }

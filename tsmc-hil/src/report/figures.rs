@@ -167,3 +167,56 @@ pub fn compare_figures(dir: &Path, runs: &[(String, &[Row])]) -> Result<Vec<Path
     draw(&ft, &per_joint(&names, &tau, "torque", "τ (N m)", false))?;
     Ok(vec![fe, ft])
 }
+
+/// `excitation.png`: the eigenvalues of `∫ Yᵀ Y dt` and `∫ W Wᵀ dt` as they grow over
+/// the run (log scale, one curve an eigenvalue, smallest first), from
+/// [`crate::run::excitation::Excitation::growth`]'s spectra.
+pub fn excitation_figure(
+    path: &Path,
+    spectra: &[crate::run::excitation::Spectrum],
+) -> Result<(), Error> {
+    let curves = |pick: fn(&crate::run::excitation::Spectrum) -> &Vec<f64>| {
+        let q = spectra.first().map_or(0, |s| pick(s).len());
+        (0..q)
+            .map(|k| {
+                spectra
+                    .iter()
+                    .filter_map(|s| pick(s).get(k).map(|&v| (s.t, v)))
+                    // log scale: an eigenvalue at (or rounded below) zero is left out
+                    .filter(|&(_, v)| v > 0.0)
+                    .collect::<Vec<(f64, f64)>>()
+            })
+            .collect::<Vec<_>>()
+    };
+    let (yy, ww) = (curves(|s| &s.yy_eigenvalues), curves(|s| &s.ww_eigenvalues));
+    fn series(c: &[Vec<(f64, f64)>]) -> Vec<Series<'_>> {
+        c.iter()
+            .enumerate()
+            .map(|(k, points)| Series {
+                label: format!("λ{}", k + 1),
+                color: PALETTE[k % PALETTE.len()],
+                points,
+                dashed: k >= PALETTE.len(),
+            })
+            .collect()
+    }
+    draw(
+        path,
+        &[
+            Panel {
+                title: "eigenvalues of ∫YᵀY dt (torque regressor), ascending".into(),
+                y_label: "λ".into(),
+                log: true,
+                series: series(&yy),
+                x_label: None,
+            },
+            Panel {
+                title: "eigenvalues of ∫WWᵀ dt (energy prediction error), ascending".into(),
+                y_label: "λ (J² s)".into(),
+                log: true,
+                series: series(&ww),
+                x_label: None,
+            },
+        ],
+    )
+}

@@ -50,7 +50,7 @@ pub fn run_watched<A: Arm<N, Q>, const N: usize, const Q: usize>(
     let a_true = arm.parameters();
     let mut plant: Plant<A, N> = Plant::new(scenario.plant_config(arm)?);
     let rho = scenario.controller.rho.vector::<N>("controller.rho")?;
-    let mut metrics = Metrics::<N, Q>::new(period, rho);
+    let mut metrics = Metrics::<N, Q>::new(period, rho).with_snapshots(steps);
     let all_rows = steps / scenario.decimate as usize + 1;
     // streamed: keep every `keep`-th row for the figures; in memory: all, if they fit
     let keep = match watch.trace {

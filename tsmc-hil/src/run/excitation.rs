@@ -63,6 +63,47 @@ pub struct Excitation {
     /// `1/μ_min` with `μ` the eigenvalues of `γ Γ^½ M Γ^½`: the slowest direction of
     /// the same linearised term (s); `null` when some direction is not adapted at all.
     pub slowest_composite_time_constant_s: Option<f64>,
+    /// The matrices as they grew during the run (about 100 snapshots); not in
+    /// `summary.json` (`tsmc-hil excitation` writes their eigenvalues to
+    /// `excitation.json` and draws them in `excitation.png`).
+    #[serde(skip)]
+    pub growth: Vec<Snapshot>,
+}
+
+/// Both information matrices at one time of a run (their eigenvalues are worked out
+/// only when asked: [`Snapshot::eigenvalues`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Snapshot {
+    /// Time since the run's start (s).
+    pub t: f64,
+    /// `∫ W Wᵀ dt` up to `t`, column-major.
+    pub ww: Vec<f64>,
+    /// `∫ Yᵀ Y dt` up to `t`, column-major.
+    pub yy: Vec<f64>,
+}
+
+/// A [`Snapshot`]'s eigenvalues.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Spectrum {
+    /// Time since the run's start (s).
+    pub t: f64,
+    /// Eigenvalues of `∫ W Wᵀ dt` up to `t`, ascending.
+    pub ww_eigenvalues: Vec<f64>,
+    /// Eigenvalues of `∫ Yᵀ Y dt` up to `t`, ascending.
+    pub yy_eigenvalues: Vec<f64>,
+}
+
+impl Snapshot {
+    /// The eigenvalues of both matrices.
+    pub fn eigenvalues(&self) -> Spectrum {
+        let q = (self.yy.len() as f64).sqrt() as usize;
+        let values = |m: &[f64]| eigen(q, m).into_iter().map(|p| p.0).collect();
+        Spectrum {
+            t: self.t,
+            ww_eigenvalues: values(&self.ww),
+            yy_eigenvalues: values(&self.yy),
+        }
+    }
 }
 
 /// The eigen-decomposition of a symmetric `q × q` matrix (column-major), eigenvalues
@@ -178,6 +219,7 @@ impl Excitation {
             unidentifiable,
             composite_time_constants_s,
             slowest_composite_time_constant_s: slowest,
+            growth: Vec::new(),
         }
     }
 }

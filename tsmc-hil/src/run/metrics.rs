@@ -69,7 +69,7 @@ pub struct JointMetrics {
     pub guard_fraction: Option<f64>,
 }
 
-pub use super::excitation::Excitation;
+pub use super::excitation::{Excitation, Snapshot};
 
 /// Streaming accumulator of [`JointMetrics`] and [`Excitation`].
 #[derive(Debug, Clone)]
@@ -98,6 +98,9 @@ pub struct Metrics<const N: usize, const Q: usize> {
     yy: SMatrix<f64, Q, Q>,
     /// Samples whose regressors are in `ww` and `yy`.
     regressor_samples: usize,
+    /// A [`Snapshot`] of the eigenvalues every this many regressor samples (0: none).
+    snapshot_every: usize,
+    growth: Vec<Snapshot>,
     max_abs_ef: f64,
     non_finite: usize,
 }
@@ -129,6 +132,8 @@ impl<const N: usize, const Q: usize> Metrics<N, Q> {
             ww: SMatrix::zeros(),
             yy: SMatrix::zeros(),
             regressor_samples: 0,
+            snapshot_every: 0,
+            growth: Vec::new(),
             max_abs_ef: 0.0,
             non_finite: 0,
         }
@@ -191,6 +196,14 @@ impl<const N: usize, const Q: usize> Metrics<N, Q> {
             self.ww += d.w * d.w.transpose() * self.period;
             self.yy += d.regressor.transpose() * d.regressor * self.period;
             self.regressor_samples += 1;
+            if self.snapshot_every > 0 && self.regressor_samples % self.snapshot_every == 0 {
+                let t = self.regressor_samples as f64 * self.period;
+                self.growth.push(Snapshot {
+                    t,
+                    ww: self.ww.as_slice().to_vec(),
+                    yy: self.yy.as_slice().to_vec(),
+                });
+            }
             self.max_abs_ef = self.max_abs_ef.max(d.e_f.abs());
             if let Some(req) = required {
                 self.diag_samples += 1;
@@ -254,17 +267,28 @@ impl<const N: usize, const Q: usize> Metrics<N, Q> {
             .collect()
     }
 
+    /// Takes a [`Snapshot`] of the excitation eigenvalues about 100 times over a run of
+    /// `steps` periods (for [`Excitation::growth`]).
+    pub fn with_snapshots(mut self, steps: usize) -> Self {
+        self.snapshot_every = steps.div_ceil(100).max(1);
+        self
+    }
+
     /// The excitation report ([`Excitation::analyse`]) for adaptation gains
     /// `adaptation` (`Γ`'s diagonal) and `gamma`; empty where the link carried no
     /// regressors.
     pub fn excitation(&self, adaptation: &SVector<f64, Q>, gamma: f64) -> Excitation {
-        Excitation::analyse(
+        let mut x = Excitation::analyse(
             self.ww.as_slice(),
             self.yy.as_slice(),
             self.regressor_samples as f64 * self.period,
             adaptation.as_slice(),
             gamma,
-        )
+        );
+        if x.yy_rank.is_some() {
+            x.growth.clone_from(&self.growth);
+        }
+        x
     }
 }
 
