@@ -123,10 +123,9 @@ fn run<B: Board>(mut board: B, node: &mut FwNode, out: &mut Outbox) -> ! {
             held = 0;
         }
         // the node's watchdog: one tick a control period of SysTick time
-        let period = node
-            .period_us()
-            .map_or(u32::MAX, |us| us.saturating_mul(B::TICKS_PER_US));
-        if node.period_us().is_some() {
+        let configured = node.period_us();
+        let period = configured.map_or(u32::MAX, |us| us.saturating_mul(B::TICKS_PER_US));
+        if configured.is_some() {
             let now = clock::now();
             let due = *next_tick.get_or_insert(now.wrapping_add(period));
             if now.wrapping_sub(due) < u32::MAX / 2 {

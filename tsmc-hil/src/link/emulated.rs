@@ -67,6 +67,11 @@ pub struct EmulatedLink<T: Real, M, const N: usize, const Q: usize> {
     last_applied: Option<u32>,
     /// Session time of the first sample.
     start: Option<f64>,
+    /// Frame buffers that have arrived, kept for the next frames (no allocation a
+    /// frame once the wires are full).
+    spare: Vec<Vec<u8>>,
+    /// What the host's decoder made of the last bytes, reused.
+    decoded: Vec<Result<(tsmc_proto::Header, Message<N, Q>), tsmc_proto::DecodeError>>,
 }
 
 /// The `Hello` describing `config` for period `period`.
@@ -124,6 +129,8 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize>
             telemetry: None,
             inside: None,
             last_applied: None,
+            spare: Vec::new(),
+            decoded: Vec::with_capacity(2),
         };
         let mut out = Outbox::new();
         let bytes = hello_bytes(hello)?;
@@ -205,9 +212,29 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize>
         self.cfg.outage_length > 0.0 && t0 < b && t1 >= a
     }
 
+    /// A buffer for a frame (an arrived one, cleared, when there is one).
+    fn buffer(&mut self) -> Vec<u8> {
+        let mut b = self.spare.pop().unwrap_or_default();
+        b.clear();
+        b
+    }
+
+    /// The bytes of `msg` as frame `seq`, in a reused buffer (empty if it cannot be
+    /// encoded, as [`frame_bytes`]).
+    fn frame(&mut self, seq: u32, msg: &Message<N, Q>) -> Vec<u8> {
+        let mut b = self.buffer();
+        b.resize(tsmc_proto::MAX_FRAME, 0);
+        match tsmc_proto::encode(seq, msg, &mut b) {
+            Ok(n) => b.truncate(n),
+            Err(_) => b.clear(),
+        }
+        b
+    }
+
     /// Puts a frame on a wire at `t`, with the faults; returns nothing (queued).
-    fn transmit(&mut self, up: bool, t: f64, bytes: Vec<u8>) {
+    fn transmit(&mut self, up: bool, t: f64, mut bytes: Vec<u8>) {
         if bytes.is_empty() {
+            self.spare.push(bytes);
             return;
         }
         let copies = if chance(&mut self.rng, self.cfg.duplicate) {
@@ -216,7 +243,7 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize>
         } else {
             1
         };
-        for _ in 0..copies {
+        for copy in 0..copies {
             let tx = if self.cfg.baud == 0 {
                 0.0
             } else {
@@ -242,16 +269,25 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize>
                 self.stats.dropped += 1;
                 continue;
             }
-            let mut b = bytes.clone();
+            // the last copy takes the frame's own buffer, a first of two a copy
+            let mut b = if copy + 1 == copies {
+                std::mem::take(&mut bytes)
+            } else {
+                let mut c = self.buffer();
+                c.extend_from_slice(&bytes);
+                c
+            };
             let mut corrupted = false;
             if chance(&mut self.rng, self.cfg.corrupt) {
-                corrupted = true;
                 self.stats.corrupted += 1;
+                let original = b.clone(); // rare: only a corrupted frame pays for it
                 let hits = self.rng.random_range(1..=3);
                 for _ in 0..hits {
                     let i = self.rng.random_range(0..b.len());
                     b[i] ^= self.rng.random_range(1..=255u8);
                 }
+                // two hits on one byte can cancel: then the frame is intact
+                corrupted = b != original;
             }
             let mut arrival = end + self.cfg.latency;
             if self.cfg.jitter > 0.0 {
@@ -268,7 +304,6 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize>
                 .iter()
                 .position(|f| f.arrival > arrival)
                 .unwrap_or(wire.queue.len());
-            let corrupted = corrupted && b != bytes;
             wire.queue.insert(
                 pos,
                 InFlight {
@@ -283,7 +318,9 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize>
     fn node_output(&mut self, t: f64, out: &Outbox) {
         // the node writes its frames back to back; split at delimiters
         for chunk in out.split_inclusive(|&b| b == 0) {
-            self.transmit(false, t, chunk.to_vec());
+            let mut b = self.buffer();
+            b.extend_from_slice(chunk);
+            self.transmit(false, t, b);
         }
     }
 
@@ -320,6 +357,7 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize>
                     }
                 }
                 self.node_output(at + self.cfg.compute, &out);
+                self.spare.push(f.bytes);
             } else {
                 let Some(f) = self.down.queue.pop_front() else {
                     return;
@@ -329,6 +367,7 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize>
                     // a corrupted frame the host's decoder took for a good one
                     self.stats.corrupted_accepted += 1;
                 }
+                self.spare.push(f.bytes);
             }
         }
     }
@@ -341,10 +380,11 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize>
         current: u32,
         replies: &mut Vec<Reply<N, Q>>,
     ) -> usize {
-        let mut decoded = Vec::with_capacity(2);
+        let mut decoded = std::mem::take(&mut self.decoded);
+        decoded.clear();
         self.host_rx.feed_slice(bytes, |r| decoded.push(r));
         let accepted = decoded.iter().filter(|r| r.is_ok()).count();
-        for r in decoded {
+        for r in decoded.drain(..) {
             match r {
                 Err(_) => self.stats.host_decode_errors += 1,
                 Ok((h, Message::Command(c))) => {
@@ -395,6 +435,7 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize>
                 Ok(_) => {}
             }
         }
+        self.decoded = decoded;
         accepted
     }
 
@@ -433,7 +474,7 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize> Link
         if self.need_hello {
             self.hello_seq = self.hello_seq.wrapping_add(1);
             self.stats.handshakes += 1;
-            let bytes = frame_bytes(self.hello_seq, &Message::Hello(self.hello));
+            let bytes = self.frame(self.hello_seq, &Message::Hello(self.hello));
             self.transmit(true, sample.t, bytes);
             self.need_hello = false;
         }
@@ -441,7 +482,8 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize> Link
         if let Some(slot) = self.sent_at.get_mut((sample.seq % 64) as usize) {
             *slot = (sample.seq, sample.t);
         }
-        self.transmit(true, sample.t, frame_bytes(sample.seq, &m));
+        let bytes = self.frame(sample.seq, &m);
+        self.transmit(true, sample.t, bytes);
         self.run_until(next_t, sample.seq, replies);
         if replies.is_empty() {
             self.stats.periods_without_command += 1;
