@@ -24,16 +24,13 @@ use arrow_array::{ArrayRef, Float32Array, Float64Array, RecordBatch};
 use arrow_ipc::writer::FileWriter;
 use arrow_schema::{DataType, Field, Schema};
 
+use super::io_err;
 use crate::run::{Row, TraceSink};
 use crate::scenario::Precision;
 use crate::Error;
 
 /// Rows in one record batch.
 pub const BATCH_ROWS: usize = 65_536;
-
-fn io_err(path: &Path, e: impl std::fmt::Display) -> Error {
-    Error::Output(format!("{}: {e}", path.display()))
-}
 
 /// Writes `rows` as an Arrow IPC file (see the module documentation).
 pub fn write_trace_arrow(path: &Path, rows: &[Row], precision: Precision) -> Result<(), Error> {

@@ -14,7 +14,8 @@ use crate::run::{Row, Summary, TraceSink};
 use crate::scenario::Precision;
 use crate::Error;
 
-fn io_err(path: &Path, e: impl std::fmt::Display) -> Error {
+/// An output error naming the file.
+pub(crate) fn io_err(path: &Path, e: impl std::fmt::Display) -> Error {
     Error::Output(format!("{}: {e}", path.display()))
 }
 
