@@ -87,9 +87,10 @@ struct Common {
     /// Do not draw the figures.
     #[arg(long, global = true)]
     no_plots: bool,
-    /// Write trace.csv row by row as the run goes instead of keeping it in memory
-    /// (memory stays bounded for a run of any length; the figures are drawn from at
-    /// most 200,000 evenly spaced rows).
+    /// Keep only a bounded copy of the trace in memory (trace.csv is written as the run
+    /// goes either way; with --arrow, trace.arrow then is too): memory stays bounded
+    /// for a run of any length; the figures are drawn from at most 200,000 evenly
+    /// spaced rows.
     #[arg(long, global = true)]
     stream_trace: bool,
     /// Also write trace.arrow: the same columns as an Apache Arrow IPC file (Feather
