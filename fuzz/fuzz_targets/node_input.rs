@@ -4,6 +4,7 @@
 
 use libfuzzer_sys::fuzz_target;
 use tsmc_core::{SumOfSines, TwoLink, TwoLinkParams};
+use tsmc_proto::node::SineReference;
 use tsmc_proto::{encode, Decoder, Message, Node, Outbox, MAX_FRAME};
 
 fn hello() -> Message<2, 7> {
@@ -16,9 +17,9 @@ fn hello() -> Message<2, 7> {
 }
 
 fuzz_target!(|data: &[u8]| {
-    let mut node: Node<f32, TwoLink<f32>, SumOfSines<f64, 2, 2>, 2, 7> = Node::new(
+    let mut node: Node<f32, TwoLink<f32>, SineReference<2, 2>, 2, 7> = Node::new(
         TwoLinkParams::<f32>::section4().model(),
-        SumOfSines::section4(),
+        SineReference::new(SumOfSines::section4()),
     );
     let mut out = Outbox::new();
     let mut buf = [0u8; MAX_FRAME];
