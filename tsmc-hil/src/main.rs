@@ -468,11 +468,7 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
         Command::Keys => {}
         Command::Excitation => {
             let experiment = Experiment::new(scenario, Target::of(LinkKind::Ideal)?)?;
-            let run = experiment.run(&tsmc_hil::run::Watch {
-                progress: &bar,
-                deadline: None,
-                trace: None,
-            })?;
+            let run = experiment.run(&tsmc_hil::run::Watch::new(&bar))?;
             bar.finish_and_clear();
             let x = &run.summary.excitation;
             let outcome = &run.summary.outcome;
@@ -484,10 +480,7 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
                 "excitation of {} over {} s (ideal link, {} controller)",
                 run.summary.scenario,
                 run.summary.duration,
-                match run.summary.precision {
-                    tsmc_hil::Precision::F32 => "f32",
-                    tsmc_hil::Precision::F64 => "f64",
-                }
+                run.summary.precision.name()
             );
             say!("{}", tsmc_hil::report::excitation_lines(x).trim_end());
             let ev = |v: &[f64]| {

@@ -74,9 +74,8 @@ impl ArrowFile {
 
     fn start(&self, row: &Row) -> Result<Open, Error> {
         let (n, q) = (row.q().len(), row.a().len());
-        // the controller's columns start at tau (group 5 of the per-joint groups)
         let narrow_from = match self.precision {
-            Precision::F32 => 1 + 5 * n,
+            Precision::F32 => Row::controller_from(n),
             Precision::F64 => usize::MAX,
         };
         let fields: Vec<Field> = Row::header(n, q)
@@ -92,14 +91,7 @@ impl ArrowFile {
             })
             .collect();
         let metadata = [
-            (
-                "precision",
-                match self.precision {
-                    Precision::F32 => "f32",
-                    Precision::F64 => "f64",
-                }
-                .to_owned(),
-            ),
+            ("precision", self.precision.name().to_owned()),
             ("joints", n.to_string()),
             ("parameters", q.to_string()),
         ]

@@ -172,9 +172,8 @@ fn write_csv(
     let mut h = Row::header(joints, parameters).join(",");
     h.push('\n');
     w.write_all(h.as_bytes())?;
-    // the controller's columns start at tau (group 5 of the per-joint groups)
     let narrow_from = match precision {
-        Precision::F32 => 1 + 5 * joints,
+        Precision::F32 => Row::controller_from(joints),
         Precision::F64 => usize::MAX,
     };
     let (mut b32, mut b64) = (ryu::Buffer::new(), ryu::Buffer::new());

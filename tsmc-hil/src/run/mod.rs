@@ -43,6 +43,13 @@ pub struct Row {
 const GROUPS: [&str; 7] = ["q", "qd", "q_des", "qd_des", "e", "tau", "s"];
 
 impl Row {
+    /// The index of the first of the controller's columns (`tau1`; then `s`, `ef`, `a`
+    /// follow), for an arm of `joints` joints: the columns an f32 controller computed,
+    /// which the trace files write as `f32`.
+    pub fn controller_from(joints: usize) -> usize {
+        1 + 5 * joints
+    }
+
     /// Column names of `trace.csv` for an arm of `joints` joints and `parameters`
     /// parameters: `t, q1…, qd1…, q_des1…, qd_des1…, e1…, tau1…, s1…, ef, a1…`.
     pub fn header(joints: usize, parameters: usize) -> Vec<String> {

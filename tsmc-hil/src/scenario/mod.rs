@@ -87,6 +87,16 @@ pub enum Precision {
     F64,
 }
 
+impl Precision {
+    /// The name as the scenario and the CLI spell it: `f32`, `f64`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Precision::F32 => "f32",
+            Precision::F64 => "f64",
+        }
+    }
+}
+
 /// The control law: the paper's, or one of the baselines it argues against.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
