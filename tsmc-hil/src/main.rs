@@ -423,6 +423,11 @@ fn warnings(c: &Common, command: &Command) -> Vec<String> {
     if c.board.is_some() && c.controller != ControllerKind::Qemu {
         w.push("warning: --board has no effect without --controller qemu".into());
     }
+    if matches!(command, Command::Excitation)
+        && (c.controller == ControllerKind::Qemu || c.link != LinkKind::Uart || c.stream_trace)
+    {
+        w.push("warning: --link, --controller and --stream-trace have no effect with excitation (it runs the ideal link, without a trace)".into());
+    }
     if c.arrow && !matches!(command, Command::Run | Command::Compare) {
         w.push("warning: --arrow has no effect here (only run and compare write a trace)".into());
     }

@@ -204,4 +204,17 @@ fn cli_excitation_report() {
         }
     }
     assert!(dir.path().join("excitation.png").exists());
+    // a link or controller choice it does not use is warned about, never silent
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_tsmc-hil"))
+        .args(["excitation", "--quiet", "--no-plots", "--duration", "0.1"])
+        .args(["--link", "serial", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("no effect with excitation"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
 }
