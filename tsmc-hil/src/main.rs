@@ -192,6 +192,33 @@ enum Command {
     /// ∫WWᵀ and the prediction-error term's time constants; writes excitation.json
     /// (with the eigenvalues' growth over the run) and excitation.png.
     Excitation,
+    /// Choose the coefficients of a Fourier-series reference that excites every
+    /// parameter of the scenario's model within the scenario's [limits]: CMA-ES
+    /// maximising λ_min of M = (1/T)∫YᵀY dt over a period (the slowest adaptation
+    /// direction), position, speed, acceleration and torque kept within the limits.
+    /// Writes OUT/scenario.toml (the scenario with the optimised reference, its initial
+    /// state on the reference) and OUT/design.json.
+    OptimiseReference {
+        /// The series' period T (s).
+        #[arg(long, default_value_t = 10.0)]
+        base_period: f64,
+        /// Harmonic numbers `N,N`: once for every joint, or once a joint in order
+        /// (default: joint i gets 1+i and 3+i).
+        #[arg(long = "harmonics", value_name = "N,N")]
+        harmonics: Vec<String>,
+        /// Grid points a period for the criterion and the limits.
+        #[arg(long, default_value_t = 1000)]
+        samples: usize,
+        /// Objective evaluations CMA-ES may spend.
+        #[arg(long, default_value_t = 30_000)]
+        evaluations: usize,
+        /// CMA-ES's seed (the same inputs and seed give the same reference).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// The optimised scenario's name (default: the scenario's, with `_fourier`).
+        #[arg(long)]
+        name: Option<String>,
+    },
 }
 
 #[derive(Subcommand, Debug)]
@@ -402,6 +429,20 @@ fn untouched(dir: &Path) -> String {
     }
 }
 
+/// `"N,N"` as two whole numbers.
+fn parse_pair(text: &str) -> Result<[u32; 2], String> {
+    let bad = || format!("--harmonics {text}: expected two whole numbers ≥ 1, `N,N`");
+    let (a, b) = text.split_once(',').ok_or_else(bad)?;
+    let n = |t: &str| {
+        t.trim()
+            .parse::<u32>()
+            .ok()
+            .filter(|&n| n >= 1)
+            .ok_or_else(bad)
+    };
+    Ok([n(a)?, n(b)?])
+}
+
 /// Flags that have no effect on the chosen path: a warning each, never silence.
 fn warnings(c: &Common, command: &Command) -> Vec<String> {
     let mut w = Vec::new();
@@ -427,6 +468,14 @@ fn warnings(c: &Common, command: &Command) -> Vec<String> {
         && (c.controller == ControllerKind::Qemu || c.link != LinkKind::Uart || c.stream_trace)
     {
         w.push("warning: --link, --controller and --stream-trace have no effect with excitation (it runs the ideal link, without a trace)".into());
+    }
+    if matches!(command, Command::OptimiseReference { .. })
+        && (c.controller == ControllerKind::Qemu
+            || c.link != LinkKind::Uart
+            || c.stream_trace
+            || c.precision.is_some())
+    {
+        w.push("warning: --link, --controller, --precision and --stream-trace have no effect with optimise-reference (it runs no closed loop)".into());
     }
     if c.arrow && !matches!(command, Command::Run | Command::Compare) {
         w.push("warning: --arrow has no effect here (only run and compare write a trace)".into());
@@ -526,6 +575,49 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
                 outcome.status
             );
             code = ExitCode::from(outcome.status.exit_code());
+        }
+        Command::OptimiseReference {
+            base_period,
+            harmonics,
+            samples,
+            evaluations,
+            seed,
+            name,
+        } => {
+            bar.finish_and_clear();
+            let harmonics = harmonics
+                .iter()
+                .map(|h| parse_pair(h))
+                .collect::<Result<Vec<_>, _>>()?;
+            let options = tsmc_hil::scenario::exciting::DesignOptions {
+                base_period,
+                harmonics,
+                samples,
+                evaluations,
+                seed,
+            };
+            let design = tsmc_hil::scenario::exciting::optimise(&scenario, &options)?;
+            let mut out = design.apply(&scenario);
+            out.name = name.unwrap_or_else(|| format!("{}_fourier", scenario.name));
+            out.description = format!(
+                "{}: optimised Fourier reference (λ_min {:.4e}, condition {:.3e})",
+                scenario.name, design.lambda_min, design.condition
+            );
+            say!("{}", tsmc_hil::report::design_lines(&design).trim_end());
+            std::fs::create_dir_all(&c.out).map_err(|e| format!("{}: {e}", c.out.display()))?;
+            let header = format!(
+                "# Written by `tsmc-hil optimise-reference` (base period {base_period} s, \
+                 {samples} samples a period,\n# {} evaluations, seed {seed}) from scenario \
+                 {}.\n# The criterion, the limits and the check: tsmc-hil/src/scenario/exciting.rs.\n",
+                design.evaluations, scenario.name
+            );
+            let text = header + &toml::to_string(&out)?;
+            // what was written reads back as the same scenario
+            Scenario::parse(&text, &[])?;
+            let path = c.out.join("scenario.toml");
+            std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))?;
+            tsmc_hil::report::write_json(&c.out.join("design.json"), &design)?;
+            say!("wrote {}/scenario.toml, design.json", c.out.display());
         }
         Command::Run => {
             bar.set_message(format!("{} ({})", scenario.name, scenario.controller.law));

@@ -250,6 +250,35 @@ pub fn excitation_lines(x: &crate::run::excitation::Excitation) -> String {
     o
 }
 
+/// The lines `tsmc-hil optimise-reference` prints: the criterion against the
+/// scenario's own reference, and the peaks against the limits.
+pub fn design_lines(d: &crate::scenario::exciting::Design) -> String {
+    let list = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{x:.4}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let p = &d.peaks;
+    format!(
+        "optimised reference: λ_min(M) {:.4e} (scenario's reference {:.4e}, ×{:.1}), \
+         condition {:.3e} (scenario's {:.3e}), ln det M {:.3}, {} evaluations\n\
+         peaks: θd in [{}] to [{}] rad, |θ̇d| [{}] rad/s, |θ̈d| [{}] rad/s², |τ| [{}] N m\n",
+        d.lambda_min,
+        d.scenario_lambda_min,
+        d.lambda_min / d.scenario_lambda_min,
+        d.condition,
+        d.scenario_condition,
+        d.log_det,
+        d.evaluations,
+        list(&p.q_min),
+        list(&p.q_max),
+        list(&p.qd),
+        list(&p.qdd),
+        list(&p.torque),
+    )
+}
+
 /// Writes any serialisable value as pretty JSON.
 pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<(), Error> {
     let text = serde_json::to_string_pretty(value).map_err(|e| io_err(path, e))?;

@@ -102,6 +102,11 @@ const LAWS: &[&str] = &["paper", "linear", "tracking-only", "no-adaptation"];
 const PRECISIONS: &[&str] = &["f32", "f64"];
 const MODELS: &[&str] = &["two-link", "planar"];
 const POLICIES: &[&str] = &["drop", "apply"];
+const REFERENCE_KINDS: &[&str] = &["sines", "fourier"];
+
+/// The highest reference frequency (rad/s): `reference.omega`'s bound, and the bound on
+/// a Fourier series' highest harmonic.
+pub const MAX_OMEGA: f64 = 1e3;
 
 macro_rules! key {
     ($k:expr, $u:expr, $d:expr, $r:expr, $doc:expr) => {
@@ -400,25 +405,95 @@ pub const KEYS: &[Key] = &[
         "offsets, one a joint"
     ),
     key!(
+        "reference.kind",
+        "-",
+        "\"sines\"",
+        Rule::Choice(REFERENCE_KINDS),
+        "sines (amplitude, omega, phase) or fourier (base_period, harmonics, sine, cosine)"
+    ),
+    key!(
         "reference.amplitude",
         "rad",
-        "required",
+        "required (sines)",
         Rule::Magnitude(INPUT_LIMIT),
         "amplitudes, one row of two a joint"
     ),
     key!(
         "reference.omega",
         "rad/s",
-        "required",
-        Rule::Magnitude(1e3),
+        "required (sines)",
+        Rule::Magnitude(MAX_OMEGA),
         "angular frequencies, one row of two a joint"
     ),
     key!(
         "reference.phase",
         "rad",
-        "required",
+        "required (sines)",
         Rule::Magnitude(1e6),
         "phases, one row of two a joint"
+    ),
+    key!(
+        "reference.base_period",
+        "s",
+        "required (fourier)",
+        Rule::Range(1e-3, 1e6),
+        "the Fourier series' period T (ω_f = 2π/T)"
+    ),
+    key!(
+        "reference.harmonics",
+        "-",
+        "required (fourier)",
+        Rule::AtLeast(1),
+        "harmonic numbers n_ij, one row of two a joint (frequency n_ij·ω_f)"
+    ),
+    key!(
+        "reference.sine",
+        "rad",
+        "required (fourier)",
+        Rule::Magnitude(INPUT_LIMIT),
+        "coefficients of sin(n_ij ω_f t), one row of two a joint"
+    ),
+    key!(
+        "reference.cosine",
+        "rad",
+        "required (fourier)",
+        Rule::Magnitude(INPUT_LIMIT),
+        "coefficients of cos(n_ij ω_f t), one row of two a joint"
+    ),
+    key!(
+        "limits.q_min",
+        "rad",
+        "no limits",
+        Rule::Magnitude(INPUT_LIMIT),
+        "lowest position a joint (optimise-reference, excitation)"
+    ),
+    key!(
+        "limits.q_max",
+        "rad",
+        "no limits",
+        Rule::Magnitude(INPUT_LIMIT),
+        "highest position a joint, above q_min"
+    ),
+    key!(
+        "limits.qd_max",
+        "rad/s",
+        "no limits",
+        Rule::Positive,
+        "largest reference speed a joint"
+    ),
+    key!(
+        "limits.qdd_max",
+        "rad/s²",
+        "no limits",
+        Rule::Positive,
+        "largest reference acceleration a joint"
+    ),
+    key!(
+        "limits.torque_max",
+        "N m",
+        "no limits",
+        Rule::Positive,
+        "largest inverse-dynamics torque along the reference a joint (true parameters)"
     ),
     key!(
         "plant.max_substep",

@@ -3,6 +3,7 @@
 //! the arms they describe ([`arm`]).
 
 pub mod arm;
+pub mod exciting;
 pub mod keys;
 pub mod validate;
 
@@ -188,18 +189,94 @@ pub struct Initial {
     pub qd: Each,
 }
 
-/// Reference: a sum of two sines a joint.
+/// The form of the reference.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ReferenceKind {
+    /// `θd_i = offset_i + Σ_j amplitude_ij sin(omega_ij t + phase_ij)`: any two sines a
+    /// joint (Section 4's).
+    #[default]
+    Sines,
+    /// A finite Fourier series of period `base_period` `T`, periodic by construction:
+    /// `θd_i = offset_i + Σ_j sine_ij sin(n_ij ω_f t) + cosine_ij cos(n_ij ω_f t)` with
+    /// `ω_f = 2π/T` and the harmonic numbers `n_ij = harmonics_ij` (two a joint: the
+    /// node and the wire carry two terms a joint). The identification engineer's
+    /// exciting trajectory (Swevers et al., 1997); `tsmc-hil optimise-reference` chooses
+    /// the coefficients.
+    Fourier,
+}
+
+impl ReferenceKind {
+    fn is_sines(&self) -> bool {
+        *self == ReferenceKind::Sines
+    }
+}
+
+/// The reference trajectory: two terms a joint, as sines (`kind = "sines"`, the
+/// default) or as a Fourier series (`kind = "fourier"`). The fields of the other kind
+/// must be absent.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ReferenceSpec {
+    /// Which form; absent: sines.
+    #[serde(default, skip_serializing_if = "ReferenceKind::is_sines")]
+    pub kind: ReferenceKind,
     /// Offsets.
     pub offset: Each,
-    /// Amplitudes, one row of two a joint.
+    /// Sines: amplitudes, one row of two a joint.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub amplitude: Vec<[f64; 2]>,
-    /// Angular frequencies (rad/s).
+    /// Sines: angular frequencies (rad/s).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub omega: Vec<[f64; 2]>,
-    /// Phases (rad).
+    /// Sines: phases (rad).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub phase: Vec<[f64; 2]>,
+    /// Fourier: the series' period `T` (s).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base_period: Option<f64>,
+    /// Fourier: harmonic numbers `n_ij ≥ 1`, one row of two a joint.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub harmonics: Vec<[u32; 2]>,
+    /// Fourier: coefficients of `sin(n_ij ω_f t)` (rad), one row of two a joint.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub sine: Vec<[f64; 2]>,
+    /// Fourier: coefficients of `cos(n_ij ω_f t)` (rad), one row of two a joint.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub cosine: Vec<[f64; 2]>,
+}
+
+/// Limits of the arm's motion, per joint: what `tsmc-hil optimise-reference` keeps an
+/// exciting reference within (inverse-dynamics torque with the true parameters), and
+/// what `tsmc-hil excitation` checks the scenario's reference against.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LimitsSpec {
+    /// Lowest position (rad).
+    pub q_min: Each,
+    /// Highest position (rad).
+    pub q_max: Each,
+    /// Largest speed `|θ̇d|` (rad/s).
+    pub qd_max: Each,
+    /// Largest acceleration `|θ̈d|` (rad/s²).
+    pub qdd_max: Each,
+    /// Largest torque `|M θ̈d + C θ̇d + G + F|` (N m).
+    pub torque_max: Each,
+}
+
+/// [`LimitsSpec`] for `N` joints.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits<const N: usize> {
+    /// Lowest positions (rad).
+    pub q_min: SVector<f64, N>,
+    /// Highest positions (rad).
+    pub q_max: SVector<f64, N>,
+    /// Largest speeds (rad/s).
+    pub qd_max: SVector<f64, N>,
+    /// Largest accelerations (rad/s²).
+    pub qdd_max: SVector<f64, N>,
+    /// Largest torques (N m).
+    pub torque_max: SVector<f64, N>,
 }
 
 /// A sinusoidal disturbance torque.
@@ -335,6 +412,9 @@ pub struct Scenario {
     pub initial: Initial,
     /// Reference.
     pub reference: ReferenceSpec,
+    /// Motion limits (optional; needed by `tsmc-hil optimise-reference`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub limits: Option<LimitsSpec>,
     /// Plant.
     pub plant: PlantSpec,
     /// Sensor.
@@ -520,6 +600,7 @@ impl Scenario {
                 arm: A,
             ) -> Self::Out {
                 s.reference::<N>()?;
+                s.limits::<N>()?;
                 s.plant_config::<A, N>(arm)?;
                 s.config::<f64, N, Q>()?.validate().map_err(|e| match e {
                     tsmc_core::Error::InvalidConfig {
@@ -619,15 +700,93 @@ impl Scenario {
         Ok(())
     }
 
-    /// The reference trajectory for `N` joints.
+    /// The reference trajectory for `N` joints (a Fourier series as its sines:
+    /// `a sin x + b cos x = √(a²+b²) sin(x + atan2(b, a))`).
     pub fn reference<const N: usize>(&self) -> Result<SumOfSines<f64, N, 2>, ScenarioError> {
         let r = &self.reference;
-        Ok(SumOfSines {
-            offset: r.offset.vector::<N>("reference.offset")?,
-            amplitude: pairs::<N>("reference.amplitude", &r.amplitude)?,
-            omega: pairs::<N>("reference.omega", &r.omega)?,
-            phase: pairs::<N>("reference.phase", &r.phase)?,
-        })
+        let offset = r.offset.vector::<N>("reference.offset")?;
+        let absent = |kind: &str, fields: &[(&str, bool)]| {
+            fields
+                .iter()
+                .find(|(_, given)| *given)
+                .map_or(Ok(()), |(f, _)| {
+                    Err(ScenarioError::field(
+                        &format!("reference.{f}"),
+                        format!("not a field of kind = \"{kind}\" (remove it or change the kind)"),
+                    ))
+                })
+        };
+        match r.kind {
+            ReferenceKind::Sines => {
+                absent(
+                    "sines",
+                    &[
+                        ("base_period", r.base_period.is_some()),
+                        ("harmonics", !r.harmonics.is_empty()),
+                        ("sine", !r.sine.is_empty()),
+                        ("cosine", !r.cosine.is_empty()),
+                    ],
+                )?;
+                Ok(SumOfSines {
+                    offset,
+                    amplitude: pairs::<N>("reference.amplitude", &r.amplitude)?,
+                    omega: pairs::<N>("reference.omega", &r.omega)?,
+                    phase: pairs::<N>("reference.phase", &r.phase)?,
+                })
+            }
+            ReferenceKind::Fourier => {
+                absent(
+                    "fourier",
+                    &[
+                        ("amplitude", !r.amplitude.is_empty()),
+                        ("omega", !r.omega.is_empty()),
+                        ("phase", !r.phase.is_empty()),
+                    ],
+                )?;
+                let period = r.base_period.ok_or_else(|| {
+                    ScenarioError::field(
+                        "reference.base_period",
+                        "required with kind = \"fourier\" (the series' period, s)",
+                    )
+                })?;
+                let harmonics: Vec<[f64; 2]> =
+                    r.harmonics.iter().map(|h| h.map(f64::from)).collect();
+                let n = pairs::<N>("reference.harmonics", &harmonics)?;
+                let a = pairs::<N>("reference.sine", &r.sine)?;
+                let b = pairs::<N>("reference.cosine", &r.cosine)?;
+                let w = 2.0 * core::f64::consts::PI / period;
+                Ok(SumOfSines {
+                    offset,
+                    amplitude: a.zip_map(&b, f64::hypot),
+                    omega: n.map(|n| n * w),
+                    phase: b.zip_map(&a, f64::atan2),
+                })
+            }
+        }
+    }
+
+    /// The scenario's motion limits for `N` joints; `None` when it gives none.
+    pub fn limits<const N: usize>(&self) -> Result<Option<Limits<N>>, ScenarioError> {
+        let Some(l) = &self.limits else {
+            return Ok(None);
+        };
+        let limits = Limits {
+            q_min: l.q_min.vector::<N>("limits.q_min")?,
+            q_max: l.q_max.vector::<N>("limits.q_max")?,
+            qd_max: l.qd_max.vector::<N>("limits.qd_max")?,
+            qdd_max: l.qdd_max.vector::<N>("limits.qdd_max")?,
+            torque_max: l.torque_max.vector::<N>("limits.torque_max")?,
+        };
+        if let Some(i) = (0..N).find(|&i| limits.q_min[i] >= limits.q_max[i]) {
+            return Err(ScenarioError::field(
+                &format!("limits.q_max[{i}]"),
+                format!(
+                    "must be above limits.q_min[{i}] = {} ({} given)",
+                    limits.q_min[i], limits.q_max[i]
+                ),
+            ));
+        }
+        Ok(Some(limits))
     }
 
     /// The plant configuration around `arm`.

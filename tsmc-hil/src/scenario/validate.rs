@@ -3,7 +3,9 @@
 //! on its link, the limits that protect the machine). The first failure is returned,
 //! naming the field as the user wrote it, the value and the rule.
 
-use crate::scenario::keys::{self, MAX_SUBSTEPS, MAX_SUBSTEPS_PER_PERIOD, MAX_TRACE_BYTES};
+use crate::scenario::keys::{
+    self, MAX_OMEGA, MAX_SUBSTEPS, MAX_SUBSTEPS_PER_PERIOD, MAX_TRACE_BYTES,
+};
 use crate::scenario::{ArmSpec, Each, Scenario, ScenarioError};
 
 /// Walks the fields; stops at the first bad one.
@@ -105,6 +107,41 @@ pub fn fields(s: &Scenario) -> Result<(), ScenarioError> {
     c.rows("reference.amplitude", &r.amplitude)?;
     c.rows("reference.omega", &r.omega)?;
     c.rows("reference.phase", &r.phase)?;
+    if let Some(t) = r.base_period {
+        c.num("reference.base_period", t)?;
+    }
+    for (i, row) in r.harmonics.iter().enumerate() {
+        for (j, &n) in row.iter().enumerate() {
+            c.num(&format!("reference.harmonics[{i}][{j}]"), f64::from(n))?;
+        }
+    }
+    c.rows("reference.sine", &r.sine)?;
+    c.rows("reference.cosine", &r.cosine)?;
+    if let (Some(t), Some(n)) = (r.base_period, r.harmonics.iter().flatten().max()) {
+        // the highest frequency obeys reference.omega's bound
+        c.num(
+            "reference.omega",
+            f64::from(*n) * 2.0 * core::f64::consts::PI / t,
+        )
+        .map_err(|_| {
+            ScenarioError::field(
+                "reference.harmonics",
+                format!(
+                    "harmonic {n} of base_period {t} s is {:.4e} rad/s, above the \
+                         {:e} rad/s reference.omega allows",
+                    f64::from(*n) * 2.0 * core::f64::consts::PI / t,
+                    MAX_OMEGA
+                ),
+            )
+        })?;
+    }
+    if let Some(l) = &s.limits {
+        c.each("limits.q_min", &l.q_min)?;
+        c.each("limits.q_max", &l.q_max)?;
+        c.each("limits.qd_max", &l.qd_max)?;
+        c.each("limits.qdd_max", &l.qdd_max)?;
+        c.each("limits.torque_max", &l.torque_max)?;
+    }
     let p = &s.plant;
     c.num("plant.max_substep", p.max_substep)?;
     if let Some(d) = &p.disturbance {
