@@ -198,6 +198,17 @@ enum Command {
     /// direction), position, speed, acceleration and torque kept within the limits.
     /// Writes OUT/scenario.toml (the scenario with the optimised reference, its initial
     /// state on the reference) and OUT/design.json.
+    /// How fast the estimates converge: runs each scenario (default: Section 4's
+    /// reference and the optimised Fourier reference, for the model (28) and the planar
+    /// model) on the ideal link and reports ‖Â − A‖ over time, the times it stays below
+    /// 10 % and 1 % of its initial value, and the tracking error; writes
+    /// convergence.json and convergence.png. --set, --duration and --precision apply
+    /// to every scenario.
+    Convergence {
+        /// Scenario files (TOML); default: the four shipped ones.
+        #[arg(value_name = "SCENARIO")]
+        scenarios: Vec<PathBuf>,
+    },
     OptimiseReference {
         /// The series' period T (s).
         #[arg(long, default_value_t = 10.0)]
@@ -477,6 +488,14 @@ fn warnings(c: &Common, command: &Command) -> Vec<String> {
     {
         w.push("warning: --link, --controller, --precision and --stream-trace have no effect with optimise-reference (it runs no closed loop)".into());
     }
+    if matches!(command, Command::Convergence { .. }) {
+        if c.scenario.is_some() {
+            w.push("warning: --scenario has no effect with convergence (name the scenario files after it)".into());
+        }
+        if c.controller == ControllerKind::Qemu || c.link != LinkKind::Uart || c.stream_trace {
+            w.push("warning: --link, --controller and --stream-trace have no effect with convergence (it runs the ideal link)".into());
+        }
+    }
     if c.arrow && !matches!(command, Command::Run | Command::Compare) {
         w.push("warning: --arrow has no effect here (only run and compare write a trace)".into());
     }
@@ -576,6 +595,46 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
             );
             code = ExitCode::from(outcome.status.exit_code());
         }
+        Command::Convergence { scenarios } => {
+            bar.finish_and_clear();
+            let overrides = c.overrides();
+            let inputs: Vec<(String, Scenario)> = if scenarios.is_empty() {
+                tsmc_hil::scenario::CONVERGENCE_SCENARIOS
+                    .iter()
+                    .map(|(file, text)| {
+                        Scenario::parse(text, &overrides)
+                            .map(|s| ((*file).to_owned(), s))
+                            .map_err(|e| format!("{file}: {e}"))
+                    })
+                    .collect::<Result<_, String>>()?
+            } else {
+                scenarios
+                    .iter()
+                    .map(|p| {
+                        Scenario::load(Some(p), &overrides)
+                            .map(|s| (p.display().to_string(), s))
+                            .map_err(|e| format!("{}: {e}", p.display()))
+                    })
+                    .collect::<Result<_, String>>()?
+            };
+            let runs = tsmc_hil::run::convergence::study(&inputs)?;
+            say!("{}", tsmc_hil::run::convergence::table(&runs).trim_end());
+            std::fs::create_dir_all(&c.out).map_err(|e| format!("{}: {e}", c.out.display()))?;
+            tsmc_hil::report::write_json(&c.out.join("convergence.json"), &runs)?;
+            if !c.no_plots {
+                tsmc_hil::report::figures::convergence_figure(
+                    &c.out.join("convergence.png"),
+                    &runs,
+                )?;
+            }
+            let worst = runs.iter().map(|r| r.status.exit_code()).max().unwrap_or(0);
+            say!(
+                "wrote {}/convergence.json{}",
+                c.out.display(),
+                if c.no_plots { "" } else { ", convergence.png" }
+            );
+            code = ExitCode::from(worst);
+        }
         Command::OptimiseReference {
             base_period,
             harmonics,
@@ -605,11 +664,22 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
             );
             say!("{}", tsmc_hil::report::design_lines(&design).trim_end());
             std::fs::create_dir_all(&c.out).map_err(|e| format!("{}: {e}", c.out.display()))?;
+            let command = format!(
+                "tsmc-hil optimise-reference{}{} --base-period {base_period} --samples {samples} \
+                 --evaluations {evaluations} --seed {seed}",
+                c.scenario
+                    .as_ref()
+                    .map_or(String::new(), |p| format!(" --scenario {}", p.display())),
+                options
+                    .harmonics
+                    .iter()
+                    .map(|h| format!(" --harmonics {},{}", h[0], h[1]))
+                    .collect::<String>(),
+            );
             let header = format!(
-                "# Written by `tsmc-hil optimise-reference` (base period {base_period} s, \
-                 {samples} samples a period,\n# {} evaluations, seed {seed}) from scenario \
-                 {}.\n# The criterion, the limits and the check: tsmc-hil/src/scenario/exciting.rs.\n",
-                design.evaluations, scenario.name
+                "# Written by `{command}`\n# from scenario {} ({} evaluations spent). The \
+                 criterion, the limits and their check:\n# tsmc-hil/src/scenario/exciting.rs.\n",
+                scenario.name, design.evaluations
             );
             let text = header + &toml::to_string(&out)?;
             // what was written reads back as the same scenario

@@ -220,3 +220,48 @@ pub fn excitation_figure(
         ],
     )
 }
+
+/// `convergence.png`: `‖Â(t) − A‖ / ‖Â(0) − A‖` of several runs (log scale), with the
+/// 10 % and 1 % lines.
+pub fn convergence_figure(
+    path: &Path,
+    runs: &[crate::run::convergence::Convergence],
+) -> Result<(), Error> {
+    let end = runs
+        .iter()
+        .filter_map(|c| c.curve.last().map(|p| p.0))
+        .fold(0.0_f64, f64::max);
+    let lines: Vec<Vec<(f64, f64)>> = crate::run::convergence::THRESHOLDS
+        .iter()
+        .map(|&y| vec![(0.0, y), (end, y)])
+        .collect();
+    let mut series: Vec<Series<'_>> = runs
+        .iter()
+        .enumerate()
+        .map(|(k, c)| Series {
+            label: format!("{} ({}, {})", c.scenario, c.model, c.precision),
+            color: PALETTE[k % PALETTE.len()],
+            // log scale: an exact zero (never met in practice) is left out
+            points: &c.curve,
+            dashed: false,
+        })
+        .collect();
+    for (line, label) in lines.iter().zip(["10 %", "1 %"]) {
+        series.push(Series {
+            label: label.into(),
+            color: PALETTE[PALETTE.len() - 1],
+            points: line,
+            dashed: true,
+        });
+    }
+    draw(
+        path,
+        &[Panel {
+            title: "parameter error ‖Â(t) − A‖ / ‖Â(0) − A‖".into(),
+            y_label: "relative error".into(),
+            log: true,
+            series,
+            x_label: None,
+        }],
+    )
+}

@@ -5,6 +5,7 @@
 //! ([`metrics`]) and how it ended ([`status`]).
 
 pub mod closed_loop;
+pub mod convergence;
 pub mod excitation;
 pub mod experiment;
 pub mod metrics;

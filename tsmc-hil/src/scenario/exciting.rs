@@ -97,8 +97,10 @@ pub struct Design {
     pub scenario_lambda_min: f64,
     /// See `scenario_lambda_min`.
     pub scenario_condition: f64,
-    /// Peaks of the optimised reference on the check grid (16 × `samples` a period,
-    /// with the `h²/8` bound added for position, speed and acceleration).
+    /// Peaks of the optimised reference sampled on the check grid (16 × `samples` a
+    /// period). The optimiser kept the peaks on its own grid plus the `h²/8` bound
+    /// within the limits, so position, speed and acceleration are within them at
+    /// every instant; the torque is checked here, on the finer grid, without margin.
     pub peaks: Peaks,
     /// Objective evaluations spent.
     pub evaluations: usize,
@@ -148,7 +150,16 @@ pub fn reference_peaks(s: &Scenario, points: usize) -> Result<Peaks, ScenarioErr
         ) -> Self::Out {
             let r = s.reference::<N>()?;
             let (model, a) = (arm.model::<f64>(), arm.parameters());
-            Ok(sweep(&r, &model, &a, s.start_time, s.duration, self.0.max(2)).0)
+            Ok(sweep(
+                &r,
+                &model,
+                &a,
+                s.start_time,
+                s.duration,
+                self.0.max(2),
+                true,
+            )
+            .0)
         }
     }
     arm::visit(s, Go(points))?
@@ -297,6 +308,7 @@ impl<M: ArmModel<f64, N, Q>, const N: usize, const Q: usize> Problem<M, N, Q> {
             0.0,
             self.o.base_period,
             self.o.samples,
+            true,
         );
         let violation = self.violation(&p, 0.01);
         if violation > 0.0 {
@@ -370,7 +382,9 @@ impl<M: ArmModel<f64, N, Q>, const N: usize, const Q: usize> Problem<M, N, Q> {
     }
 
     /// The design of reference `r` (coefficients `offset`, `a`, `b`), its limits checked
-    /// on a grid 16 times finer than the optimiser's, the torque without a margin.
+    /// on a grid 16 times finer than the optimiser's (sampled values: the optimiser's
+    /// grid with the `h²/8` bound is the guarantee between points), the torque without
+    /// its margin.
     fn check(
         &self,
         r: &SumOfSines<f64, N, 2>,
@@ -381,7 +395,7 @@ impl<M: ArmModel<f64, N, Q>, const N: usize, const Q: usize> Problem<M, N, Q> {
     ) -> Result<Design, ScenarioError> {
         let t = self.o.base_period;
         let fine = 16 * self.o.samples;
-        let (p, m) = sweep(r, &self.model, &self.truth, 0.0, t, fine);
+        let (p, m) = sweep(r, &self.model, &self.truth, 0.0, t, fine, false);
         let v = self.violation(&p, 0.0);
         if v > 0.0 {
             return Err(ScenarioError::field(
@@ -403,6 +417,7 @@ impl<M: ArmModel<f64, N, Q>, const N: usize, const Q: usize> Problem<M, N, Q> {
             self.t0,
             self.duration,
             points,
+            false,
         );
         let own = sorted_eigenvalues(own);
         let lo = |e: &[f64]| e.first().copied().unwrap_or(0.0);
@@ -448,8 +463,9 @@ fn sorted_eigenvalues<const Q: usize>(m: SMatrix<f64, Q, Q>) -> Vec<f64> {
     e
 }
 
-/// The peaks of `r` over `[t0, t0 + span)` on `points` points (the `h²/8` bound added
-/// to position, speed and acceleration) and the information matrix `(1/span) ∫YᵀY dt`
+/// The peaks of `r` over `[t0, t0 + span)` on `points` points (with `bounded`, the
+/// `h²/8` bound added to position, speed and acceleration: then no value between the
+/// points exceeds them) and the information matrix `(1/span) ∫YᵀY dt`
 /// over the same points (rectangle rule, exact to rounding for a periodic integrand over
 /// whole periods).
 fn sweep<M: ArmModel<f64, N, Q>, const N: usize, const Q: usize>(
@@ -459,6 +475,7 @@ fn sweep<M: ArmModel<f64, N, Q>, const N: usize, const Q: usize>(
     t0: f64,
     span: f64,
     points: usize,
+    bounded: bool,
 ) -> (Peaks, SMatrix<f64, Q, Q>) {
     let h = span / points as f64;
     let mut m = SMatrix::<f64, Q, Q>::zeros();
@@ -486,6 +503,7 @@ fn sweep<M: ArmModel<f64, N, Q>, const N: usize, const Q: usize>(
             * h
             * h
             / 8.0
+            * if bounded { 1.0 } else { 0.0 }
     };
     let list = |v: SVector<f64, N>| v.iter().copied().collect::<Vec<f64>>();
     let peaks = Peaks {

@@ -20,6 +20,25 @@ use tsmc_plant::{
 /// The paper's Section 4 scenario, shipped in the repository and built into the binary.
 pub const SECTION4: &str = include_str!("../../../scenarios/section4.toml");
 
+/// Section 4 with the generic planar model in place of (28).
+pub const SECTION4_PLANAR: &str = include_str!("../../../scenarios/section4_planar.toml");
+/// Section 4 with the optimised exciting reference (`tsmc-hil optimise-reference`).
+pub const SECTION4_FOURIER: &str = include_str!("../../../scenarios/section4_fourier.toml");
+/// The planar model with the optimised exciting reference.
+pub const SECTION4_PLANAR_FOURIER: &str =
+    include_str!("../../../scenarios/section4_planar_fourier.toml");
+/// The scenarios `tsmc-hil convergence` runs by default: the paper's reference and the
+/// optimised one, for the model (28) and the planar model (file, text).
+pub const CONVERGENCE_SCENARIOS: [(&str, &str); 4] = [
+    ("scenarios/section4.toml", SECTION4),
+    ("scenarios/section4_fourier.toml", SECTION4_FOURIER),
+    ("scenarios/section4_planar.toml", SECTION4_PLANAR),
+    (
+        "scenarios/section4_planar_fourier.toml",
+        SECTION4_PLANAR_FOURIER,
+    ),
+];
+
 /// The shipped three-link scenario (planar model, emulated link).
 pub const THREE_LINK: &str = include_str!("../../../scenarios/three_link.toml");
 
