@@ -87,3 +87,32 @@ def test_keys_table_matches_the_cli():
     assert {"arm.m1", "controller.rho", "link.baud", "duration"} <= names
     m1 = next(r for r in rows if r["key"] == "arm.m1")
     assert m1["unit"] == "kg" and "> 0" in m1["rule"]
+
+
+def test_the_fourier_reference_and_limits_from_python():
+    """The optimised scenario loads, runs and converges as the CLI's does; a Fourier
+    reference built from a dict round-trips; its wrong fields are refused by name."""
+    from conftest import ROOT
+
+    s = tsmc.Scenario.load(ROOT / "scenarios" / "section4_fourier.toml")
+    d = s.to_dict()
+    assert d["reference"]["kind"] == "fourier" and d["reference"]["harmonics"] == [[1, 4], [2, 3]]
+    assert d["limits"]["qd_max"] == [2.0, 2.0]
+    assert tsmc.Scenario.from_dict(d) == s
+    # the paper's law and gains, 30 s: within 10 % of the initial parameter error (the
+    # Rust test's bound, tsmc-hil/tests/exciting.rs), Section 4's reference far from it
+    r = tsmc.simulate(s.with_(duration=30.0), link="ideal")
+    r.raise_for_status()
+    assert r.summary["parameter_error_final"] < 0.1 * r.summary["parameter_error_initial"]
+    r4 = tsmc.simulate(tsmc.Scenario.section4().with_(duration=30.0), link="ideal")
+    assert r4.summary["parameter_error_final"] > 0.8 * r4.summary["parameter_error_initial"]
+    for key, value, field in [
+        ("reference.base_period", 0.0, "reference.base_period"),
+        ("reference.harmonics", [[0, 4], [2, 3]], "reference.harmonics[0][0]"),
+        ("reference.amplitude", [[0.1, 0.1], [0.1, 0.1]], "reference.amplitude"),
+        ("reference.kind", "chebyshev", "reference.kind"),
+        ("limits.qd_max", [2.0, -1.0], "limits.qd_max[1]"),
+    ]:
+        with pytest.raises(tsmc.ScenarioError) as e:
+            s.with_(**{key: value})
+        assert e.value.field == field, (key, e.value)
