@@ -100,6 +100,11 @@ struct Common {
     /// No progress bar.
     #[arg(long, global = true)]
     quiet: bool,
+    /// Record every frame of the link, both directions, with its time, decoded content
+    /// and raw bytes, into this MCAP file (Foxglove Studio, the `mcap` Python package;
+    /// replay it with `tsmc-hil replay FILE`). The run command only.
+    #[arg(long, global = true, value_name = "FILE.mcap")]
+    record: Option<PathBuf>,
 }
 
 fn parse_board(name: &str) -> Result<Board, String> {
@@ -496,6 +501,9 @@ fn warnings(c: &Common, command: &Command) -> Vec<String> {
             w.push("warning: --link, --controller and --stream-trace have no effect with convergence (it runs the ideal link)".into());
         }
     }
+    if c.record.is_some() && !matches!(command, Command::Run) {
+        w.push("warning: --record has no effect here (only run records its link)".into());
+    }
     if c.arrow && !matches!(command, Command::Run | Command::Compare) {
         w.push("warning: --arrow has no effect here (only run and compare write a trace)".into());
     }
@@ -732,6 +740,7 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
                 progress: &bar,
                 deadline: None,
                 trace: Some(if c.stream_trace { streamed } else { &mirror }),
+                record: c.record.as_deref(),
             };
             let run = experiment.run(&watch)?;
             file.finish()?;

@@ -65,14 +65,12 @@ fn the_fourier_kind_is_its_series_and_periodic() {
         let t = 0.37 * k as f64;
         let p = r.evaluate(t);
         let want = series(t);
-        for i in 0..2 {
+        for (i, want) in want.iter().enumerate() {
             let got = [p.q[i], p.qd[i], p.qdd[i]];
-            for d in 0..3 {
+            for (d, (g, w)) in got.iter().zip(want).enumerate() {
                 assert!(
-                    (got[d] - want[i][d]).abs() < 1e-12,
-                    "t {t}, joint {i}, derivative {d}: {} vs {}",
-                    got[d],
-                    want[i][d]
+                    (g - w).abs() < 1e-12,
+                    "t {t}, joint {i}, derivative {d}: {g} vs {w}"
                 );
             }
         }

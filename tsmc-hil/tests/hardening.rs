@@ -526,6 +526,9 @@ fn controller_refusal_is_a_status_not_an_abort() {
         fn refusal(&self) -> Option<String> {
             self.0.refusal()
         }
+        fn record(&mut self, recorder: Option<std::sync::Arc<tsmc_hil::link::record::Recorder>>) {
+            self.0.record(recorder)
+        }
     }
     let s = Scenario::parse(tsmc_hil::scenario::SECTION4, &["duration=3".into()]).unwrap();
     let arm = tsmc_plant::TwoLinkArm::section4();

@@ -86,7 +86,7 @@ proptest! {
             Ok(s) => {
                 ACCEPTED.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                 let bar = ProgressBar::hidden();
-                let watch = Watch { progress: &bar, deadline: Some(Instant::now() + Duration::from_secs(20)), trace: None };
+                let watch = Watch { progress: &bar, deadline: Some(Instant::now() + Duration::from_secs(20)), trace: None, record: None };
                 let link = if uart { LinkKind::Uart } else { LinkKind::Ideal };
                 let t0 = Instant::now();
                 let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| Experiment::new(s.clone(), Target::of(link).unwrap()).and_then(|x| x.run(&watch))));

@@ -18,6 +18,8 @@ use tsmc_core::{ArmModel, Config, Real, SumOfSines};
 use tsmc_proto::node::SineReference;
 use tsmc_proto::{status, Decoder, Hello, Measurement, Message, Node, Outbox};
 
+use crate::link::record::Direction;
+
 use super::ideal::diagnostics_of;
 use super::{
     frame_bytes, hello_bytes, period_us, LatePolicy, Link, LinkConfig, LinkStats, Reply, Sample,
@@ -72,6 +74,8 @@ pub struct EmulatedLink<T: Real, M, const N: usize, const Q: usize> {
     spare: Vec<Vec<u8>>,
     /// What the host's decoder made of the last bytes, reused.
     decoded: Vec<Result<(tsmc_proto::Header, Message<N, Q>), tsmc_proto::DecodeError>>,
+    /// Every frame the node receives and sends, for a recording.
+    tap: crate::link::record::Tap,
 }
 
 /// The `Hello` describing `config` for period `period`.
@@ -131,6 +135,7 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize>
             last_applied: None,
             spare: Vec::new(),
             decoded: Vec::with_capacity(2),
+            tap: crate::link::record::Tap::default(),
         };
         let mut out = Outbox::new();
         let bytes = hello_bytes(hello)?;
@@ -138,6 +143,10 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize>
         link.stats.bytes_up += bytes.len() as u64;
         link.stats.handshakes += 1;
         link.node.receive(&bytes, &mut out);
+        link.tap.frame(Direction::ToNode, 0.0, &bytes);
+        for chunk in out.split_inclusive(|&b| b == 0) {
+            link.tap.frame(Direction::ToHost, 0.0, chunk);
+        }
         let mut acked = false;
         for r in out.iter().filter_map(|&b| link.host_rx.feed(b)) {
             match r {
@@ -318,6 +327,7 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize>
     fn node_output(&mut self, t: f64, out: &Outbox) {
         // the node writes its frames back to back; split at delimiters
         for chunk in out.split_inclusive(|&b| b == 0) {
+            self.tap.frame(Direction::ToHost, t, chunk);
             let mut b = self.buffer();
             b.extend_from_slice(chunk);
             self.transmit(false, t, b);
@@ -345,6 +355,7 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize>
                 };
                 let mut out = Outbox::new();
                 let ok_before = self.node.stats().frames_ok;
+                self.tap.frame(Direction::ToNode, at, &f.bytes);
                 self.node.receive(&f.bytes, &mut out);
                 if f.corrupted && self.node.stats().frames_ok > ok_before {
                     self.stats.corrupted_accepted += 1;
@@ -507,6 +518,13 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize> Link
 
     fn name(&self) -> &'static str {
         "emulated-uart"
+    }
+
+    fn record(&mut self, recorder: Option<std::sync::Arc<crate::link::record::Recorder>>) {
+        match recorder {
+            Some(r) => self.tap.attach(r),
+            None => self.tap.close(),
+        }
     }
 
     fn stats(&self) -> Option<LinkStats> {

@@ -19,6 +19,7 @@ pub struct IdealLink<T: Real, M, const N: usize, const Q: usize> {
     last_us: Option<u64>,
     period_us: u64,
     last_refusal: Option<tsmc_core::Error>,
+    recorder: Option<std::sync::Arc<crate::link::record::Recorder>>,
 }
 
 impl<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize> IdealLink<T, M, N, Q> {
@@ -36,6 +37,7 @@ impl<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize> IdealLink<T,
             last_us: None,
             period_us: time_us(period),
             last_refusal: None,
+            recorder: None,
         })
     }
 
@@ -101,6 +103,7 @@ impl<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize> Link<N, Q>
         _next_t: f64,
         replies: &mut Vec<Reply<N, Q>>,
     ) -> Result<(), Error> {
+        let first = replies.len();
         let now = time_us(sample.t);
         let dt_us = self
             .last_us
@@ -123,7 +126,32 @@ impl<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize> Link<N, Q>
                 replies.push(Reply::zero_torque(sample, tsmc_proto::status::REJECTED));
             }
         }
+        if let Some(r) = &self.recorder {
+            // the wire's form of the exchange: the measurement and the command
+            use crate::link::record::Direction;
+            let m = tsmc_proto::Message::<N, Q>::Measurement(sample.to_wire());
+            r.frame(
+                Direction::ToNode,
+                sample.t,
+                &crate::link::frame_bytes(sample.seq, &m),
+            );
+            for reply in &replies[first..] {
+                let c = tsmc_proto::Message::<N, Q>::Command(tsmc_proto::Command {
+                    torque: reply.torque.map(|x| x as f32).into(),
+                    status: reply.status,
+                });
+                r.frame(
+                    Direction::ToHost,
+                    reply.arrival,
+                    &crate::link::frame_bytes(reply.seq, &c),
+                );
+            }
+        }
         Ok(())
+    }
+
+    fn record(&mut self, recorder: Option<std::sync::Arc<crate::link::record::Recorder>>) {
+        self.recorder = recorder;
     }
 
     fn name(&self) -> &'static str {

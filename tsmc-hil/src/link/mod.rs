@@ -9,6 +9,7 @@ pub mod config;
 pub mod emulated;
 pub mod ideal;
 pub mod qemu;
+pub mod record;
 pub mod serial;
 pub mod stats;
 pub mod time;
@@ -169,6 +170,11 @@ pub trait Link<const N: usize, const Q: usize> {
 
     /// A short name for reports.
     fn name(&self) -> &'static str;
+
+    /// Records every frame from now on (and the handshake made while the link was
+    /// built) into `recorder`; `None`: no recording, the link stops keeping its
+    /// handshake. The runner calls it once, before the first exchange.
+    fn record(&mut self, recorder: Option<std::sync::Arc<record::Recorder>>);
 
     /// Link statistics for the report, where the link has any.
     fn stats(&self) -> Option<LinkStats> {

@@ -16,6 +16,7 @@ use tsmc_core::{SumOfSines, TwoLink};
 use tsmc_proto::node::SineReference;
 use tsmc_proto::{status, Decoder, Hello, Message, Node, Outbox, Trajectory};
 
+use crate::link::record::Direction;
 use crate::link::{frame_bytes, hello_bytes, Link, Reply, Sample, Telemetry};
 use crate::link::{LinkStats, PeriodProfile, Spread, StepProfile};
 use crate::Error;
@@ -68,6 +69,12 @@ pub struct SerialLink<P: Read + Write, const N: usize = 2, const Q: usize = 7> {
     hello: Hello<N, Q>,
     trajectory: Option<Trajectory<N>>,
     need_hello: bool,
+    /// Every frame written and read, for a recording (wall-clock times).
+    tap: crate::link::record::Tap,
+    /// The bytes of the frame being read, for the recording.
+    raw: Vec<u8>,
+    /// The plant's time of the current period (the recording's `t`).
+    now: f64,
 }
 
 impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
@@ -96,6 +103,9 @@ impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
             hello,
             trajectory,
             need_hello: false,
+            tap: crate::link::record::Tap::default(),
+            raw: Vec::new(),
+            now: 0.0,
         };
         link.handshake()?;
         Ok(link)
@@ -164,6 +174,10 @@ impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
     }
 
     fn send(&mut self, bytes: &[u8]) -> Result<(), Error> {
+        if bytes.len() > 1 {
+            // (a lone delimiter before a resent Hello is not a frame)
+            self.tap.frame(Direction::ToNode, self.now, bytes);
+        }
         self.stats.frames_up += 1;
         self.stats.bytes_up += bytes.len() as u64;
         self.port
@@ -184,7 +198,17 @@ impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
                 Ok(0) => return Err(Error::Link("port closed".into())),
                 Ok(_) => {
                     self.stats.bytes_down += 1;
-                    match self.decoder.feed(byte[0]) {
+                    if self.tap.wants() {
+                        self.raw.push(byte[0]);
+                    }
+                    let r = self.decoder.feed(byte[0]);
+                    if r.is_some() && self.tap.wants() {
+                        let raw = std::mem::take(&mut self.raw);
+                        self.tap.frame(Direction::ToHost, self.now, &raw);
+                        self.raw = raw;
+                        self.raw.clear();
+                    }
+                    match r {
                         Some(Ok((h, m))) => {
                             self.stats.frames_down += 1;
                             return Ok(Some((h.seq, m)));
@@ -214,6 +238,7 @@ impl<P: Read + Write, const N: usize, const Q: usize> Link<N, Q> for SerialLink<
             self.need_hello = false;
             self.handshake()?;
         }
+        self.now = sample.t;
         let m = Message::<N, Q>::Measurement(sample.to_wire());
         let sent = Instant::now();
         self.send(&frame_bytes(sample.seq, &m))?;
@@ -259,6 +284,13 @@ impl<P: Read + Write, const N: usize, const Q: usize> Link<N, Q> for SerialLink<
 
     fn name(&self) -> &'static str {
         "serial"
+    }
+
+    fn record(&mut self, recorder: Option<std::sync::Arc<crate::link::record::Recorder>>) {
+        match recorder {
+            Some(r) => self.tap.attach(r),
+            None => self.tap.close(),
+        }
     }
 
     fn stats(&self) -> Option<LinkStats> {

@@ -8,7 +8,8 @@ use tsmc_plant::Plant;
 
 use super::metrics::{parameter_error, Metrics};
 use super::status::{Outcome, Status, DIVERGENCE_BOUND};
-use super::{Row, RunResult, Summary, Watch, KEPT_ROWS, PRINTED_PARAMETERS};
+use super::{Recording, Row, RunResult, Summary, Watch, KEPT_ROWS, PRINTED_PARAMETERS};
+use crate::link::record::{Clock, Recorder};
 use crate::link::{Link, Reply, Sample};
 use crate::scenario::arm::Arm;
 use crate::scenario::{ArmSpec, Scenario};
@@ -63,6 +64,23 @@ pub fn run_watched<A: Arm<N, Q>, const N: usize, const Q: usize>(
     let mut rows = Vec::with_capacity(all_rows.min(KEPT_ROWS.max(all_rows / keep + 1)));
     let mut made = 0usize;
     let mut replies: Vec<Reply<N, Q>> = Vec::with_capacity(4);
+    let recorder = match watch.record {
+        Some(path) => {
+            let clock = if link.name() == "serial" {
+                Clock::Wall
+            } else {
+                Clock::Virtual
+            };
+            Some(Recorder::create::<N, Q>(
+                path,
+                clock,
+                link.name(),
+                scenario,
+            )?)
+        }
+        None => None,
+    };
+    link.record(recorder.clone());
     let config = scenario.config::<f64, N, Q>()?;
     let a_hat0 = config.a_hat0;
     let mut a_hat = a_hat0;
@@ -238,6 +256,18 @@ pub fn run_watched<A: Arm<N, Q>, const N: usize, const Q: usize>(
         non_finite_samples: metrics.non_finite(),
         controller: scenario.controller.clone(),
         link_stats: link.stats(),
+        recording: match (&recorder, watch.record) {
+            (Some(r), Some(path)) => {
+                let done = r.finish()?;
+                Some(Recording {
+                    path: path.display().to_string(),
+                    clock: r.clock().name().to_owned(),
+                    to_node: done.to_node,
+                    to_host: done.to_host,
+                })
+            }
+            _ => None,
+        },
         wall_time_s: wall,
         realtime_factor: steps as f64 * period / wall.max(1e-9),
     };

@@ -171,10 +171,26 @@ pub struct Summary {
     /// Link statistics (serial links only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub link_stats: Option<crate::link::LinkStats>,
+    /// The MCAP recording (`--record`): its file and frame counts.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub recording: Option<Recording>,
     /// Wall time of the loop (s).
     pub wall_time_s: f64,
     /// Simulated seconds per wall second.
     pub realtime_factor: f64,
+}
+
+/// What a run recorded (`--record`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Recording {
+    /// The MCAP file.
+    pub path: String,
+    /// `log_time`'s clock: `virtual` or `wall`.
+    pub clock: String,
+    /// Frames the node received.
+    pub to_node: u64,
+    /// Frames the node sent.
+    pub to_host: u64,
 }
 
 /// A finished run.
@@ -199,6 +215,9 @@ pub struct Watch<'a> {
     /// only a bounded copy in [`RunResult::rows`] (at most [`KEPT_ROWS`], evenly
     /// spaced, for the figures), so memory stays bounded for a run of any length.
     pub trace: Option<&'a dyn TraceSink>,
+    /// Record every frame of the link into this MCAP file (`--record`; see
+    /// [`crate::link::record`]); the summary's `recording` says what it holds.
+    pub record: Option<&'a std::path::Path>,
 }
 
 /// Takes the trace rows of a run as they are made.
@@ -241,6 +260,7 @@ impl<'a> Watch<'a> {
             progress,
             deadline: None,
             trace: None,
+            record: None,
         }
     }
 }

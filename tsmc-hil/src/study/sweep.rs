@@ -320,6 +320,7 @@ pub fn cell(
         progress: &bar,
         deadline: limit.map(|l| Instant::now() + l),
         trace: None,
+        record: None,
     };
     let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         let mut s = Scenario::parse(text, &o)?;
