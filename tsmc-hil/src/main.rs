@@ -203,6 +203,17 @@ enum Command {
     /// direction), position, speed, acceleration and torque kept within the limits.
     /// Writes OUT/scenario.toml (the scenario with the optimised reference, its initial
     /// state on the reference) and OUT/design.json.
+    /// Replay a recording (`--record FILE.mcap`): feed the frames the node received,
+    /// in order, into a node — the host's (default) or the firmware under QEMU
+    /// (`--controller qemu [--board f405]`) — and compare every command it sends with
+    /// the recorded one bit for bit; prints the first mismatch (seq, field, both
+    /// values) and writes OUT/replay.json. Exit status 0 when every command is
+    /// identical, 7 at a mismatch.
+    Replay {
+        /// The recording.
+        #[arg(value_name = "FILE.mcap")]
+        file: PathBuf,
+    },
     /// How fast the estimates converge: runs each scenario (default: Section 4's
     /// reference and the optimised Fourier reference, for the model (28) and the planar
     /// model) on the ideal link and reports ‖Â − A‖ over time, the times it stays below
@@ -445,6 +456,9 @@ fn untouched(dir: &Path) -> String {
     }
 }
 
+/// The exit status of a replay whose commands differ from the recording's.
+const REPLAY_MISMATCH: u8 = 7;
+
 /// `"N,N"` as two whole numbers.
 fn parse_pair(text: &str) -> Result<[u32; 2], String> {
     let bad = || format!("--harmonics {text}: expected two whole numbers ≥ 1, `N,N`");
@@ -500,6 +514,11 @@ fn warnings(c: &Common, command: &Command) -> Vec<String> {
         if c.controller == ControllerKind::Qemu || c.link != LinkKind::Uart || c.stream_trace {
             w.push("warning: --link, --controller and --stream-trace have no effect with convergence (it runs the ideal link)".into());
         }
+    }
+    if matches!(command, Command::Replay { .. })
+        && (c.scenario.is_some() || !c.set.is_empty() || c.link != LinkKind::Uart)
+    {
+        w.push("warning: --scenario, --set and --link have no effect with replay (the recording carries its scenario; --controller qemu replays against the firmware)".into());
     }
     if c.record.is_some() && !matches!(command, Command::Run) {
         w.push("warning: --record has no effect here (only run records its link)".into());
@@ -602,6 +621,25 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
                 outcome.status
             );
             code = ExitCode::from(outcome.status.exit_code());
+        }
+        Command::Replay { file } => {
+            bar.finish_and_clear();
+            let rec = tsmc_hil::run::replay::Recording::read(&file)?;
+            let report = match c.controller {
+                ControllerKind::Host => tsmc_hil::run::replay::against_host(&rec, &|_| {})?,
+                ControllerKind::Qemu => {
+                    tsmc_hil::run::replay::against_firmware(&rec, c.board.unwrap_or_default())?
+                }
+            };
+            say!(
+                "{}",
+                tsmc_hil::report::replay_lines(&file, &rec, &report).trim_end()
+            );
+            std::fs::create_dir_all(&c.out).map_err(|e| format!("{}: {e}", c.out.display()))?;
+            tsmc_hil::report::write_json(&c.out.join("replay.json"), &report)?;
+            if !report.passed() {
+                code = ExitCode::from(REPLAY_MISMATCH);
+            }
         }
         Command::Convergence { scenarios } => {
             bar.finish_and_clear();

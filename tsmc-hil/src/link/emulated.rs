@@ -480,6 +480,7 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize> Link
         self.period_index = u64::from(sample.seq) + 1;
         // the node's timer fires at the period's start
         let mut out = Outbox::new();
+        self.tap.frame(Direction::Tick, sample.t, &[]);
         self.node.tick(&mut out);
         self.node_output(sample.t, &out);
         if self.need_hello {

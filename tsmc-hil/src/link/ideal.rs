@@ -151,6 +151,28 @@ impl<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize> Link<N, Q>
     }
 
     fn record(&mut self, recorder: Option<std::sync::Arc<crate::link::record::Recorder>>) {
+        if let Some(r) = &recorder {
+            // the handshake a node would need to run this controller (its watchdog
+            // parked: the ideal link has no timer), so that the recording replays
+            use crate::link::record::Direction;
+            let hello = tsmc_proto::node::hello_of(
+                self.controller.config(),
+                u32::try_from(self.period_us).unwrap_or(u32::MAX),
+                u16::MAX,
+                0,
+            );
+            let t = 0.0; // before the first sample, as the serial links' handshakes
+            r.frame(
+                Direction::ToNode,
+                t,
+                &crate::link::frame_bytes(0, &tsmc_proto::Message::Hello(hello)),
+            );
+            r.frame(
+                Direction::ToHost,
+                t,
+                &crate::link::frame_bytes(0, &tsmc_proto::Message::<N, Q>::HelloAck),
+            );
+        }
         self.recorder = recorder;
     }
 

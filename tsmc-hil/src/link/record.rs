@@ -9,7 +9,9 @@
 //!   the host wrote, on the ideal link the measurement as the wire would carry it;
 //! - channel `/tsmc/to_host` — the frames the node sent (the ideal link: the command as
 //!   the wire would carry it, its torque rounded to `f32`);
-//! - both JSON (`message_encoding = "json"`) with the JSON schema [`SCHEMA`] (schema
+//! - channel `/tsmc/node_tick` — the emulated link's node timer (no bytes; `kind` is
+//!   `Tick`), so that a replay ticks its node where the run did;
+//! - all JSON (`message_encoding = "json"`) with the JSON schema [`SCHEMA`] (schema
 //!   `tsmc.Frame`): `t` (s: the virtual time of the event, or the plant's time of the
 //!   period on a wall-clock link), `seq`, `kind` (`Measurement`, `Command`, …), `body`
 //!   (the decoded message, `null` when the frame did not decode), `error` (why it did
@@ -57,14 +59,21 @@ pub enum Direction {
     ToNode,
     /// What the node sent.
     ToHost,
+    /// The node's period timer fired (the emulated link ticks its node at each
+    /// period's start; no bytes): a replay ticks its node at the same place.
+    Tick,
 }
 
 impl Direction {
+    /// Every channel, in channel order.
+    pub const ALL: [Direction; 3] = [Direction::ToNode, Direction::ToHost, Direction::Tick];
+
     /// The channel's topic.
     pub fn topic(self) -> &'static str {
         match self {
             Direction::ToNode => "/tsmc/to_node",
             Direction::ToHost => "/tsmc/to_host",
+            Direction::Tick => "/tsmc/node_tick",
         }
     }
 }
@@ -90,9 +99,9 @@ impl Clock {
 
 struct State {
     writer: Option<mcap::Writer<BufWriter<File>>>,
-    channels: [u16; 2],
+    channels: [u16; 3],
     sequence: u32,
-    frames: [u64; 2],
+    frames: [u64; 3],
     error: Option<String>,
 }
 
@@ -122,6 +131,8 @@ pub struct Recorded {
     pub to_node: u64,
     /// Frames on `/tsmc/to_host`.
     pub to_host: u64,
+    /// Ticks on `/tsmc/node_tick`.
+    pub ticks: u64,
 }
 
 fn err(path: &Path, e: impl std::fmt::Display) -> Error {
@@ -178,11 +189,8 @@ impl Recorder {
         let schema = w
             .add_schema("tsmc.Frame", "jsonschema", SCHEMA.as_bytes())
             .map_err(|e| err(path, e))?;
-        let mut channels = [0u16; 2];
-        for (k, d) in [Direction::ToNode, Direction::ToHost]
-            .into_iter()
-            .enumerate()
-        {
+        let mut channels = [0u16; 3];
+        for (k, d) in Direction::ALL.into_iter().enumerate() {
             channels[k] = w
                 .add_channel(schema, d.topic(), "json", &BTreeMap::new())
                 .map_err(|e| err(path, e))?;
@@ -217,7 +225,7 @@ impl Recorder {
                 writer: Some(w),
                 channels,
                 sequence: 0,
-                frames: [0; 2],
+                frames: [0; 3],
                 error: None,
             }),
             decode: decode_frame::<N, Q>,
@@ -234,7 +242,11 @@ impl Recorder {
     /// Records one frame (`bytes`, delimiter included) going `direction` at time `t`
     /// (s; see the module's doc).
     pub fn frame(&self, direction: Direction, t: f64, bytes: &[u8]) {
-        let mut v = (self.decode)(bytes);
+        let mut v = if direction == Direction::Tick {
+            json!({"seq": null, "kind": "Tick", "body": null, "error": null})
+        } else {
+            (self.decode)(bytes)
+        };
         if let Value::Object(m) = &mut v {
             m.insert("t".into(), json!(t));
             m.insert(
@@ -252,7 +264,7 @@ impl Recorder {
         let Ok(mut s) = self.state.lock() else {
             return;
         };
-        let k = usize::from(direction == Direction::ToHost);
+        let k = direction as usize;
         let header = mcap::records::MessageHeader {
             channel_id: s.channels[k],
             sequence: s.sequence,
@@ -294,6 +306,7 @@ impl Recorder {
             None => Ok(Recorded {
                 to_node: s.frames[0],
                 to_host: s.frames[1],
+                ticks: s.frames[2],
             }),
         }
     }

@@ -250,6 +250,36 @@ pub fn excitation_lines(x: &crate::run::excitation::Excitation) -> String {
     o
 }
 
+/// The lines `tsmc-hil replay` prints.
+pub fn replay_lines(
+    file: &std::path::Path,
+    rec: &crate::run::replay::Recording,
+    r: &crate::run::replay::ReplayReport,
+) -> String {
+    let meta = |k: &str| rec.metadata.get(k).map_or("?", String::as_str);
+    let mut out = format!(
+        "replay of {} ({} over {}, {} clock) against the {}: {} frames fed, {} commands \
+         recorded, {} replayed, {} identical bit for bit\n",
+        file.display(),
+        meta("scenario"),
+        meta("link"),
+        meta("clock"),
+        r.against,
+        r.inputs,
+        r.recorded_commands,
+        r.replayed_commands,
+        r.identical,
+    );
+    match &r.mismatch {
+        None => out.push_str("replay: every command identical\n"),
+        Some(m) => out.push_str(&format!(
+            "replay: MISMATCH at command {} (seq {}): {} recorded {}, replayed {}\n",
+            m.index, m.seq, m.field, m.recorded, m.replayed
+        )),
+    }
+    out
+}
+
 /// The lines `tsmc-hil optimise-reference` prints: the criterion against the
 /// scenario's own reference, and the peaks against the limits.
 pub fn design_lines(d: &crate::scenario::exciting::Design) -> String {

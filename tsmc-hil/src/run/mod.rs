@@ -10,6 +10,7 @@ pub mod excitation;
 pub mod experiment;
 pub mod metrics;
 pub mod pil;
+pub mod replay;
 pub mod status;
 pub mod trace;
 
