@@ -6,7 +6,6 @@
 //! A recording of the firmware replayed against the host node is SIL = PIL; a recording
 //! replayed against a changed firmware or controller is its regression test.
 
-use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::io::{ErrorKind, Read, Write};
 use std::path::Path;
@@ -112,7 +111,7 @@ impl Recording {
 }
 
 /// The raw bytes of a recorded message (the JSON's base64 `raw`).
-fn raw_of(data: &Cow<'_, [u8]>) -> Result<Vec<u8>, String> {
+fn raw_of(data: &[u8]) -> Result<Vec<u8>, String> {
     use base64::Engine;
     let v: serde_json::Value =
         serde_json::from_slice(data).map_err(|e| format!("a message is not JSON: {e}"))?;
