@@ -139,3 +139,18 @@ fn firmware_follows_a_reference_sent_over_the_wire() {
         pil_matches_sil(s.clone(), board);
     }
 }
+
+/// The shipped golden recording (tests/data/section4_pil.mcap, recorded from the
+/// mps2-an386 firmware) replays against the firmware on both boards with every command
+/// identical bit for bit: the regression test a firmware change must pass.
+#[test]
+#[ignore = "needs QEMU and the thumbv7em target: run by .ci/run after scripts/install-qemu.sh"]
+fn golden_recording_replays_against_the_firmware() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/section4_pil.mcap");
+    let rec = tsmc_hil::run::replay::Recording::read(std::path::Path::new(path)).unwrap();
+    for board in [Board::Mps2, Board::F405] {
+        let report = tsmc_hil::run::replay::against_firmware(&rec, board).unwrap();
+        assert!(report.passed(), "{board:?}: {report:?}");
+        assert_eq!(report.recorded_commands, 300);
+    }
+}

@@ -272,6 +272,13 @@ fn difference<const N: usize, const Q: usize>(
 /// recording's arm and reference), with `tamper` applied to every Hello it is fed (the
 /// identity for a plain replay; a changed gain for a test that the comparison sees it).
 pub fn against_host(rec: &Recording, tamper: &dyn Fn(&mut [f32])) -> Result<ReplayReport, Error> {
+    if rec.scenario.precision != crate::Precision::F32 {
+        return Err(Error::Link(
+            "the node runs f32 (as the firmware): this recording is of an f64 controller, \
+             whose commands no node can reproduce"
+                .into(),
+        ));
+    }
     struct Go<'a>(&'a Recording, &'a dyn Fn(&mut [f32]));
     impl Visit for Go<'_> {
         type Out = Result<ReplayReport, Error>;
