@@ -87,3 +87,16 @@ def test_the_golden_recording_reads_with_the_mcap_package():
                 assert channel.topic == "/tsmc/to_node"
                 assert frame["body"]["time_us"] == varint(body, 0)[0]
         assert commands == 300
+
+
+def test_the_readme_reader_example_prints_what_the_readme_shows(monkeypatch, capsys):
+    text = (ROOT / "README.md").read_text()
+    section = text[text.index("## Recording and replay (MCAP)") :]
+    start = section.index("```python") + len("```python")
+    block = section[start : section.index("```", start)]
+    after = section[section.index("```", start) + 3 :]
+    out_start = after.index("```\n") + 4
+    shown = after[out_start : after.index("```", out_start)]
+    monkeypatch.chdir(ROOT)
+    exec(compile(block, "README.md", "exec"), {})
+    assert capsys.readouterr().out == shown
