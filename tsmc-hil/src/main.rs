@@ -100,6 +100,13 @@ struct Common {
     /// No progress bar.
     #[arg(long, global = true)]
     quiet: bool,
+    /// Pace the plant to the wall clock (`--link serial` only): one period of wall time
+    /// a period, the measurement sent at each deadline, the command applied when it
+    /// arrives within the period and the arm moving on without it; the summary reports
+    /// the latency and period-jitter histograms, misses and the host's own overruns,
+    /// and the run writes realtime.png.
+    #[arg(long, global = true)]
+    realtime: bool,
     /// Record every frame of the link, both directions, with its time, decoded content
     /// and raw bytes, into this MCAP file (Foxglove Studio, the `mcap` Python package;
     /// replay it with `tsmc-hil replay FILE`). The run command only.
@@ -182,8 +189,9 @@ enum Command {
         cell_limit: Option<f64>,
     },
     /// Serve the controller node (the firmware's code, f32) on `--port`, as a board
-    /// would; ends when the other side closes the port or after `--max-idle` seconds
-    /// without a byte.
+    /// would (without `--port`: on a pty of its own, whose path it prints, for
+    /// `--link serial --port PATH [--realtime]` in another shell); ends when the other
+    /// side closes the port or after `--max-idle` seconds without a byte.
     Node {
         /// Seconds without a byte before giving up (0 < s ≤ 86400).
         #[arg(long, default_value_t = 5.0)]
@@ -262,13 +270,14 @@ enum SweepCommand {
 }
 
 /// The files a run writes into `--out`.
-const RUN_FILES: [&str; 6] = [
+const RUN_FILES: [&str; 7] = [
     "trace.csv",
     "trace.arrow",
     "summary.json",
     "fig2_tracking_errors.png",
     "fig3_torques.png",
     "fig4_parameters.png",
+    "realtime.png",
 ];
 
 /// Prints to stdout; a closed pipe (`| head`) ends the output quietly instead of
@@ -396,6 +405,14 @@ impl Staging {
             write_json(&self.dir.join("summary.json"), &run.summary)?;
             if plots {
                 paper_figures(&self.dir, &run.rows, &run.summary.true_parameters)?;
+                if let Some(rt) = run
+                    .summary
+                    .link_stats
+                    .as_ref()
+                    .and_then(|l| l.realtime.as_ref())
+                {
+                    tsmc_hil::report::figures::realtime_figure(&self.dir.join("realtime.png"), rt)?;
+                }
             }
             if let Some(h) = csv {
                 h.join().map_err(|_| "the trace writer panicked")??;
@@ -742,9 +759,18 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
                 (ControllerKind::Host, LinkKind::Serial) => Target::Serial {
                     port: c.port.clone().ok_or("--link serial needs --port PATH")?,
                     baud: c.baud.unwrap_or(921_600),
+                    realtime: c.realtime,
                 },
                 (ControllerKind::Host, kind) => Target::of(kind)?,
             };
+            if c.realtime && !matches!(target, Target::Serial { .. }) {
+                return Err(
+                    "--realtime needs --link serial --port PATH (a board, or `tsmc-hil \
+                            node` on a pty); the free-running QEMU mode is not built yet, and \
+                            the ideal and emulated links run in virtual time"
+                        .into(),
+                );
+            }
             let experiment = Experiment::new(scenario, target)?;
             // the warning before the run, from a link that is built only to check
             if let Some(w) = experiment.feasibility()? {
@@ -804,16 +830,29 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
             code = ExitCode::from(outcome.status.exit_code());
         }
         Command::Node { max_idle } => {
-            let path = c.port.as_deref().ok_or("node needs --port PATH")?;
-            let mut port = tsmc_hil::link::serial::open_port(path, c.baud.unwrap_or(921_600))?;
             let g = two_link(&scenario)?.g;
-            let stats = tsmc_hil::link::serial::serve(
-                &mut port,
-                scenario.reference::<2>()?,
-                g,
-                // validated above: finite, positive, at most a day
-                std::time::Duration::from_secs_f64(max_idle),
-            )?;
+            // validated above: finite, positive, at most a day
+            let idle = std::time::Duration::from_secs_f64(max_idle);
+            let stats = match c.port.as_deref() {
+                Some(path) => {
+                    let mut port =
+                        tsmc_hil::link::serial::open_port(path, c.baud.unwrap_or(921_600))?;
+                    tsmc_hil::link::serial::serve(&mut port, scenario.reference::<2>()?, g, idle)?
+                }
+                #[cfg(not(unix))]
+                None => return Err("node needs --port PATH (a pty of its own: Unix only)".into()),
+                #[cfg(unix)]
+                None => {
+                    // a pty pair of its own: the host connects to the printed path
+                    let (mut master, slave) = serialport::TTYPort::pair()
+                        .map_err(|e| format!("node: no pty pair: {e}"))?;
+                    let name =
+                        serialport::SerialPort::name(&slave).ok_or("node: the pty has no path")?;
+                    say!("node: serving on {name} (until {max_idle} s without a byte)");
+                    let _keep = slave; // with no slave open, reads on the master fail
+                    tsmc_hil::link::serial::serve(&mut master, scenario.reference::<2>()?, g, idle)?
+                }
+            };
             eprintln!("node: {stats:?}");
         }
         Command::Sweep {

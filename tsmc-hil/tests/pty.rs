@@ -263,3 +263,79 @@ fn node_over_a_pty_rejects_hellos_with_the_reason() {
     drop(master);
     let _ = child.wait();
 }
+
+/// Real time (`--realtime`): 3 s against a node on a pty, the plant paced to the wall
+/// clock. Checked for plausibility, not against an absolute time: every period is
+/// accounted for (on time + missed = periods = steps; a late command is one that missed
+/// its period), the node stepped once a period it received, the send lag is
+/// non-negative and its median within a period (the host kept its clock: with an
+/// absolute deadline a period begun late is still sent at its deadline plus the delay),
+/// on-time latencies lie within the period by definition, and when at least half the
+/// periods were on time the arm tracks (max |e| after 1 s below 2e-2 rad). The summary
+/// table reports it and realtime.png is written.
+#[test]
+fn realtime_run_against_a_node_on_a_pty() {
+    let (mut master, slave) = serialport::TTYPort::pair().expect("pty pair");
+    let path = serialport::SerialPort::name(&slave).expect("slave path");
+    let _keep = slave;
+    let server = std::thread::spawn(move || {
+        let s = Scenario::section4();
+        tsmc_hil::link::serial::serve(
+            &mut master,
+            s.reference::<2>().unwrap(),
+            s.arm.g(),
+            Duration::from_secs(3),
+        )
+    });
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_tsmc-hil"))
+        .args([
+            "--link",
+            "serial",
+            "--port",
+            &path,
+            "--realtime",
+            "--duration",
+            "3",
+        ])
+        .args(["--decimate", "10", "--quiet", "--out"])
+        .arg(dir.path())
+        .output()
+        .expect("host");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let node = server.join().expect("server thread").expect("serve");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
+            .unwrap();
+    let rt = &summary["link_stats"]["realtime"];
+    let n = |k: &str| rt[k].as_u64().unwrap();
+    let f = |k: &str| rt[k].as_f64().unwrap();
+    assert_eq!(n("periods"), 3000, "{rt}");
+    assert_eq!(n("on_time") + n("missed"), n("periods"), "{rt}");
+    assert!(n("late_commands") <= n("missed"), "{rt}");
+    assert_eq!(node.steps, 3000, "{node:?}");
+    assert!(f("send_lag_p50") >= 0.0 && f("send_lag_p50") < 1e-3, "{rt}");
+    assert!(f("send_lag_max") >= f("send_lag_p99") && f("send_lag_p99") >= f("send_lag_p50"));
+    // within its period: a command completed after the period's end counts as late
+    // (10 µs: the gap between the deadline check and the latency's clock read)
+    assert!(f("latency_max") <= 1e-3 + 1e-5, "{rt}");
+    assert!(rt["realtime_priority"].is_boolean());
+    if !rt["realtime_priority"].as_bool().unwrap() {
+        assert!(rt["priority_note"].as_str().unwrap().contains("SCHED_FIFO"));
+    }
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("real time: 3000 periods"), "{text}");
+    if n("on_time") * 2 >= n("periods") {
+        // within 3× of the lock-step Section 4 run's worse joint (7.6e-3 rad, README):
+        // the torque reaches the arm a latency into each period instead of at its start
+        for j in summary["joints"].as_array().unwrap() {
+            let e = j["max_abs_error_after_1s"].as_f64().unwrap();
+            assert!(e < 2e-2, "{e}: {rt}");
+        }
+    }
+    assert!(dir.path().join("realtime.png").exists());
+}

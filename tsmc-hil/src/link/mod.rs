@@ -9,6 +9,7 @@ pub mod config;
 pub mod emulated;
 pub mod ideal;
 pub mod qemu;
+pub mod realtime;
 pub mod record;
 pub mod serial;
 pub mod stats;

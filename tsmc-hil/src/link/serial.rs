@@ -75,6 +75,8 @@ pub struct SerialLink<P: Read + Write, const N: usize = 2, const Q: usize = 7> {
     raw: Vec<u8>,
     /// The plant's time of the current period (the recording's `t`).
     now: f64,
+    /// Real-time pacing (`--realtime`); `None`: lock step.
+    pace: Option<crate::link::realtime::Pace>,
 }
 
 impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
@@ -106,6 +108,7 @@ impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
             tap: crate::link::record::Tap::default(),
             raw: Vec::new(),
             now: 0.0,
+            pace: None,
         };
         link.handshake()?;
         Ok(link)
@@ -164,6 +167,19 @@ impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
                 }
             }
         }
+    }
+
+    /// Paces the link to the wall clock, one period of `period` s a period (see
+    /// [`crate::link::realtime`]): the measurement at the period's deadline, the command
+    /// awaited until the period's end, the arm moving on without it.
+    pub fn realtime(mut self, period: f64) -> Self {
+        self.pace = Some(crate::link::realtime::Pace::new(period));
+        self
+    }
+
+    /// The real-time statistics, when paced.
+    pub fn realtime_stats(&self) -> Option<crate::link::realtime::RealtimeStats> {
+        self.pace.as_ref().map(|p| p.stats())
     }
 
     /// Reports the node's `step_ticks` telemetry as a step profile, `factor`
@@ -240,13 +256,35 @@ impl<P: Read + Write, const N: usize, const Q: usize> Link<N, Q> for SerialLink<
         }
         self.now = sample.t;
         let m = Message::<N, Q>::Measurement(sample.to_wire());
+        let (due, deadline) = match self.pace.as_mut() {
+            Some(p) => p.wait(sample.seq),
+            None => (Instant::now(), Instant::now() + self.timeout),
+        };
         let sent = Instant::now();
         self.send(&frame_bytes(sample.seq, &m))?;
-        let deadline = sent + self.timeout;
         while let Some((seq, msg)) = self.next_frame(deadline)? {
             match msg {
+                Message::Command(_) if self.pace.is_some() && Instant::now() > deadline => {
+                    // paced: completed after its period's end (a read straddled the
+                    // deadline): late, the period missed
+                    self.stats.deadline_misses += 1;
+                    if let Some(p) = self.pace.as_mut() {
+                        p.late();
+                    }
+                    break;
+                }
                 Message::Command(c) if seq == sample.seq => {
-                    self.latencies.push(sent.elapsed().as_secs_f64());
+                    let latency = sent.elapsed().as_secs_f64();
+                    self.latencies.push(latency);
+                    // paced: the command reaches the arm when it arrived
+                    let arrival = match self.pace.as_mut() {
+                        Some(p) => {
+                            let since_due = due.elapsed().as_secs_f64();
+                            p.on_time(latency);
+                            sample.t + since_due
+                        }
+                        None => sample.t,
+                    };
                     if c.status & status::WATCHDOG != 0 {
                         self.stats.watchdog_trips += 1;
                     }
@@ -255,7 +293,7 @@ impl<P: Read + Write, const N: usize, const Q: usize> Link<N, Q> for SerialLink<
                     }
                     replies.push(Reply {
                         seq,
-                        arrival: sample.t,
+                        arrival,
                         torque: SVector::<f64, N>::from(c.torque.map(f64::from)),
                         diagnostics: None,
                         telemetry: self.telemetry.take(),
@@ -263,7 +301,12 @@ impl<P: Read + Write, const N: usize, const Q: usize> Link<N, Q> for SerialLink<
                     });
                     return Ok(());
                 }
-                Message::Command(_) => self.stats.deadline_misses += 1,
+                Message::Command(_) => {
+                    self.stats.deadline_misses += 1;
+                    if let Some(p) = self.pace.as_mut() {
+                        p.late();
+                    }
+                }
                 Message::Fault(_) => self.need_hello = true,
                 Message::Telemetry(t) => {
                     self.step_ticks.push(t.step_ticks);
@@ -279,6 +322,9 @@ impl<P: Read + Write, const N: usize, const Q: usize> Link<N, Q> for SerialLink<
             }
         }
         self.stats.periods_without_command += 1;
+        if let Some(p) = self.pace.as_mut() {
+            p.missed();
+        }
         Ok(())
     }
 
@@ -339,6 +385,7 @@ impl<P: Read + Write, const N: usize, const Q: usize> Link<N, Q> for SerialLink<
                 },
             });
         }
+        s.realtime = self.realtime_stats();
         Some(s)
     }
 }

@@ -61,6 +61,9 @@ pub struct LinkStats {
     /// The firmware's own time per controller step (processor in the loop only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub firmware_profile: Option<StepProfile>,
+    /// Real-time pacing statistics (`--realtime` only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub realtime: Option<crate::link::realtime::RealtimeStats>,
 }
 
 /// Time per controller step as the firmware measured it, in instructions.

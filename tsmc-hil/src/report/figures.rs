@@ -265,3 +265,63 @@ pub fn convergence_figure(
         }],
     )
 }
+
+/// `realtime.png`: histograms (log-count) of the host's send lag after each period's
+/// deadline and of the on-time commands' latency, in µs.
+pub fn realtime_figure(
+    path: &Path,
+    rt: &crate::link::realtime::RealtimeStats,
+) -> Result<(), Error> {
+    /// Counts of `values` (s) in 100 bins from 0 to their maximum, as `(µs, count)`.
+    fn histogram(values: &[f64]) -> Vec<(f64, f64)> {
+        let max = values.iter().copied().fold(0.0_f64, f64::max).max(1e-6);
+        let bins = 100;
+        let mut counts = vec![0u64; bins];
+        for &v in values {
+            let k = ((v / max) * bins as f64).floor() as usize;
+            counts[k.min(bins - 1)] += 1;
+        }
+        counts
+            .iter()
+            .enumerate()
+            .filter(|(_, &c)| c > 0)
+            .map(|(k, &c)| ((k as f64 + 0.5) * max / bins as f64 * 1e6, c as f64))
+            .collect()
+    }
+    let (lag, latency) = (histogram(&rt.send_lags), histogram(&rt.latencies));
+    fn panel<'a>(title: String, points: &'a [(f64, f64)], label: &str) -> Panel<'a> {
+        Panel {
+            title,
+            y_label: "periods".into(),
+            log: true,
+            series: vec![Series {
+                label: label.into(),
+                color: PALETTE[0],
+                points,
+                dashed: false,
+            }],
+            x_label: Some("µs".into()),
+        }
+    }
+    draw(
+        path,
+        &[
+            panel(
+                format!(
+                    "host send lag after each deadline ({} periods, {} host overruns)",
+                    rt.periods, rt.host_overruns
+                ),
+                &lag,
+                "send lag",
+            ),
+            panel(
+                format!(
+                    "latency of on-time commands ({} on time, {} missed)",
+                    rt.on_time, rt.missed
+                ),
+                &latency,
+                "latency",
+            ),
+        ],
+    )
+}

@@ -472,6 +472,38 @@ pub fn table(s: &Summary) -> String {
             l.node_duplicates, l.node_out_of_order, l.watchdog_trips, l.handshakes, l.drive_timeouts
         );
     }
+    if let Some(rt) = s.link_stats.as_ref().and_then(|l| l.realtime.as_ref()) {
+        let _ = writeln!(
+            o,
+            "real time: {} periods · on time {} · missed {} (late commands {}) · host overruns {} · SCHED_FIFO {}",
+            rt.periods,
+            rt.on_time,
+            rt.missed,
+            rt.late_commands,
+            rt.host_overruns,
+            if rt.realtime_priority { "yes" } else { "no" }
+        );
+        let _ = writeln!(
+            o,
+            "real time: send lag after the deadline p50/p99/max {:.0}/{:.0}/{:.0} µs · latency of on-time commands p50/p99/max {:.0}/{:.0}/{:.0} µs",
+            rt.send_lag_p50 * 1e6,
+            rt.send_lag_p99 * 1e6,
+            rt.send_lag_max * 1e6,
+            rt.latency_p50 * 1e6,
+            rt.latency_p99 * 1e6,
+            rt.latency_max * 1e6
+        );
+        if rt.host_overruns > 0 {
+            let _ = writeln!(
+                o,
+                "real time: THE HOST OVERRAN its deadline in {} of {} periods (began them more than a period late): the plant fell behind real time there",
+                rt.host_overruns, rt.periods
+            );
+        }
+        if let Some(note) = &rt.priority_note {
+            let _ = writeln!(o, "real time: {note}");
+        }
+    }
     if let Some(p) = s.link_stats.as_ref().and_then(|l| l.firmware_profile) {
         let _ = writeln!(
             o,

@@ -52,12 +52,14 @@ pub enum Target {
     /// In this process, the node behind the emulated UART of the scenario's `[link]`.
     Uart,
     /// The node (a board, or `tsmc-hil node`) at the far end of a serial port or pty,
-    /// in lock step.
+    /// in lock step, or paced to the wall clock ([`crate::link::realtime`]).
     Serial {
         /// The port's path.
         port: String,
         /// Its baud rate.
         baud: u32,
+        /// Paced to the wall clock (`--realtime`) instead of lock step.
+        realtime: bool,
     },
     /// The real firmware (`tsmc-fw`), built for a board, under `qemu-system-arm`, in
     /// lock step.
@@ -154,14 +156,28 @@ impl Experiment {
         let s = &self.scenario;
         match &self.target {
             Target::Qemu(board) => super::pil::run(s, *board, watch),
-            Target::Serial { port, baud } => {
+            Target::Serial {
+                port,
+                baud,
+                realtime,
+            } => {
                 let ArmSpec::TwoLink(arm) = &s.arm else {
                     return Err(Error::Link(NOT_TWO_LINK.into()));
                 };
-                let port = crate::link::serial::open_port(port, *baud)?;
+                let mut port = crate::link::serial::open_port(port, *baud)?;
+                if *realtime {
+                    // reads poll the port for at most 1 ms (the Unix driver's poll
+                    // granularity) so that a wait ends close to the period's end
+                    port.set_timeout(Duration::from_millis(1)).map_err(|e| {
+                        Error::Link(format!("setting the port's read timeout: {e}"))
+                    })?;
+                }
                 let hello = hello_of(&s.config::<f32, 2, 7>()?, s.period, &s.link);
                 let trajectory = crate::link::serial::trajectory_of::<2>(s)?;
                 let mut link = SerialLink::new(port, hello, Some(trajectory), SERIAL_TIMEOUT)?;
+                if *realtime {
+                    link = link.realtime(s.period);
+                }
                 run_watched(s, *arm, &mut link, watch)
             }
             Target::Ideal | Target::Uart => {
