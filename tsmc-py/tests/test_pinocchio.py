@@ -81,6 +81,8 @@ def scenario_of(links, g):
     )
     del s["controller"]["lambda_"]
     s["precision"] = "f64"
+    # Section 4's motion limits are for its two joints (used by optimise-reference only)
+    del s["limits"]
     return tsmc.Scenario.from_dict(s)
 
 
