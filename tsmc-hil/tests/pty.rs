@@ -67,15 +67,17 @@ fn two_processes_over_a_pty() {
     assert!(e_end[0].abs() < 5e-3 && e_end[1].abs() < 5e-3, "{e_end:?}");
 }
 
-/// The other way round: the command-line host (`--link serial --port`) against a node
-/// served in this process on the pty's master side.
-#[test]
-fn command_line_host_over_a_pty() {
+/// A Section 4 node served in this process on a pty's master side, until 3 s idle:
+/// the slave's path, the slave itself — kept open until the end: with no slave open,
+/// the master's reads fail (EIO) and the node would take that for the end of the
+/// session — and the serving thread.
+fn node_on_a_pty() -> (
+    String,
+    serialport::TTYPort,
+    std::thread::JoinHandle<Result<tsmc_proto::NodeStats, tsmc_hil::Error>>,
+) {
     let (mut master, slave) = serialport::TTYPort::pair().expect("pty pair");
     let path = serialport::SerialPort::name(&slave).expect("slave path");
-    // Kept open until the end: with no slave open, the master's reads fail (EIO) and
-    // the node would take that for the end of the session. It ends after 3 s idle.
-    let _keep = slave;
     let server = std::thread::spawn(move || {
         let s = Scenario::section4();
         tsmc_hil::link::serial::serve(
@@ -85,6 +87,14 @@ fn command_line_host_over_a_pty() {
             Duration::from_secs(3),
         )
     });
+    (path, slave, server)
+}
+
+/// The other way round: the command-line host (`--link serial --port`) against a node
+/// served in this process on the pty's master side.
+#[test]
+fn command_line_host_over_a_pty() {
+    let (path, _keep, server) = node_on_a_pty();
     let dir = tempfile::tempdir().unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_tsmc-hil"))
         .args([
@@ -275,18 +285,7 @@ fn node_over_a_pty_rejects_hellos_with_the_reason() {
 /// table reports it and realtime.png is written.
 #[test]
 fn realtime_run_against_a_node_on_a_pty() {
-    let (mut master, slave) = serialport::TTYPort::pair().expect("pty pair");
-    let path = serialport::SerialPort::name(&slave).expect("slave path");
-    let _keep = slave;
-    let server = std::thread::spawn(move || {
-        let s = Scenario::section4();
-        tsmc_hil::link::serial::serve(
-            &mut master,
-            s.reference::<2>().unwrap(),
-            s.arm.g(),
-            Duration::from_secs(3),
-        )
-    });
+    let (path, _keep, server) = node_on_a_pty();
     let dir = tempfile::tempdir().unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_tsmc-hil"))
         .args([
