@@ -584,6 +584,7 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
     match command {
         Command::Keys => {}
         Command::Excitation => {
+            let limits = tsmc_hil::scenario::exciting::check_limits(&scenario)?;
             let experiment = Experiment::new(scenario, Target::of(LinkKind::Ideal)?)?;
             let run = experiment.run(&tsmc_hil::run::Watch::new(&bar))?;
             bar.finish_and_clear();
@@ -619,10 +620,18 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
                 );
             }
             std::fs::create_dir_all(&c.out).map_err(|e| format!("{}: {e}", c.out.display()))?;
+            match &limits {
+                None => say!("limits: none in the scenario (no [limits])"),
+                Some(l) if l.exceeded.is_empty() => {
+                    say!("limits: the reference keeps every one of the scenario's [limits]")
+                }
+                Some(l) => say!("limits: the reference EXCEEDS {}", l.exceeded.join("; ")),
+            }
             let spectra: Vec<_> = x.growth.iter().map(|g| g.eigenvalues()).collect();
             let mut json = serde_json::to_value(x)?;
             if let Some(m) = json.as_object_mut() {
                 m.insert("growth".into(), serde_json::to_value(&spectra)?);
+                m.insert("limits".into(), serde_json::to_value(&limits)?);
             }
             tsmc_hil::report::write_json(&c.out.join("excitation.json"), &json)?;
             if !c.no_plots {

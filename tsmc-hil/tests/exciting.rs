@@ -476,3 +476,29 @@ fn cli_optimise_and_convergence() {
     assert_eq!(json.as_array().unwrap().len(), 1);
     assert_eq!(json[0]["duration"].as_f64(), Some(5.0));
 }
+
+/// The excitation report's limit check: Section 4's reference keeps its limits; with a
+/// speed limit of 0.3 rad/s only joint 2 exceeds it (its two speeds, 0.5·0.9 and
+/// 0.5·0.1 rad/s, peak together within the 60 s: 0.5 rad/s; joint 1's are bounded by
+/// 0.3·0.7 + 0.3·0.1 = 0.24 but do not align in 60 s: 0.237); without limits, none.
+#[test]
+fn the_reference_is_checked_against_the_limits() {
+    use tsmc_hil::scenario::exciting::check_limits;
+    let c = check_limits(&Scenario::section4()).unwrap().unwrap();
+    assert!(c.exceeded.is_empty(), "{c:?}");
+    // the peaks, to the h²/8 bound at a tenth of a period (≤ 1e-9 rad/s here)
+    assert!(
+        (c.peaks.qd[1] - 0.5).abs() < 1e-6 && (c.peaks.qd[0] - 0.24).abs() < 1e-6,
+        "{c:?}"
+    );
+    let s = Scenario::parse(SECTION4, &["limits.qd_max=0.3".into()]).unwrap();
+    let c = check_limits(&s).unwrap().unwrap();
+    assert_eq!(c.exceeded.len(), 1, "{c:?}");
+    assert!(
+        c.exceeded[0].starts_with("limits.qd_max[1]: 0.5000"),
+        "{c:?}"
+    );
+    let mut bare = Scenario::section4();
+    bare.limits = None;
+    assert_eq!(check_limits(&bare).unwrap(), None);
+}

@@ -165,6 +165,50 @@ pub fn reference_peaks(s: &Scenario, points: usize) -> Result<Peaks, ScenarioErr
     arm::visit(s, Go(points))?
 }
 
+/// The scenario's reference against its limits, over its run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LimitCheck {
+    /// The peaks (sampled at a tenth of the control period, with the `h²/8` bound).
+    pub peaks: Peaks,
+    /// Each limit the reference exceeds: `limits.qd_max[0]: 2.31 > 2`; empty when it
+    /// keeps them all.
+    pub exceeded: Vec<String>,
+}
+
+/// Checks `s`'s reference against `s`'s limits over the run; `None` without limits.
+pub fn check_limits(s: &Scenario) -> Result<Option<LimitCheck>, ScenarioError> {
+    struct Go;
+    impl Visit for Go {
+        type Out = Result<Option<LimitCheck>, ScenarioError>;
+        fn visit<A: Arm<N, Q>, const N: usize, const Q: usize>(
+            self,
+            s: &Scenario,
+            _arm: A,
+        ) -> Self::Out {
+            let Some(l) = s.limits::<N>()? else {
+                return Ok(None);
+            };
+            let points = ((s.duration / s.period) * 10.0).ceil().clamp(2.0, 1e8) as usize;
+            let p = reference_peaks(s, points)?;
+            let mut exceeded = Vec::new();
+            let mut over = |name: &str, i: usize, peak: f64, limit: f64, above: bool| {
+                if (above && peak > limit) || (!above && peak < limit) {
+                    exceeded.push(format!("limits.{name}[{i}]: {peak:.4} beyond {limit}"));
+                }
+            };
+            for i in 0..N {
+                over("q_min", i, p.q_min[i], l.q_min[i], false);
+                over("q_max", i, p.q_max[i], l.q_max[i], true);
+                over("qd_max", i, p.qd[i], l.qd_max[i], true);
+                over("qdd_max", i, p.qdd[i], l.qdd_max[i], true);
+                over("torque_max", i, p.torque[i], l.torque_max[i], true);
+            }
+            Ok(Some(LimitCheck { peaks: p, exceeded }))
+        }
+    }
+    arm::visit(s, Go)?
+}
+
 /// The design problem for an `N`-joint arm with model `M` of `Q` parameters.
 struct Problem<M, const N: usize, const Q: usize> {
     model: M,
