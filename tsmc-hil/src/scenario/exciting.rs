@@ -18,7 +18,8 @@
 //! bounded analytically from the coefficients (`Σ|C| ω²` for `θd`, `Σ|C| ω³` for
 //! `θ̇d`, `Σ|C| ω⁴` for `θ̈d`). The torque has no such closed bound: its limit is kept
 //! with a 1 % margin and the result is checked on a grid 16 times finer
-//! ([`Design::check`]); a result outside any limit there is an error, not a reference.
+//! (its peaks in [`Design::peaks`]); a result outside any limit there is an error, not a
+//! reference.
 //!
 //! **Search**: CMA-ES (the `cmaes` crate, seeded: the same inputs give the same
 //! reference) over the offset and the two sine and cosine coefficients of every joint,
