@@ -95,7 +95,7 @@ def test_the_readme_reader_example_prints_what_the_readme_shows(monkeypatch, cap
     start = section.index("```python") + len("```python")
     block = section[start : section.index("```", start)]
     after = section[section.index("```", start) + 3 :]
-    out_start = after.index("```\n") + 4
+    out_start = after.index("```text\n") + len("```text\n")
     shown = after[out_start : after.index("```", out_start)]
     monkeypatch.chdir(ROOT)
     exec(compile(block, "README.md", "exec"), {})
