@@ -456,12 +456,11 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize>
         self.stats.node_crc_errors = u64::from(self.node.stats().crc);
         self.stats.node_duplicates = u64::from(self.node.stats().duplicates);
         self.stats.node_out_of_order = u64::from(self.node.stats().out_of_order);
-        let mut l = self.latencies.clone();
-        l.sort_by(f64::total_cmp);
-        let q = |p: f64| crate::link::quantile(&l, p);
-        self.stats.latency_p50 = q(0.5);
-        self.stats.latency_p99 = q(0.99);
-        self.stats.latency_max = l.last().copied().unwrap_or(0.0);
+        (
+            self.stats.latency_p50,
+            self.stats.latency_p99,
+            self.stats.latency_max,
+        ) = crate::link::p50_p99_max(&self.latencies);
         let span = self.end.max(1e-9);
         self.stats.utilisation_up = self.up.busy / span;
         self.stats.utilisation_down = self.down.busy / span;

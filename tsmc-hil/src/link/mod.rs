@@ -126,6 +126,18 @@ pub fn quantile<T: Copy + Default>(sorted: &[T], p: f64) -> T {
     sorted.get(i).copied().unwrap_or_default()
 }
 
+/// The median, 99th percentile (nearest rank, as [`quantile`]) and maximum of
+/// `values`; zeros when empty.
+pub fn p50_p99_max(values: &[f64]) -> (f64, f64, f64) {
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    (
+        quantile(&v, 0.5),
+        quantile(&v, 0.99),
+        v.last().copied().unwrap_or(0.0),
+    )
+}
+
 /// The part of the diagnostics a serial link's telemetry frame carries.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Telemetry<const N: usize, const Q: usize> {

@@ -120,17 +120,8 @@ impl Pace {
     /// The statistics, quantiles filled in.
     pub fn stats(&self) -> RealtimeStats {
         let mut s = self.stats.clone();
-        let q = |v: &[f64]| {
-            let mut v = v.to_vec();
-            v.sort_by(f64::total_cmp);
-            (
-                crate::link::quantile(&v, 0.5),
-                crate::link::quantile(&v, 0.99),
-                v.last().copied().unwrap_or(0.0),
-            )
-        };
-        (s.send_lag_p50, s.send_lag_p99, s.send_lag_max) = q(&s.send_lags);
-        (s.latency_p50, s.latency_p99, s.latency_max) = q(&s.latencies);
+        (s.send_lag_p50, s.send_lag_p99, s.send_lag_max) = crate::link::p50_p99_max(&s.send_lags);
+        (s.latency_p50, s.latency_p99, s.latency_max) = crate::link::p50_p99_max(&s.latencies);
         s
     }
 }

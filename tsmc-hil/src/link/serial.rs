@@ -219,9 +219,7 @@ impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
                     }
                     let r = self.decoder.feed(byte[0]);
                     if r.is_some() && self.tap.wants() {
-                        let raw = std::mem::take(&mut self.raw);
-                        self.tap.frame(Direction::ToHost, self.now, &raw);
-                        self.raw = raw;
+                        self.tap.frame(Direction::ToHost, self.now, &self.raw);
                         self.raw.clear();
                     }
                     match r {
@@ -341,16 +339,11 @@ impl<P: Read + Write, const N: usize, const Q: usize> Link<N, Q> for SerialLink<
 
     fn stats(&self) -> Option<LinkStats> {
         let mut s = self.stats.clone();
-        let mut l = self.latencies.clone();
-        l.sort_by(f64::total_cmp);
-        let q = |p: f64| crate::link::quantile(&l, p);
-        s.latency_p50 = q(0.5);
-        s.latency_p99 = q(0.99);
-        s.latency_max = l.last().copied().unwrap_or(0.0);
+        (s.latency_p50, s.latency_p99, s.latency_max) = crate::link::p50_p99_max(&self.latencies);
         // utilisation of the real wire is not observable from here (a pty has no baud):
         // reported as the share of wall time spent waiting for answers
         let wall = self.started.elapsed().as_secs_f64().max(1e-9);
-        s.utilisation_up = l.iter().sum::<f64>() / wall;
+        s.utilisation_up = self.latencies.iter().sum::<f64>() / wall;
         s.utilisation_down = s.utilisation_up;
         if let Some((f, unit)) = self.ticks_to_instructions {
             let step = Spread::of(&self.step_ticks, f);

@@ -63,7 +63,7 @@ impl Convergence {
                 .sum::<f64>()
                 .sqrt()
         };
-        let initial = error(&s.a_hat_initial);
+        let initial = s.parameter_error_initial;
         let t0 = run.rows.first().map_or(0.0, |r| r.t());
         let curve: Vec<(f64, f64)> = run
             .rows

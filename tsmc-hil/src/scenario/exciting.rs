@@ -334,12 +334,7 @@ impl<M: ArmModel<f64, N, Q>, const N: usize, const Q: usize> Problem<M, N, Q> {
         a: &SMatrix<f64, N, 2>,
         b: &SMatrix<f64, N, 2>,
     ) -> SumOfSines<f64, N, 2> {
-        SumOfSines {
-            offset: *offset,
-            amplitude: a.zip_map(b, f64::hypot),
-            omega: self.harmonics.map(|n| n * self.omega_f),
-            phase: b.zip_map(a, f64::atan2),
-        }
+        crate::scenario::fourier_sines(*offset, &self.harmonics, a, b, self.omega_f)
     }
 
     /// The objective of `x` (see the module's doc).

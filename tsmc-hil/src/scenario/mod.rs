@@ -97,6 +97,24 @@ fn pairs<const N: usize>(
     Ok(SMatrix::from_fn(|i, j| rows.get(i).map_or(0.0, |r| r[j])))
 }
 
+/// A two-harmonic Fourier series as the node's sines: `a sin(nωt) + b cos(nωt) =
+/// √(a²+b²) sin(nωt + atan2(b, a))`, harmonic `n` (of `harmonics`) at `n·omega_f`; `a`
+/// the sine and `b` the cosine coefficients, a row a joint.
+pub fn fourier_sines<const N: usize>(
+    offset: SVector<f64, N>,
+    harmonics: &SMatrix<f64, N, 2>,
+    a: &SMatrix<f64, N, 2>,
+    b: &SMatrix<f64, N, 2>,
+    omega_f: f64,
+) -> SumOfSines<f64, N, 2> {
+    SumOfSines {
+        offset,
+        amplitude: a.zip_map(b, f64::hypot),
+        omega: harmonics.map(|n| n * omega_f),
+        phase: b.zip_map(a, f64::atan2),
+    }
+}
+
 /// The scalar type the controller runs in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
@@ -773,13 +791,13 @@ impl Scenario {
                 let n = pairs::<N>("reference.harmonics", &harmonics)?;
                 let a = pairs::<N>("reference.sine", &r.sine)?;
                 let b = pairs::<N>("reference.cosine", &r.cosine)?;
-                let w = 2.0 * core::f64::consts::PI / period;
-                Ok(SumOfSines {
+                Ok(fourier_sines(
                     offset,
-                    amplitude: a.zip_map(&b, f64::hypot),
-                    omega: n.map(|n| n * w),
-                    phase: b.zip_map(&a, f64::atan2),
-                })
+                    &n,
+                    &a,
+                    &b,
+                    2.0 * core::f64::consts::PI / period,
+                ))
             }
         }
     }
