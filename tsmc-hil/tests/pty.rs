@@ -338,3 +338,29 @@ fn realtime_run_against_a_node_on_a_pty() {
     }
     assert!(dir.path().join("realtime.png").exists());
 }
+
+/// `--realtime` on a path that runs in virtual time (ideal, emulated) or on the firmware
+/// in lock step is refused with the reason, before anything runs.
+#[test]
+fn realtime_elsewhere_is_refused() {
+    for link in [
+        &["--link", "ideal"][..],
+        &["--link", "uart"][..],
+        &["--controller", "qemu"][..],
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = Command::new(env!("CARGO_BIN_EXE_tsmc-hil"))
+            .args(link)
+            .args(["--realtime", "--duration", "0.1", "--quiet", "--out"])
+            .arg(dir.path())
+            .output()
+            .expect("host");
+        assert!(!out.status.success(), "{link:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("--realtime needs --link serial"),
+            "{link:?}: {err}"
+        );
+        assert!(!dir.path().join("summary.json").exists());
+    }
+}
