@@ -36,7 +36,7 @@ pub use frame::{
     MAX_FRAME,
 };
 pub use message::{
-    status, Command, Fault, FaultCode, Heartbeat, Hello, HelloReject, Kind, Measurement, Message,
-    RejectReason, Telemetry, Trajectory, VERSION,
+    options, status, Command, Fault, FaultCode, Heartbeat, Hello, HelloReject, Kind, Measurement,
+    Message, RejectReason, Telemetry, Trajectory, VERSION,
 };
 pub use node::{Node, NodeStats, Outbox};

@@ -119,6 +119,12 @@ pub mod options {
     pub const PROJECTION: u8 = 1 << 1;
     /// Torque limits, adaptation frozen while limited.
     pub const TORQUE_LIMIT: u8 = 1 << 2;
+    /// Time-triggered stepping: the node steps at its own control tick (once a period
+    /// of its timer) with the newest measurement received since the previous tick, as a
+    /// motor controller samples its sensors in its control interrupt; a tick without a
+    /// new measurement sends nothing (the drive holds its torque). Without this bit the
+    /// node steps as each measurement arrives (event-triggered; lock step).
+    pub const SAMPLED: u8 = 1 << 3;
 }
 
 /// Why a [`Hello`] was refused.

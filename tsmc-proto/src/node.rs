@@ -26,6 +26,12 @@
 //!   accepted one ([`FaultCode::TimeJump`]), a time not after it
 //!   ([`FaultCode::TimeReversed`]), or `watchdog_periods` measurements in a row refused
 //!   by the controller ([`FaultCode::Refused`]).
+//! - With [`options::SAMPLED`] in the `Hello` the node is time-triggered: a measurement
+//!   is checked by its sequence number and feeds the watchdog when it arrives, and is
+//!   stepped at the next [`Node::tick`] (the newest one, if several arrived: the others
+//!   are counted as [`NodeStats::overwritten`]); a tick with none sends nothing and
+//!   counts [`NodeStats::stale_ticks`]. Every other rule is the same, applied at the
+//!   tick. Without it the node steps as each measurement arrives.
 //! - A new `Hello` with the same configuration keeps `Â` and restarts the filters
 //!   (after a [`FaultCode::Refused`] fault it starts again from `Â(0)`); one with
 //!   another configuration builds a new controller from its `Â(0)`. A `Hello` for
@@ -85,6 +91,10 @@ pub struct NodeStats {
     pub hello_rejected: u32,
     /// Frames that did not fit the outbox.
     pub tx_overflow: u32,
+    /// Time-triggered ([`options::SAMPLED`]): ticks without a new measurement to step.
+    pub stale_ticks: u32,
+    /// Time-triggered: measurements replaced by a newer one before a tick stepped them.
+    pub overwritten: u32,
 }
 
 impl NodeStats {
@@ -216,7 +226,8 @@ pub const fn seq_newer(seq: u32, last: u32) -> bool {
 }
 
 /// Every option bit this node knows; a `Hello` with any other is refused.
-pub const KNOWN_OPTIONS: u8 = options::BOUNDARY_LAYER | options::PROJECTION | options::TORQUE_LIMIT;
+pub const KNOWN_OPTIONS: u8 =
+    options::BOUNDARY_LAYER | options::PROJECTION | options::TORQUE_LIMIT | options::SAMPLED;
 
 /// `time_us` in seconds, as `f64`: exactly `time_us as f64 * 1e-6` below 2⁵³ µs (285
 /// years), computed from the two 32-bit halves, so that an MCU without a
@@ -365,6 +376,11 @@ pub struct Node<T: Real, M, R, const N: usize, const Q: usize> {
     trajectory: Option<PhasedSines<N, 2>>,
     prev_period: [u32; 4],
     overruns: u32,
+    /// Time-triggered: the newest measurement not yet stepped, with its sequence number.
+    pending: Option<(u32, Measurement<N>)>,
+    /// The option bits this node accepts ([`KNOWN_OPTIONS`] unless the platform
+    /// withdrew some, see [`Node::without_options`]).
+    accepted_options: u8,
     last_output: Option<(u32, Output<T, N, Q>)>,
     stats: NodeStats,
     /// Encoding buffers, kept so that a reply does not clear two frames' worth of
@@ -413,11 +429,29 @@ where
             trajectory: None,
             prev_period: [0; 4],
             overruns: 0,
+            pending: None,
+            accepted_options: KNOWN_OPTIONS,
             last_output: None,
             stats: NodeStats::default(),
             scratch: [0; MAX_FRAME],
             frame: [0; MAX_FRAME],
         }
+    }
+
+    /// The node refuses a `Hello` with any of the option bits `unsupported`
+    /// ([`RejectReason::Options`]): for a platform that cannot honour them, e.g. one
+    /// without a periodic timer refusing [`options::SAMPLED`].
+    pub fn without_options(mut self, unsupported: u8) -> Self {
+        self.accepted_options &= !unsupported;
+        self
+    }
+
+    /// Whether the accepted handshake asked for time-triggered stepping
+    /// ([`options::SAMPLED`]): the platform then calls [`Node::tick_timed`] from its
+    /// control interrupt, once a period.
+    pub fn sampled(&self) -> bool {
+        self.hello
+            .is_some_and(|h| h.options & options::SAMPLED != 0)
     }
 
     /// The last controller output with the sequence number of its measurement (for
@@ -561,7 +595,20 @@ where
 
     /// Once a control period, from the node's timer: advances the watchdog.
     pub fn tick(&mut self, out: &mut Outbox) {
+        self.tick_timed(out, || 0);
+    }
+
+    /// As [`Node::tick`], timing the step with `clock` as [`Node::receive_timed`] does.
+    /// Time-triggered ([`options::SAMPLED`]), this is where the newest measurement is
+    /// stepped and answered, before the watchdog advances.
+    pub fn tick_timed(&mut self, out: &mut Outbox, mut clock: impl FnMut() -> u32) {
         let Some(h) = self.hello else { return };
+        if h.options & options::SAMPLED != 0 {
+            match self.pending.take() {
+                Some((seq, m)) => self.control(seq, &m, &h, out, &mut clock),
+                None => self.stats.stale_ticks = self.stats.stale_ticks.saturating_add(1),
+            }
+        }
         self.idle_ticks = self.idle_ticks.saturating_add(1);
         if self.idle_ticks > u32::from(h.watchdog_periods) {
             if self.fault.is_none() {
@@ -610,7 +657,7 @@ where
             Some(RejectReason::Scalar)
         } else if h.period_us == 0 {
             Some(RejectReason::Period)
-        } else if h.options & !KNOWN_OPTIONS != 0 {
+        } else if h.options & !self.accepted_options != 0 {
             Some(RejectReason::Options)
         } else if h.watchdog_periods == 0 {
             Some(RejectReason::Watchdog)
@@ -653,6 +700,7 @@ where
                     };
                 }
                 self.hello = Some(*h);
+                self.pending = None;
                 self.trajectory = None; // a new session follows the built-in one until told
                 self.fault = None;
                 self.refused_in_row = 0;
@@ -709,6 +757,27 @@ where
         }
         self.last_seq = Some(seq);
         self.idle_ticks = 0; // a valid measurement: the only thing that feeds the watchdog
+        if h.options & options::SAMPLED != 0 {
+            // time-triggered: stepped at the next tick, the newest one winning
+            if self.pending.replace((seq, *m)).is_some() {
+                self.stats.overwritten = self.stats.overwritten.saturating_add(1);
+            }
+            return;
+        }
+        self.control(seq, m, &h, out, clock);
+    }
+
+    /// Steps measurement `seq` (accepted by its sequence number) and sends its answer:
+    /// the safe torque while a fault is latched, a fault on a time that jumps or goes
+    /// back, else the controller's torque (and the Telemetry when due).
+    fn control(
+        &mut self,
+        seq: u32,
+        m: &Measurement<N>,
+        h: &Hello<N, Q>,
+        out: &mut Outbox,
+        clock: &mut impl FnMut() -> u32,
+    ) {
         if self.fault.is_some() {
             let flags = self.fault_flags();
             self.safe(seq, flags, out);
