@@ -242,6 +242,9 @@ const NON_NEGATIVE: &str = "non-negative and finite";
 
 impl<T: Real, const N: usize, const Q: usize> Config<T, N, Q> {
     /// Checks every field; the error names the first bad one.
+    // inlined, so that a caller that only asks whether it failed (the firmware's node
+    // refusing a Hello) drops the messages: 336 bytes of flash there
+    #[inline(always)]
     pub fn validate(&self) -> Result<(), Error> {
         let z = T::zero();
         let g = &self.gains;

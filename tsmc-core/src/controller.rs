@@ -126,6 +126,8 @@ pub struct Controller<T: Real, M, const N: usize, const Q: usize> {
 
 impl<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize> Controller<T, M, N, Q> {
     /// Validates `config` and builds the controller at its initial state.
+    // inlined for the reason of `Config::validate`'s
+    #[inline(always)]
     pub fn new(model: M, config: Config<T, N, Q>) -> Result<Self, Error> {
         const { assert!(N > 0 && Q > 0) };
         config.validate()?;

@@ -6,6 +6,11 @@
 //! The board gives a byte pipe and a clock; everything else is the node code the host's
 //! emulation runs too, with `tsmc-core` in f32 on the FPU.
 //!
+//! The node runs event-triggered (each measurement stepped as it arrives: lock-step
+//! processor in the loop) or, when the host's `Hello` asks for it, time-triggered in a
+//! periodic interrupt at the `Hello`'s period, as a motor controller runs: see
+//! [`control`].
+//!
 //! Time per step is measured with SysTick around each controller step and reported in
 //! every Telemetry frame (`step_ticks`); see [`clock`] for ticks as instructions under
 //! QEMU.
@@ -18,10 +23,12 @@
 
 mod board;
 mod clock;
+mod control;
 mod log;
 mod stack;
 
 use board::{Active, Board, PanicPipe};
+use cortex_m::peripheral::scb::SystemHandler;
 use cortex_m_rt::entry;
 use tsmc_core::{PhasedSines, TwoLinkParams};
 use tsmc_proto::{encode, status, Command, Message, Node, Outbox, MAX_FRAME};
@@ -59,7 +66,7 @@ fn park() -> ! {
 }
 
 /// The node of this build.
-type FwNode = Node<f32, Model, PhasedSines<2, 2>, 2, Q>;
+pub type FwNode = Node<f32, Model, PhasedSines<2, 2>, 2, Q>;
 
 #[entry]
 fn main() -> ! {
@@ -70,104 +77,27 @@ fn main() -> ! {
     // put a 3.5 KB image of it in flash)
     static mut NODE: core::mem::MaybeUninit<FwNode> = core::mem::MaybeUninit::uninit();
     static mut OUT: Outbox = Outbox::new();
+    static mut STATION: core::mem::MaybeUninit<control::Station> = core::mem::MaybeUninit::uninit();
     let Some(mut core) = cortex_m::Peripherals::take() else {
         // taken once, at reset: cannot fail; park safely if it ever did
         park()
     };
     clock::start(&mut core.SYST);
     stack::paint();
-    #[cfg(feature = "mps2")]
-    let board = Active::init(&mut core);
-    #[cfg(any(feature = "f405", feature = "g431"))]
     let Some(board) = Active::init(&mut core) else {
         park()
     };
+    // the control step (PendSV, time-triggered) below everything; SysTick, which keeps
+    // the clock and pends it, and the receive interrupt above it
+    // SAFETY: priorities are not used for critical sections anywhere in this firmware
+    unsafe { core.SCB.set_priority(SystemHandler::PendSV, 0xFF) };
+    let max_period_us = (clock::FREE + 1) / <Active as Board>::TICKS_PER_US;
     let node = NODE.write(Node::new(model(), SECTION4));
-    run(board, node, OUT)
-}
-
-/// The node's loop on `board`: bytes in, replies out, the watchdog ticked once a control
-/// period of SysTick time.
-fn run<B: Board>(mut board: B, node: &mut FwNode, out: &mut Outbox) -> ! {
-    let mut frames: u32 = 0;
-    let mut rx = [0u8; 64];
-    let mut next_tick: Option<u32> = None;
-    let mut rx_extra: u32 = 0;
-    log::started();
-    let mut was = (None, None);
-    // bytes held in `rx`, across passes: the node is handed a frame once it is complete
-    // (or the buffer full), not a call a byte as the bytes trickle in
-    let mut held = 0;
-    loop {
-        let started = clock::now();
-        let mut took = false;
-        let mut complete = false;
-        while let Some(slot) = rx.get_mut(held).filter(|_| board.frame_waiting()) {
-            match board.try_read() {
-                Some(b) => {
-                    *slot = b;
-                    held += 1;
-                    took = true;
-                    if b == 0 {
-                        complete = true; // answer it before reading on
-                        break;
-                    }
-                }
-                None => break,
-            }
-        }
-        if complete || held == rx.len() {
-            if let Some(bytes) = rx.get(..held) {
-                node.receive_timed(bytes, out, clock::now);
-            }
-            held = 0;
-        }
-        // the node's watchdog: one tick a control period of SysTick time
-        let configured = node.period_us();
-        let period = configured.map_or(u32::MAX, |us| us.saturating_mul(B::TICKS_PER_US));
-        if configured.is_some() {
-            let now = clock::now();
-            let due = *next_tick.get_or_insert(now.wrapping_add(period));
-            if now.wrapping_sub(due) < u32::MAX / 2 {
-                node.tick(out);
-                next_tick = Some(due.wrapping_add(period));
-            }
-        }
-        if node.faulted() {
-            board.safe_state();
-        }
-        for &b in out.iter() {
-            board.write(b);
-        }
-        out.clear();
-        // The period's parts, if this pass handled a measurement (the node knows). The
-        // receive part also counts the passes that only took bytes of it from the
-        // receiver, and the receive interrupt's time.
-        let ended = clock::now();
-        rx_extra = rx_extra.wrapping_add(board.take_rx_ticks());
-        if node.end_period(started, ended, rx_extra, period) || complete {
-            // a period ended, or a frame that was not a measurement (a Hello, a
-            // heartbeat) did: that work belongs to no control period
-            rx_extra = 0;
-        } else if took {
-            rx_extra = rx_extra.wrapping_add(ended.wrapping_sub(started));
-        }
-        // the handshake and the faults, as they change (nothing a pass otherwise),
-        // outside the measured period
-        let now_state = (node.period_us(), node.fault());
-        if now_state != was {
-            log::state(now_state.0, now_state.1);
-            was = now_state;
-        }
-        // the stack scan walks up to 4 K words: once in 1024 frames (and at the start),
-        // after the replies are out, outside the measured period
-        if complete {
-            frames = frames.wrapping_add(1);
-            if frames % 1024 == 1 {
-                node.set_stack_bytes(stack::used());
-            }
-        }
+    node.limit_sampled_period(max_period_us);
+    if !<Active as Board>::TIMED {
+        node.withdraw_options(tsmc_proto::options::SAMPLED);
     }
+    control::run(STATION.write(control::Station::new(board, node, OUT)))
 }
 
 /// On a panic the outputs go to the safe state: one zero-torque command with every

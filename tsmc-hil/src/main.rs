@@ -100,9 +100,11 @@ struct Common {
     /// No progress bar.
     #[arg(long, global = true)]
     quiet: bool,
-    /// Pace the plant to the wall clock (`--link serial` only): one period of wall time
-    /// a period, the measurement sent at each deadline, the command applied when it
-    /// arrives within the period and the arm moving on without it; the summary reports
+    /// Pace the plant to the wall clock (`--link serial`, or `--controller qemu` with QEMU
+    /// free-running: the firmware on its own clock, its watchdog active): one period of
+    /// wall time a period, the measurement sent at each deadline, the command applied
+    /// when it arrives within the period (or later, with `link.late_policy = "apply"`)
+    /// and the arm moving on without it; the summary reports
     /// the latency and period-jitter histograms, misses and the host's own overruns,
     /// and the run writes realtime.png.
     #[arg(long, global = true)]
@@ -764,7 +766,10 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
         Command::Run => {
             bar.set_message(format!("{} ({})", scenario.name, scenario.controller.law));
             let target = match (c.controller, c.link) {
-                (ControllerKind::Qemu, _) => Target::Qemu(c.board.unwrap_or_default()),
+                (ControllerKind::Qemu, _) => Target::Qemu {
+                    board: c.board.unwrap_or_default(),
+                    realtime: c.realtime,
+                },
                 (ControllerKind::Host, LinkKind::Serial) => Target::Serial {
                     port: c.port.clone().ok_or("--link serial needs --port PATH")?,
                     baud: c.baud.unwrap_or(921_600),
@@ -772,11 +777,11 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
                 },
                 (ControllerKind::Host, kind) => Target::of(kind)?,
             };
-            if c.realtime && !matches!(target, Target::Serial { .. }) {
+            if c.realtime && !matches!(target, Target::Serial { .. } | Target::Qemu { .. }) {
                 return Err(
                     "--realtime needs --link serial --port PATH (a board, or `tsmc-hil \
-                            node` on a pty); the free-running QEMU mode is not built yet, and \
-                            the ideal and emulated links run in virtual time"
+                            node` on a pty) or --controller qemu (free-running); the ideal and \
+                            emulated links run in virtual time"
                         .into(),
                 );
             }

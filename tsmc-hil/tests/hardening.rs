@@ -706,3 +706,34 @@ fn a_full_disk_is_an_error_naming_the_trace() {
         );
     }
 }
+
+/// A time-triggered node on the ideal link, which has no node, is refused naming the
+/// key, before anything runs; the emulated link takes it.
+#[test]
+fn a_timer_node_needs_a_node() {
+    let mut s = tsmc_hil::Scenario::section4();
+    s.link.node_step = tsmc_hil::link::NodeStep::Timer;
+    match tsmc_hil::Experiment::new(s.clone(), tsmc_hil::Target::Ideal) {
+        Err(tsmc_hil::Error::Input { field, message }) => {
+            assert_eq!(field, "link.node_step");
+            assert!(message.contains("ideal link has none"), "{message}");
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(tsmc_hil::Experiment::new(s, tsmc_hil::Target::Uart).is_ok());
+    // and from a scenario file's text, by name and rule
+    let e = tsmc_hil::Scenario::parse(
+        &std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../scenarios/section4.toml"
+        ))
+        .unwrap(),
+        &["link.node_step=\"sometimes\"".into()],
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("link.node_step") || e.contains("node_step"),
+        "{e}"
+    );
+}

@@ -17,7 +17,8 @@ use tsmc_hil::scenario::Scenario;
 /// bit.
 fn pil_matches_sil(mut scenario: Scenario, board: Board) -> RunResult {
     scenario.duration = 3.0;
-    let pil = pil::run(&scenario, board, &Watch::new(&ProgressBar::hidden())).expect("PIL run");
+    let pil =
+        pil::run(&scenario, board, false, &Watch::new(&ProgressBar::hidden())).expect("PIL run");
     let l = pil.summary.link_stats.clone().unwrap();
     assert_eq!(l.periods_without_command, 0, "{l:?}");
     let p = l.firmware_profile.unwrap();
@@ -47,7 +48,10 @@ fn pil_matches_sil(mut scenario: Scenario, board: Board) -> RunResult {
     for j in &pil.summary.joints {
         assert!(j.max_abs_error_after_1s.unwrap() < 0.05, "{j:?}");
     }
-    let (sil, _) = run_with(&scenario, LinkKind::Ideal, &ProgressBar::hidden()).unwrap();
+    // the ideal link has no node: the same scenario with the event-triggered one
+    let mut event = scenario.clone();
+    event.link.node_step = tsmc_hil::link::NodeStep::Event;
+    let (sil, _) = run_with(&event, LinkKind::Ideal, &ProgressBar::hidden()).unwrap();
     assert_eq!(sil.rows.len(), pil.rows.len());
     for (a, b) in sil.rows.iter().zip(&pil.rows) {
         assert_eq!(
@@ -153,4 +157,88 @@ fn golden_recording_replays_against_the_firmware() {
         assert!(report.passed(), "{board:?}: {report:?}");
         assert_eq!(report.recorded_commands, 300);
     }
+}
+
+/// The time-triggered firmware (`link.node_step = "timer"`: the step in the SysTick-
+/// driven control interrupt, replies through the non-blocking transmitter), in lock
+/// step on the F405: each measurement is stepped at the tick after it arrived, with its
+/// own time, so the torques are still the host's bit for bit. (It passes on mps2 too,
+/// in 100 s instead of a few: mps2's receiver is polled, so the time-triggered loop
+/// takes about a byte a period there; not run in CI for its time.)
+#[test]
+#[ignore = "needs QEMU and the thumbv7em target: run by .ci/run after scripts/install-qemu.sh"]
+fn time_triggered_firmware_matches_the_host() {
+    let mut s = Scenario::section4();
+    s.link.node_step = tsmc_hil::link::NodeStep::Timer;
+    let pil = pil_matches_sil(s, Board::F405);
+    let d = pil
+        .summary
+        .link_stats
+        .unwrap()
+        .firmware_profile
+        .unwrap()
+        .period;
+    println!("time-triggered f405 period: {d:?}");
+}
+
+/// Free-running QEMU (no instruction counting: the firmware keeps the host's time, its
+/// watchdog active) against the plant paced to the wall clock, the firmware
+/// time-triggered and the host applying a command when it arrives (`late_policy =
+/// "apply"`), 3 s at a 10 ms period on each board (QEMU's UART carries about a byte
+/// every 55 µs, too slow for 1 ms: `pil::FREE_RUNNING_MIN_PERIOD`). Checked: every
+/// period accounted for (on time or missed), commands came back on time, the watchdog
+/// never tripped, the arm tracks. How many periods were on time depends on the phase
+/// between the host's clock and the firmware's tick and on the machine's load; the
+/// figures are printed.
+#[test]
+#[ignore = "needs QEMU and the thumbv7em target: run by .ci/run after scripts/install-qemu.sh"]
+fn free_running_firmware_tracks_in_real_time() {
+    for board in Board::ALL {
+        let mut s = Scenario::section4();
+        s.duration = 3.0;
+        s.period = 0.01;
+        s.link.node_step = tsmc_hil::link::NodeStep::Timer;
+        s.link.late_policy = tsmc_hil::link::LatePolicy::Apply;
+        assert!(pil::free_running_feasibility(&s).is_none());
+        let r = pil::run(&s, board, true, &Watch::new(&ProgressBar::hidden()))
+            .expect("free-running run");
+        let l = r.summary.link_stats.clone().unwrap();
+        let rt = l.realtime.clone().expect("real-time statistics");
+        let said = format!(
+            "{board:?}: periods {}, on time {}, missed {}, late {} (applied {}), host overruns \
+             {}, latency p50/p99/max {:.0}/{:.0}/{:.0} µs, watchdog trips {}",
+            rt.periods,
+            rt.on_time,
+            rt.missed,
+            rt.late_commands,
+            l.late_applied,
+            rt.host_overruns,
+            rt.latency_p50 * 1e6,
+            rt.latency_p99 * 1e6,
+            rt.latency_max * 1e6,
+            l.watchdog_trips
+        );
+        println!("{said}");
+        assert_eq!(rt.periods, 300, "{said}");
+        assert_eq!(rt.on_time + rt.missed, rt.periods, "{said}");
+        // on-time latencies lie within their period
+        assert!(rt.on_time > 0 && rt.latency_max <= s.period, "{said}");
+        assert_eq!(l.watchdog_trips, 0, "{said}");
+        assert_eq!(r.summary.outcome.status, tsmc_hil::Status::Ok, "{said}");
+        for j in &r.summary.joints {
+            // a period of delay and a 10 ms period: looser than lock step's 0.02 rad
+            // (measured here: 1.7e-3 and 2.8e-3 rad)
+            assert!(j.max_abs_error_after_1s.unwrap() < 0.05, "{said} {j:?}");
+        }
+    }
+}
+
+/// The warning before a free-running run at a period QEMU's UART cannot keep.
+#[test]
+fn free_running_qemu_warns_below_its_period() {
+    let mut s = Scenario::section4();
+    let w = pil::free_running_feasibility(&s).expect("1 ms is too fast for QEMU's UART");
+    assert!(w.contains("1.0 ms") && w.contains("period=0.01"), "{w}");
+    s.period = pil::FREE_RUNNING_MIN_PERIOD;
+    assert!(pil::free_running_feasibility(&s).is_none());
 }

@@ -339,15 +339,12 @@ fn realtime_run_against_a_node_on_a_pty() {
     assert!(dir.path().join("realtime.png").exists());
 }
 
-/// `--realtime` on a path that runs in virtual time (ideal, emulated) or on the firmware
-/// in lock step is refused with the reason, before anything runs.
+/// `--realtime` on a path that runs in virtual time (ideal, emulated) is refused with
+/// the reason, before anything runs (the firmware under QEMU runs free with it:
+/// `tests/pil.rs`).
 #[test]
 fn realtime_elsewhere_is_refused() {
-    for link in [
-        &["--link", "ideal"][..],
-        &["--link", "uart"][..],
-        &["--controller", "qemu"][..],
-    ] {
+    for link in [&["--link", "ideal"][..], &["--link", "uart"][..]] {
         let dir = tempfile::tempdir().unwrap();
         let out = Command::new(env!("CARGO_BIN_EXE_tsmc-hil"))
             .args(link)

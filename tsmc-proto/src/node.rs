@@ -246,6 +246,99 @@ pub fn micros_to_seconds(time_us: u64) -> f64 {
     (hi + lo) * 1e-6
 }
 
+/// Whether two handshakes carry the same configuration, bit for bit (`-0.0` and `0.0`
+/// differ, which only costs a rebuilt controller). Slice by slice, not the derived
+/// `PartialEq` (field by field, unrolled: about 700 bytes more on the target).
+fn same_hello<const N: usize, const Q: usize>(a: &Hello<N, Q>, b: &Hello<N, Q>) -> bool {
+    #[inline(never)]
+    fn bits(a: &[f32], b: &[f32]) -> bool {
+        a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+    }
+    // every field by name (no `..`): a field added to `Hello` must be added here
+    let Hello {
+        version,
+        joints,
+        params,
+        scalar,
+        period_us,
+        watchdog_periods,
+        telemetry_every,
+        lambda,
+        k,
+        rho,
+        adaptation,
+        gamma,
+        lambda_f,
+        p,
+        r,
+        a_hat0,
+        error_floor,
+        options,
+        boundary_layer,
+        projection_lower,
+        projection_upper,
+        torque_limit,
+    } = a;
+    [
+        *version, *joints, *params, *scalar, p.0, p.1, r.0, r.1, *options,
+    ] == [
+        b.version, b.joints, b.params, b.scalar, b.p.0, b.p.1, b.r.0, b.r.1, b.options,
+    ] && (*period_us, *watchdog_periods, *telemetry_every)
+        == (b.period_us, b.watchdog_periods, b.telemetry_every)
+        && bits(
+            &[*gamma, *lambda_f, *error_floor],
+            &[b.gamma, b.lambda_f, b.error_floor],
+        )
+        && bits(lambda, &b.lambda)
+        && bits(k, &b.k)
+        && bits(rho, &b.rho)
+        && bits(boundary_layer, &b.boundary_layer)
+        && bits(torque_limit, &b.torque_limit)
+        && bits(adaptation, &b.adaptation)
+        && bits(a_hat0, &b.a_hat0)
+        && bits(projection_lower, &b.projection_lower)
+        && bits(projection_upper, &b.projection_upper)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `same_hello` tells apart two Hellos that differ in any one field, and only then.
+    #[test]
+    fn same_hello_sees_every_field() {
+        let a = hello_of(&Config::<f32, 2, 7>::paper(), 1000, 10, 0);
+        assert!(same_hello(&a, &a));
+        let mut changed: [Hello<2, 7>; 22] = [a; 22];
+        changed[0].version ^= 1;
+        changed[1].joints ^= 1;
+        changed[2].params ^= 1;
+        changed[3].scalar ^= 1;
+        changed[4].period_us ^= 1;
+        changed[5].watchdog_periods ^= 1;
+        changed[6].telemetry_every ^= 1;
+        changed[7].lambda[1] += 1.0;
+        changed[8].k[1] += 1.0;
+        changed[9].rho[1] += 1.0;
+        changed[10].adaptation[6] += 1.0;
+        changed[11].gamma += 1.0;
+        changed[12].lambda_f += 1.0;
+        changed[13].p.1 ^= 2;
+        changed[14].r.0 ^= 2;
+        changed[15].a_hat0[6] += 1.0;
+        changed[16].error_floor += 1.0;
+        changed[17].options ^= 1;
+        changed[18].boundary_layer[1] += 1.0;
+        changed[19].projection_lower[6] += 1.0;
+        changed[20].projection_upper[6] += 1.0;
+        changed[21].torque_limit[1] += 1.0;
+        for (i, c) in changed.iter().enumerate() {
+            assert!(!same_hello(&a, c), "field {i}");
+            assert_ne!(a, *c, "field {i} (the derived equality agrees)");
+        }
+    }
+}
+
 /// The scalar tag of `T` in a [`Hello`].
 fn scalar_tag<T: Real>() -> u8 {
     if T::EPSILON.to_f64() > 1e-10 {
@@ -381,6 +474,9 @@ pub struct Node<T: Real, M, R, const N: usize, const Q: usize> {
     /// The option bits this node accepts ([`KNOWN_OPTIONS`] unless the platform
     /// withdrew some, see [`Node::without_options`]).
     accepted_options: u8,
+    /// The longest period a time-triggered Hello may ask for (µs): the platform's timer
+    /// limit, see [`Node::limit_sampled_period`].
+    sampled_period_max_us: u32,
     last_output: Option<(u32, Output<T, N, Q>)>,
     stats: NodeStats,
     /// Encoding buffers, kept so that a reply does not clear two frames' worth of
@@ -431,6 +527,7 @@ where
             overruns: 0,
             pending: None,
             accepted_options: KNOWN_OPTIONS,
+            sampled_period_max_us: u32::MAX,
             last_output: None,
             stats: NodeStats::default(),
             scratch: [0; MAX_FRAME],
@@ -441,9 +538,17 @@ where
     /// The node refuses a `Hello` with any of the option bits `unsupported`
     /// ([`RejectReason::Options`]): for a platform that cannot honour them, e.g. one
     /// without a periodic timer refusing [`options::SAMPLED`].
-    pub fn without_options(mut self, unsupported: u8) -> Self {
+    /// In place (a node is kilobytes: a firmware keeps it in a static, not on the stack).
+    pub fn withdraw_options(&mut self, unsupported: u8) {
         self.accepted_options &= !unsupported;
-        self
+    }
+
+    /// The node refuses a time-triggered Hello ([`options::SAMPLED`]) whose period is
+    /// longer than `us` ([`RejectReason::Period`]): the longest period the platform's
+    /// control timer can make.
+    /// In place, as [`Node::withdraw_options`].
+    pub fn limit_sampled_period(&mut self, us: u32) {
+        self.sampled_period_max_us = us;
     }
 
     /// Whether the accepted handshake asked for time-triggered stepping
@@ -601,6 +706,7 @@ where
     /// As [`Node::tick`], timing the step with `clock` as [`Node::receive_timed`] does.
     /// Time-triggered ([`options::SAMPLED`]), this is where the newest measurement is
     /// stepped and answered, before the watchdog advances.
+    #[inline(never)] // one copy on a target whose two loops both call it (flash)
     pub fn tick_timed(&mut self, out: &mut Outbox, mut clock: impl FnMut() -> u32) {
         let Some(h) = self.hello else { return };
         if h.options & options::SAMPLED != 0 {
@@ -655,7 +761,9 @@ where
             Some(RejectReason::Params)
         } else if h.scalar != scalar_tag::<T>() {
             Some(RejectReason::Scalar)
-        } else if h.period_us == 0 {
+        } else if h.period_us == 0
+            || (h.options & options::SAMPLED != 0 && h.period_us > self.sampled_period_max_us)
+        {
             Some(RejectReason::Period)
         } else if h.options & !self.accepted_options != 0 {
             Some(RejectReason::Options)
@@ -668,7 +776,7 @@ where
             (Some(r), _) => Err(r),
             (None, None) => Err(RejectReason::Config),
             (None, Some(cfg)) => match (&mut self.controller, self.hello) {
-                (Some(ctl), Some(old)) if old == *h => {
+                (Some(ctl), Some(old)) if same_hello(&old, h) => {
                     if self.fault == Some(FaultCode::Refused) {
                         ctl.reset();
                     } else {
@@ -738,7 +846,7 @@ where
         seq: u32,
         m: &Measurement<N>,
         out: &mut Outbox,
-        clock: &mut impl FnMut() -> u32,
+        clock: &mut dyn FnMut() -> u32,
     ) {
         let Some(h) = self.hello else {
             self.safe(seq, status::UNCONFIGURED, out);
@@ -776,7 +884,7 @@ where
         m: &Measurement<N>,
         h: &Hello<N, Q>,
         out: &mut Outbox,
-        clock: &mut impl FnMut() -> u32,
+        clock: &mut dyn FnMut() -> u32,
     ) {
         if self.fault.is_some() {
             let flags = self.fault_flags();

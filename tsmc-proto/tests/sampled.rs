@@ -187,7 +187,8 @@ fn a_reversed_time_is_a_fault_at_the_tick() {
 /// again and drops the measurement that was waiting for a tick.
 #[test]
 fn refused_where_withdrawn_and_switched_back_by_a_hello() {
-    let mut n = node().without_options(options::SAMPLED);
+    let mut n = node();
+    n.withdraw_options(options::SAMPLED);
     assert_eq!(
         receive(&mut n, &bytes(0, &hello(true, 5, 0))),
         [(
@@ -197,8 +198,27 @@ fn refused_where_withdrawn_and_switched_back_by_a_hello() {
             })
         )]
     );
+    // a period longer than the platform's timer can make: refused, an event-triggered
+    // Hello with the same period is not
     let mut n = node();
+    n.limit_sampled_period(999);
+    assert_eq!(
+        receive(&mut n, &bytes(0, &hello(true, 5, 0))),
+        [(
+            0,
+            M::HelloReject(HelloReject {
+                reason: RejectReason::Period
+            })
+        )]
+    );
+    assert_eq!(
+        receive(&mut n, &bytes(1, &hello(false, 5, 0))),
+        [(1, M::HelloAck)]
+    );
+    let mut n = node();
+    n.limit_sampled_period(1000);
     receive(&mut n, &bytes(0, &hello(true, 5, 0)));
+    assert!(n.sampled());
     assert!(receive(&mut n, &bytes(1, &meas(1))).is_empty());
     assert_eq!(
         receive(&mut n, &bytes(2, &hello(false, 5, 0))),

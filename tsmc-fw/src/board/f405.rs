@@ -3,8 +3,12 @@
 //!
 //! - **UART**: USART2 on PA2 (TX) / PA3 (RX), ODrive v3's `UART_A` (GPIO1/GPIO2), 115,200
 //!   baud 8N1. Received bytes are taken by the RXNE interrupt into a ring buffer
-//!   ([`heapless::spsc::Queue`]) so that none is lost while the control step runs; the
-//!   transmitter is polled.
+//!   ([`heapless::spsc::Queue`]) so that none is lost while the control step runs; bytes
+//!   to send go into a second ring that the same interrupt drains while the transmit
+//!   register is empty (TXE), so a reply never waits for the line: 30 bytes at 115,200
+//!   baud take 2.6 ms, longer than a control period. The loop starts each transmission by
+//!   pending the interrupt (QEMU's USART model sends each byte at once, so there the
+//!   pended interrupt sends them all).
 //! - **Clock**: on silicon, the 8 MHz crystal through the PLL to 168 MHz (flash wait
 //!   states and bus prescalers set by the HAL). QEMU's `netduinoplus2` does not model
 //!   RCC (it reads 0, so the HSE and PLL ready bits never come): the `qemu` feature keeps
@@ -22,7 +26,6 @@
 
 use core::cell::Cell;
 use core::ptr::addr_of_mut;
-use core::sync::atomic::{AtomicU32, Ordering};
 
 use critical_section::Mutex;
 use heapless::spsc::{Consumer, Producer, Queue};
@@ -32,31 +35,26 @@ use stm32f4xx_hal::prelude::*;
 use stm32f4xx_hal::rcc::Config;
 use stm32f4xx_hal::serial::{self, Event, Tx};
 
+use super::rx::{Filler, Rx};
 use super::{Board, PanicPipe};
 
-/// The receive ring: room for 1,023 bytes (two of the longest frames), far more than
-/// arrive in one control period.
-const RX_RING: usize = 1024;
+/// The transmit ring: a period's replies (a Command, a Telemetry and a Fault are under
+/// 200 bytes) with room to spare.
+const TX_RING: usize = 512;
 
-static mut RX_QUEUE: Queue<u8, RX_RING> = Queue::new();
-/// The interrupt's end of the ring, handed over once at init; the handler moves it into
-/// its own state on its first run.
-static RX_HANDOFF: Mutex<Cell<Option<Producer<'static, u8, RX_RING>>>> =
+static mut TX_QUEUE: Queue<u8, TX_RING> = Queue::new();
+/// The interrupt's end of the transmit ring, handed over as the receive ring's is.
+static TX_HANDOFF: Mutex<Cell<Option<Consumer<'static, u8, TX_RING>>>> =
     Mutex::new(Cell::new(None));
-
-/// Delimiters (`0x00`) received and not yet read: whole frames waiting in the ring.
-static FRAMES_WAITING: AtomicU32 = AtomicU32::new(0);
-
-/// SysTick ticks spent in the receive interrupt, taken by [`Board::take_rx_ticks`].
-static RX_TICKS: AtomicU32 = AtomicU32::new(0);
-
 /// ODrive v3's gate-driver enable.
 type EnGate = Pin<'B', 12, Output<PushPull>>;
 
 /// The STM32F405 board.
 pub struct F405 {
-    tx: Tx<pac::USART2, u8>,
-    rx: Consumer<'static, u8, RX_RING>,
+    /// The transmitter, kept configured; the interrupt writes its data register.
+    _tx: Tx<pac::USART2, u8>,
+    tx: Producer<'static, u8, TX_RING>,
+    rx: Rx,
     en_gate: EnGate,
 }
 
@@ -87,17 +85,17 @@ impl F405 {
             .ok()?;
         uart.listen(Event::RxNotEmpty);
         let (tx, _rx) = uart.split();
-        // SAFETY: the one place the ring is borrowed, once, before its interrupt is
-        // unmasked; from then on the interrupt owns the producer and this board the
-        // consumer, which `spsc` makes safe to use concurrently.
-        let queue: &'static mut Queue<u8, RX_RING> = unsafe { &mut *addr_of_mut!(RX_QUEUE) };
-        let (producer, consumer) = queue.split();
-        critical_section::with(|cs| RX_HANDOFF.borrow(cs).set(Some(producer)));
+        let rx = Rx::split()?;
+        // SAFETY: as for the receive ring: borrowed once, here, before the interrupt runs
+        let queue: &'static mut Queue<u8, TX_RING> = unsafe { &mut *addr_of_mut!(TX_QUEUE) };
+        let (tx_in, tx_out) = queue.split();
+        critical_section::with(|cs| TX_HANDOFF.borrow(cs).set(Some(tx_out)));
         // SAFETY: the handler below is ready and its state initialised.
         unsafe { cortex_m::peripheral::NVIC::unmask(pac::Interrupt::USART2) };
         Some(F405 {
-            tx,
-            rx: consumer,
+            _tx: tx,
+            tx: tx_in,
+            rx,
             en_gate,
         })
     }
@@ -107,50 +105,76 @@ impl F405 {
 fn USART2() {
     // the handler's own end of the ring (cortex-m-rt gives it as `&mut`, to this
     // handler only): no critical section a byte
-    static mut PRODUCER: Option<Producer<'static, u8, RX_RING>> = None;
+    static mut FILLER: Filler = Filler::new();
+    static mut SENDING: Option<Consumer<'static, u8, TX_RING>> = None;
     let start = crate::clock::raw();
-    if PRODUCER.is_none() {
-        *PRODUCER = critical_section::with(|cs| RX_HANDOFF.borrow(cs).take());
+    if SENDING.is_none() {
+        *SENDING = critical_section::with(|cs| TX_HANDOFF.borrow(cs).take());
     }
     // SAFETY: reads of USART2's status and data registers; reading SR then DR clears
     // RXNE and an overrun, which is what this handler is for.
     let usart = unsafe { &*pac::USART2::ptr() };
     let sr = usart.sr().read();
     if sr.rxne().bit_is_set() || sr.ore().bit_is_set() {
-        let byte = usart.dr().read().dr().bits() as u8;
-        // a byte with no room is dropped; the frame it belonged to then fails its CRC
-        // and the node counts it (the main loop drains the ring every pass, so 1,023
-        // bytes of room are never used up by a host that waits for replies)
-        if let Some(p) = PRODUCER.as_mut() {
-            if p.enqueue(byte).is_ok() && byte == 0 {
-                FRAMES_WAITING.fetch_add(1, Ordering::Relaxed);
+        FILLER.put(usart.dr().read().dr().bits() as u8);
+        FILLER.spent(crate::clock::raw_since(start));
+    }
+    // transmit while the data register is empty and bytes wait; the TXE interrupt goes
+    // on while bytes are left, off once the ring is empty (only this handler writes CR1
+    // after init, so its read-modify-write races with nothing)
+    if let Some(c) = SENDING.as_mut() {
+        while c.ready() && usart.sr().read().txe().bit_is_set() {
+            if let Some(b) = c.dequeue() {
+                usart.dr().write(|w| w.dr().set(u16::from(b)));
             }
         }
+        let more = c.ready();
+        usart.cr1().modify(|_, w| w.txeie().bit(more));
     }
-    RX_TICKS.fetch_add(crate::clock::raw_since(start), Ordering::Relaxed);
 }
 
 impl Board for F405 {
     const TICKS_PER_US: u32 = 168;
 
     fn try_read(&mut self) -> Option<u8> {
-        let b = self.rx.dequeue();
-        if b == Some(0) {
-            FRAMES_WAITING.fetch_sub(1, Ordering::Relaxed);
-        }
-        b
+        self.rx.try_read()
     }
 
     fn frame_waiting(&self) -> bool {
-        FRAMES_WAITING.load(Ordering::Relaxed) > 0
+        self.rx.frame_waiting()
     }
 
+    /// Polled, for the event-triggered loop: once the ring is empty (the interrupt has
+    /// sent the time-triggered loop's last bytes), straight to the data register.
     fn write(&mut self, byte: u8) {
-        let _ = nb::block!(embedded_hal_nb::serial::Write::write(&mut self.tx, byte));
+        while self.tx.len() > 0 {}
+        // SAFETY: USART2's status and data registers; with the ring empty the interrupt
+        // writes nothing, so only this context writes the data register
+        let usart = unsafe { &*pac::USART2::ptr() };
+        while usart.sr().read().txe().bit_is_clear() {}
+        usart.dr().write(|w| w.dr().set(u16::from(byte)));
+    }
+
+    const TIMED: bool = true;
+
+    fn send(&mut self, bytes: &[u8]) -> usize {
+        let mut n = 0;
+        for &b in bytes {
+            if self.tx.enqueue(b).is_err() {
+                break;
+            }
+            n += 1;
+        }
+        if n > 0 {
+            // start (or carry on) transmitting: the interrupt sends what the register
+            // takes and leaves TXE's interrupt on for the rest
+            cortex_m::peripheral::NVIC::pend(pac::Interrupt::USART2);
+        }
+        n
     }
 
     fn take_rx_ticks(&mut self) -> u32 {
-        RX_TICKS.swap(0, Ordering::Relaxed)
+        self.rx.take_ticks()
     }
 
     fn safe_state(&mut self) {

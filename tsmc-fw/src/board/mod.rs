@@ -22,6 +22,19 @@ pub trait Board {
     }
     /// Sends a byte, waiting while the transmitter is busy.
     fn write(&mut self, byte: u8);
+    /// Whether the board runs the time-triggered loop ([`crate::control`]): its
+    /// [`Board::send`] never waits for the line. A board without it withdraws the
+    /// `Hello`'s sampled option, so a host asking for it is refused with the reason.
+    const TIMED: bool = false;
+    /// Hands the start of `bytes` to the transmitter without waiting for the line and
+    /// returns how many bytes it took (the rest is offered again at the next pass). The
+    /// default writes them all, waiting: right for a board that is not [`Board::TIMED`].
+    fn send(&mut self, bytes: &[u8]) -> usize {
+        for &b in bytes {
+            self.write(b);
+        }
+        bytes.len()
+    }
     /// SysTick ticks the receive interrupt has spent since the last call (0 for a
     /// polled receiver): counted into the period's receive part.
     fn take_rx_ticks(&mut self) -> u32 {
@@ -48,6 +61,9 @@ pub trait PanicPipe {
 compile_error!("choose one board: `--features mps2` (the default), or `--no-default-features --features f405` (or `g431`)");
 #[cfg(not(any(feature = "mps2", feature = "f405", feature = "g431")))]
 compile_error!("no board chosen: build with the default `mps2` feature, or `--no-default-features --features f405` (or `g431`)");
+
+#[cfg(any(feature = "mps2", feature = "f405"))]
+mod rx;
 
 #[cfg(feature = "mps2")]
 pub mod mps2;

@@ -1,7 +1,17 @@
-//! QEMU's `mps2-an386` (Cortex-M4F, 25 MHz): the CMSDK APB UART0, polled.
+//! QEMU's `mps2-an386` (Cortex-M4F, 25 MHz): the CMSDK APB UART0. Received bytes are
+//! taken by its receive interrupt (IRQ 0; QEMU's machine wires UART0's RX to 0, TX to 1)
+//! into the shared ring ([`super::rx`]), so the time-triggered loop finds whole frames
+//! waiting; transmit is polled, and non-blocking for the time-triggered loop (what the
+//! transmitter takes now; QEMU's UART sends every byte at once). This machine has no
+//! device crate, so the interrupt is served by cortex-m-rt's `DefaultHandler`, which
+//! gets the interrupt number.
 
 use core::ptr::{read_volatile, write_volatile};
 
+use cortex_m::interrupt::InterruptNumber;
+use cortex_m_rt::exception;
+
+use super::rx::{Filler, Rx};
 use super::{Board, PanicPipe};
 
 const DATA: usize = 0x00;
@@ -10,8 +20,21 @@ const CTRL: usize = 0x08;
 const BAUDDIV: usize = 0x10;
 const TX_FULL: u32 = 1 << 0;
 const RX_FULL: u32 = 1 << 1;
+const INTSTATUS: usize = 0x0C;
 const TX_ENABLE: u32 = 1 << 0;
 const RX_ENABLE: u32 = 1 << 1;
+const RX_INTERRUPT: u32 = 1 << 3;
+
+/// UART0's receive interrupt on mps2-an386.
+#[derive(Clone, Copy)]
+struct Uart0Rx;
+
+// SAFETY: 0 is UART0 RX's interrupt number on this machine, a valid one.
+unsafe impl InterruptNumber for Uart0Rx {
+    fn number(self) -> u16 {
+        0
+    }
+}
 
 /// UART0 of mps2-an386.
 const UART0: usize = 0x4000_4000;
@@ -42,18 +65,24 @@ impl Uart {
 /// The mps2-an386 board: UART0 to the host.
 pub struct Mps2 {
     uart: Uart,
+    rx: Rx,
 }
 
 impl Mps2 {
     /// Enables UART0's transmitter and receiver. The one dummy read of `DATA` after
     /// enabling the receiver avoids a stall of about a second before the first frame
     /// under QEMU.
-    pub fn init(_core: &mut cortex_m::Peripherals) -> Self {
+    /// `None` only if the receive ring was already split (it cannot be, at reset).
+    pub fn init(_core: &mut cortex_m::Peripherals) -> Option<Self> {
         let uart = Uart { base: UART0 };
         uart.write_reg(BAUDDIV, 16); // the smallest divider; QEMU's wire has no baud
-        uart.write_reg(CTRL, TX_ENABLE | RX_ENABLE); // TX must be enabled or TX_FULL sticks
+                                     // TX must be enabled or TX_FULL sticks
+        uart.write_reg(CTRL, TX_ENABLE | RX_ENABLE | RX_INTERRUPT);
         let _ = uart.read_reg(DATA);
-        Mps2 { uart }
+        let rx = Rx::split()?;
+        // SAFETY: the handler below is ready and the ring split.
+        unsafe { cortex_m::peripheral::NVIC::unmask(Uart0Rx) };
+        Some(Mps2 { uart, rx })
     }
 }
 
@@ -61,18 +90,61 @@ impl Board for Mps2 {
     const TICKS_PER_US: u32 = 25;
 
     fn try_read(&mut self) -> Option<u8> {
-        if self.uart.read_reg(STATE) & RX_FULL != 0 {
-            Some(self.uart.read_reg(DATA) as u8)
-        } else {
-            None
-        }
+        self.rx.try_read()
+    }
+
+    fn frame_waiting(&self) -> bool {
+        self.rx.frame_waiting()
+    }
+
+    fn take_rx_ticks(&mut self) -> u32 {
+        self.rx.take_ticks()
     }
 
     fn write(&mut self, byte: u8) {
         self.uart.write(byte);
     }
 
+    const TIMED: bool = true;
+
+    /// As many bytes as the transmitter takes now, without waiting (QEMU's UART sends
+    /// each at once, so all of them there).
+    fn send(&mut self, bytes: &[u8]) -> usize {
+        let mut n = 0;
+        for &b in bytes {
+            if self.uart.read_reg(STATE) & TX_FULL != 0 {
+                break;
+            }
+            self.uart.write_reg(DATA, u32::from(b));
+            n += 1;
+        }
+        n
+    }
+
     fn safe_state(&mut self) {}
+}
+
+/// Every interrupt of this machine without a device crate; UART0's receive (0) is the
+/// one enabled.
+#[exception]
+unsafe fn DefaultHandler(irqn: i16) {
+    static mut FILLER: Filler = Filler::new();
+    if irqn != 0 {
+        return;
+    }
+    // SAFETY: only this handler touches FILLER, and an interrupt does not preempt
+    // itself (cortex-m-rt's `static mut` resources are not offered to DefaultHandler)
+    let filler = unsafe { &mut *core::ptr::addr_of_mut!(FILLER) };
+    let start = crate::clock::raw();
+    let uart = Uart { base: UART0 };
+    // clear the interrupt first, then drain: a byte that lands after the drain raises
+    // it again (cleared after the drain, it would sit in the one-byte buffer with no
+    // interrupt, and QEMU would deliver nothing more)
+    uart.write_reg(INTSTATUS, RX_INTERRUPT >> 2); // the RX interrupt is bit 1
+    while uart.read_reg(STATE) & RX_FULL != 0 {
+        filler.put(uart.read_reg(DATA) as u8);
+    }
+    filler.spent(crate::clock::raw_since(start));
 }
 
 impl PanicPipe for Mps2 {

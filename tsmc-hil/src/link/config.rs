@@ -41,6 +41,8 @@ pub struct LinkConfig {
     pub telemetry_every: u16,
     /// What the host does with a command that arrives after its period's deadline.
     pub late_policy: LatePolicy,
+    /// When the node steps: on each measurement's arrival, or at its own periodic tick.
+    pub node_step: NodeStep,
     /// Seed of the fault and jitter generator.
     pub seed: u64,
 }
@@ -58,6 +60,19 @@ pub enum LatePolicy {
     /// being held; still counted as a deadline miss. The loop then runs with one period
     /// more of delay instead of none at all.
     Apply,
+}
+
+/// When the node steps (the `Hello`'s sampled option, `docs/PROTOCOL.md`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum NodeStep {
+    /// Each measurement as it arrives, answered at once (event-triggered; lock step).
+    #[default]
+    Event,
+    /// The newest measurement at the node's own control tick, once a period of its
+    /// timer (time-triggered, as a motor controller's control interrupt): the command
+    /// leaves at the tick after the measurement arrived, up to a period later.
+    Timer,
 }
 
 impl Default for LinkConfig {
@@ -79,6 +94,7 @@ impl Default for LinkConfig {
             drive_timeout_periods: 20,
             telemetry_every: 10,
             late_policy: LatePolicy::Drop,
+            node_step: NodeStep::Event,
             seed: 1,
         }
     }

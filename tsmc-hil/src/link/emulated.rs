@@ -78,18 +78,23 @@ pub struct EmulatedLink<T: Real, M, const N: usize, const Q: usize> {
     tap: crate::link::record::Tap,
 }
 
-/// The `Hello` describing `config` for period `period`.
+/// The `Hello` describing `config` for period `period`, with the node options of `cfg`
+/// (watchdog, telemetry rate, and the sampled bit for `node_step = "timer"`).
 pub fn hello_of<T: Real, const N: usize, const Q: usize>(
     config: &Config<T, N, Q>,
     period: f64,
     cfg: &LinkConfig,
 ) -> Hello<N, Q> {
-    tsmc_proto::node::hello_of(
+    let mut h = tsmc_proto::node::hello_of(
         config,
         period_us(period),
         cfg.watchdog_periods,
         cfg.telemetry_every,
-    )
+    );
+    if cfg.node_step == crate::link::NodeStep::Timer {
+        h.options |= tsmc_proto::options::SAMPLED;
+    }
+    h
 }
 
 /// A seeded coin with probability `p`; draws nothing when `p ≤ 0`, so a fault that is

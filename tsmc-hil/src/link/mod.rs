@@ -15,7 +15,7 @@ pub mod serial;
 pub mod stats;
 pub mod time;
 
-pub use config::{LatePolicy, LinkConfig};
+pub use config::{LatePolicy, LinkConfig, NodeStep};
 pub use emulated::EmulatedLink;
 pub use ideal::IdealLink;
 pub use serial::SerialLink;

@@ -2,9 +2,12 @@
 //! UART on a local TCP socket (the processor-in-the-loop run over it is
 //! [`crate::run::pil`]).
 //!
-//! QEMU runs with `-icount shift=0`, so the guest's virtual clock advances one nanosecond
-//! an instruction and the firmware's SysTick count of a step is a repeatable instruction
-//! count: [`Board::instructions_per_tick`].
+//! In lock step QEMU runs with `-icount shift=0`, so the guest's virtual clock advances
+//! one nanosecond an instruction and the firmware's SysTick count of a step is a
+//! repeatable instruction count: [`Board::instructions_per_tick`]. Free-running
+//! ([`Qemu::start_free_running`], for real-time runs) it runs without instruction
+//! counting: the guest's virtual clock is the host's clock, so the firmware's SysTick
+//! keeps wall time and its watchdog and control timer run as on a board.
 
 use std::io::Read;
 use std::net::{TcpListener, TcpStream};
@@ -173,8 +176,19 @@ pub struct Qemu {
 
 impl Qemu {
     /// Starts `elf` on `board`'s machine with the firmware's UART connected to a socket
-    /// this process listens on (`nodelay=on`, or every frame waits ~40 ms for Nagle).
+    /// this process listens on (`nodelay=on`, or every frame waits ~40 ms for Nagle),
+    /// counting instructions (`-icount shift=0`: virtual time, for lock step).
     pub fn start(board: Board, elf: &Path) -> Result<Qemu, Error> {
+        Qemu::launch(board, elf, &["-icount", "shift=0"])
+    }
+
+    /// As [`Qemu::start`], free-running: no instruction counting, so the guest's clock
+    /// is the host's and the firmware keeps wall time (for real-time runs).
+    pub fn start_free_running(board: Board, elf: &Path) -> Result<Qemu, Error> {
+        Qemu::launch(board, elf, &[])
+    }
+
+    fn launch(board: Board, elf: &Path, clock: &[&str]) -> Result<Qemu, Error> {
         let listener = TcpListener::bind("127.0.0.1:0")
             .map_err(|e| Error::Firmware(format!("listen: {e}")))?;
         let port = listener
@@ -190,9 +204,8 @@ impl Qemu {
                 "-monitor",
                 "none",
                 "-no-reboot",
-                "-icount",
-                "shift=0",
             ])
+            .args(clock)
             .arg("-kernel")
             .arg(elf)
             .args(board.serial_args(&format!("tcp:127.0.0.1:{port},nodelay=on")))

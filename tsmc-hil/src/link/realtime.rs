@@ -23,7 +23,8 @@ pub struct RealtimeStats {
     pub on_time: u64,
     /// Periods without their command by the period's end.
     pub missed: u64,
-    /// Commands that arrived after their period (dropped).
+    /// Commands that arrived after their period (dropped, or with `late_policy =
+    /// "apply"` applied on arrival: the link's `late_applied`).
     pub late_commands: u64,
     /// Periods the host began more than a period after their deadline (its own overrun:
     /// the plant fell behind real time there).
@@ -99,6 +100,11 @@ impl Pace {
             .send_lags
             .push(Instant::now().saturating_duration_since(due).as_secs_f64());
         (due, due + self.period)
+    }
+
+    /// The period (s).
+    pub fn period(&self) -> f64 {
+        self.period.as_secs_f64()
     }
 
     /// The period's command arrived `latency` after its deadline.

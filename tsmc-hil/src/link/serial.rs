@@ -14,10 +14,10 @@ use std::time::{Duration, Instant};
 use nalgebra::SVector;
 use tsmc_core::{SumOfSines, TwoLink};
 use tsmc_proto::node::SineReference;
-use tsmc_proto::{status, Decoder, Hello, Message, Node, Outbox, Trajectory};
+use tsmc_proto::{status, Command, Decoder, Hello, Message, Node, Outbox, Trajectory};
 
 use crate::link::record::Direction;
-use crate::link::{frame_bytes, hello_bytes, Link, Reply, Sample, Telemetry};
+use crate::link::{frame_bytes, hello_bytes, LatePolicy, Link, Reply, Sample, Telemetry};
 use crate::link::{LinkStats, PeriodProfile, Spread, StepProfile};
 use crate::Error;
 
@@ -77,6 +77,10 @@ pub struct SerialLink<P: Read + Write, const N: usize = 2, const Q: usize = 7> {
     now: f64,
     /// Real-time pacing (`--realtime`); `None`: lock step.
     pace: Option<crate::link::realtime::Pace>,
+    /// Paced: what becomes of a command that arrives after its period.
+    late_policy: LatePolicy,
+    /// Paced: the sequence number of the last command applied.
+    last_applied: Option<u32>,
 }
 
 impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
@@ -109,6 +113,8 @@ impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
             raw: Vec::new(),
             now: 0.0,
             pace: None,
+            late_policy: LatePolicy::Drop,
+            last_applied: None,
         };
         link.handshake()?;
         Ok(link)
@@ -171,9 +177,14 @@ impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
 
     /// Paces the link to the wall clock, one period of `period` s a period (see
     /// [`crate::link::realtime`]): the measurement at the period's deadline, the command
-    /// awaited until the period's end, the arm moving on without it.
-    pub fn realtime(mut self, period: f64) -> Self {
+    /// awaited until the period's end, the arm moving on without it. A command that
+    /// arrives after its period is dropped, or with [`LatePolicy::Apply`] applied when it
+    /// arrives if it answers a newer measurement than the torque held (what a drive does
+    /// with a time-triggered node, whose command leaves at its tick, up to a period after
+    /// the measurement).
+    pub fn realtime(mut self, period: f64, late_policy: LatePolicy) -> Self {
         self.pace = Some(crate::link::realtime::Pace::new(period));
+        self.late_policy = late_policy;
         self
     }
 
@@ -240,6 +251,58 @@ impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
     }
 }
 
+impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
+    /// Command `c` (answering `seq`) reaches the arm at `arrival`.
+    fn apply(&mut self, seq: u32, arrival: f64, c: &Command<N>, replies: &mut Vec<Reply<N, Q>>) {
+        if c.status & status::WATCHDOG != 0 {
+            self.stats.watchdog_trips += 1;
+        }
+        if c.status & (status::WATCHDOG | status::FAULT) != 0 {
+            self.need_hello = true;
+        }
+        self.last_applied = Some(seq);
+        replies.push(Reply {
+            seq,
+            arrival,
+            torque: SVector::<f64, N>::from(c.torque.map(f64::from)),
+            diagnostics: None,
+            telemetry: self.telemetry.take(),
+            status: c.status,
+        });
+    }
+
+    /// A command that answers an earlier period's measurement, or completed after this
+    /// period's end: a deadline miss; applied on arrival with [`LatePolicy::Apply`] if it
+    /// answers a newer measurement than the torque held, else dropped.
+    fn late_command(
+        &mut self,
+        seq: u32,
+        due: Instant,
+        sample: &Sample<N>,
+        msg: Message<N, Q>,
+        replies: &mut Vec<Reply<N, Q>>,
+    ) {
+        self.stats.deadline_misses += 1;
+        if let Some(p) = self.pace.as_mut() {
+            p.late();
+        }
+        let newer = self
+            .last_applied
+            .is_none_or(|last| tsmc_proto::node::seq_newer(seq, last));
+        if let (Message::Command(c), LatePolicy::Apply, true) = (msg, self.late_policy, newer) {
+            self.stats.late_applied += 1;
+            // within this period at the latest: the plant integrates up to its end
+            let arrival = sample.t + due.elapsed().as_secs_f64().min(self.period());
+            self.apply(seq, arrival, &c, replies);
+        }
+    }
+
+    /// The paced period (s); 0 in lock step.
+    fn period(&self) -> f64 {
+        self.pace.as_ref().map_or(0.0, |p| p.period())
+    }
+}
+
 impl<P: Read + Write, const N: usize, const Q: usize> Link<N, Q> for SerialLink<P, N, Q> {
     fn exchange(
         &mut self,
@@ -265,10 +328,7 @@ impl<P: Read + Write, const N: usize, const Q: usize> Link<N, Q> for SerialLink<
                 Message::Command(_) if self.pace.is_some() && Instant::now() > deadline => {
                     // paced: completed after its period's end (a read straddled the
                     // deadline): late, the period missed
-                    self.stats.deadline_misses += 1;
-                    if let Some(p) = self.pace.as_mut() {
-                        p.late();
-                    }
+                    self.late_command(seq, due, sample, msg, replies);
                     break;
                 }
                 Message::Command(c) if seq == sample.seq => {
@@ -283,28 +343,10 @@ impl<P: Read + Write, const N: usize, const Q: usize> Link<N, Q> for SerialLink<
                         }
                         None => sample.t,
                     };
-                    if c.status & status::WATCHDOG != 0 {
-                        self.stats.watchdog_trips += 1;
-                    }
-                    if c.status & (status::WATCHDOG | status::FAULT) != 0 {
-                        self.need_hello = true;
-                    }
-                    replies.push(Reply {
-                        seq,
-                        arrival,
-                        torque: SVector::<f64, N>::from(c.torque.map(f64::from)),
-                        diagnostics: None,
-                        telemetry: self.telemetry.take(),
-                        status: c.status,
-                    });
+                    self.apply(seq, arrival, &c, replies);
                     return Ok(());
                 }
-                Message::Command(_) => {
-                    self.stats.deadline_misses += 1;
-                    if let Some(p) = self.pace.as_mut() {
-                        p.late();
-                    }
-                }
+                Message::Command(_) => self.late_command(seq, due, sample, msg, replies),
                 Message::Fault(_) => self.need_hello = true,
                 Message::Telemetry(t) => {
                     self.step_ticks.push(t.step_ticks);

@@ -61,9 +61,15 @@ pub enum Target {
         /// Paced to the wall clock (`--realtime`) instead of lock step.
         realtime: bool,
     },
-    /// The real firmware (`tsmc-fw`), built for a board, under `qemu-system-arm`, in
-    /// lock step.
-    Qemu(Board),
+    /// The real firmware (`tsmc-fw`), built for a board, under `qemu-system-arm`: in
+    /// lock step (`-icount shift=0`), or free-running and paced to the wall clock.
+    Qemu {
+        /// The board the firmware is built for.
+        board: Board,
+        /// Free-running QEMU (no instruction counting: the guest's clock is the host's)
+        /// with the plant paced to the wall clock (`--realtime`) instead of lock step.
+        realtime: bool,
+    },
 }
 
 impl Target {
@@ -95,6 +101,14 @@ impl Experiment {
     /// chain; the reference goes to either over the wire). The scenario itself was
     /// validated when it was made.
     pub fn new(scenario: Scenario, target: Target) -> Result<Experiment, Error> {
+        if target == Target::Ideal && scenario.link.node_step == crate::link::NodeStep::Timer {
+            return Err(Error::Input {
+                field: "link.node_step".into(),
+                message: "\"timer\" needs a node, and the ideal link has none (it steps the \
+                          controller in place): use --link uart, serial or --controller qemu"
+                    .into(),
+            });
+        }
         match &target {
             Target::Ideal | Target::Uart => {}
             Target::Serial { .. } => {
@@ -107,7 +121,7 @@ impl Experiment {
                     return Err(Error::Link(NOT_TWO_LINK.into()));
                 }
             }
-            Target::Qemu(_) => super::pil::check(&scenario)?,
+            Target::Qemu { .. } => super::pil::check(&scenario)?,
         }
         Ok(Experiment { scenario, target })
     }
@@ -123,8 +137,12 @@ impl Experiment {
     }
 
     /// Why the scenario's emulated link cannot carry a round trip in one period, if it
-    /// cannot (see [`EmulatedLink::feasibility`]); `None` on the other targets.
+    /// cannot (see [`EmulatedLink::feasibility`]), or why free-running QEMU cannot at
+    /// this period ([`super::pil::free_running_feasibility`]); `None` otherwise.
     pub fn feasibility(&self) -> Result<Option<String>, Error> {
+        if let Target::Qemu { realtime: true, .. } = self.target {
+            return Ok(super::pil::free_running_feasibility(&self.scenario));
+        }
         if self.target != Target::Uart {
             return Ok(None);
         }
@@ -155,7 +173,7 @@ impl Experiment {
     pub fn run(&self, watch: &Watch<'_>) -> Result<RunResult, Error> {
         let s = &self.scenario;
         match &self.target {
-            Target::Qemu(board) => super::pil::run(s, *board, watch),
+            Target::Qemu { board, realtime } => super::pil::run(s, *board, *realtime, watch),
             Target::Serial {
                 port,
                 baud,
@@ -176,7 +194,7 @@ impl Experiment {
                 let trajectory = crate::link::serial::trajectory_of::<2>(s)?;
                 let mut link = SerialLink::new(port, hello, Some(trajectory), SERIAL_TIMEOUT)?;
                 if *realtime {
-                    link = link.realtime(s.period);
+                    link = link.realtime(s.period, s.link.late_policy);
                 }
                 run_watched(s, *arm, &mut link, watch)
             }

@@ -1,6 +1,7 @@
 //! Processor in the loop: the real firmware (`tsmc-fw`) under `qemu-system-arm`
-//! ([`crate::link::qemu`]), run in lock step like Embedded Coder's PIL: plant step,
-//! measurement out, command back.
+//! ([`crate::link::qemu`]), run in lock step like Embedded Coder's PIL (plant step,
+//! measurement out, command back), or free-running against the plant paced to the wall
+//! clock (`--realtime`), the firmware on its own clock with its watchdog active.
 
 use std::time::Duration;
 
@@ -33,52 +34,110 @@ pub fn check(scenario: &Scenario) -> Result<(), Error> {
 }
 
 /// Runs `scenario` with its controller in the firmware for `board` under QEMU, in lock
-/// step: the two-link arm on the default build, a planar two-link arm on the `planar`
-/// build (other scenarios are refused by [`check`], with the reason).
-pub fn run(scenario: &Scenario, board: Board, watch: &Watch<'_>) -> Result<RunResult, Error> {
+/// step or (`realtime`) free-running against the plant paced to the wall clock: the
+/// two-link arm on the default build, a planar two-link arm on the `planar` build
+/// (other scenarios are refused by [`check`], with the reason).
+pub fn run(
+    scenario: &Scenario,
+    board: Board,
+    realtime: bool,
+    watch: &Watch<'_>,
+) -> Result<RunResult, Error> {
     check(scenario)?;
     match &scenario.arm {
-        ArmSpec::TwoLink(a) => lock_step::<_, 7>(scenario, *a, board, Firmware::TwoLink, watch),
+        ArmSpec::TwoLink(a) => {
+            in_the_loop::<_, 7>(scenario, *a, board, Firmware::TwoLink, realtime, watch)
+        }
         ArmSpec::Planar(p) => {
             let arm = p
                 .chain::<2>()
                 .ok_or_else(|| Error::Link("the planar firmware is built for two links".into()))?;
-            lock_step::<_, 6>(scenario, arm, board, Firmware::Planar, watch)
+            in_the_loop::<_, 6>(scenario, arm, board, Firmware::Planar, realtime, watch)
         }
     }
 }
 
-fn lock_step<A: Arm<2, Q>, const Q: usize>(
+/// The shortest period at which free-running QEMU carries a measurement and its
+/// command on time most of the time (s), measured on this project's machine: QEMU's
+/// UART models (mps2's CMSDK UART, the STM32's USART) hold one received byte, and QEMU
+/// hands the next one over once an iteration of its I/O loop, about 55 µs a byte here:
+/// a 29-byte measurement takes 1.6 ms to arrive. An event-triggered node answered 92 %
+/// of its periods on time at 5 ms, all at 10 ms; a time-triggered one, whose command
+/// waits for its tick, 82 % at 10 ms and none at 5 ms.
+pub const FREE_RUNNING_MIN_PERIOD: f64 = 5e-3;
+
+/// Why free-running QEMU cannot keep `scenario`'s period, if it cannot.
+pub fn free_running_feasibility(scenario: &Scenario) -> Option<String> {
+    (scenario.period < FREE_RUNNING_MIN_PERIOD).then(|| {
+        format!(
+            "warning: free-running QEMU delivers about a byte every 55 µs to the firmware's \
+             UART (one received byte a QEMU I/O-loop iteration), so a 29-byte measurement \
+             needs about 1.6 ms: at a period of {:.1} ms most commands will be late; {:.0} ms \
+             or more keeps most on time (--set period=0.01, link.late_policy=\"apply\" for a \
+             time-triggered node)",
+            scenario.period * 1e3,
+            FREE_RUNNING_MIN_PERIOD * 1e3
+        )
+    })
+}
+
+fn in_the_loop<A: Arm<2, Q>, const Q: usize>(
     scenario: &Scenario,
     arm: A,
     board: Board,
     which: Firmware,
+    realtime: bool,
     watch: &Watch<'_>,
 ) -> Result<RunResult, Error> {
     let progress = watch.progress;
     progress.set_message("building the firmware");
     let elf = build(board, which)?;
-    let qemu = Qemu::start(board, &elf)?;
     let mut lc = scenario.link.clone();
-    // lock step: the firmware's virtual clock runs with its instruction count, not with
-    // the plant's time, so its watchdog is parked
-    lc.watchdog_periods = u16::MAX;
-    lc.telemetry_every = 1;
+    let qemu = if realtime {
+        // the firmware keeps wall time: its watchdog and telemetry rate are the
+        // scenario's, as on a board (every byte counts on QEMU's slow UART)
+        Qemu::start_free_running(board, &elf)?
+    } else {
+        // lock step: the firmware's virtual clock runs with its instruction count, not
+        // with the plant's time, so its watchdog is parked; a Telemetry every period
+        // profiles every period
+        lc.watchdog_periods = u16::MAX;
+        lc.telemetry_every = 1;
+        Qemu::start(board, &elf)?
+    };
     let config = scenario.config::<f32, 2, Q>()?;
     let hello = hello_of(&config, scenario.period, &lc);
     let stream = qemu
         .stream
         .try_clone()
         .map_err(|e| Error::Firmware(e.to_string()))?;
+    if realtime {
+        // a read waits at most this long, so that a wait ends close to the period's end
+        stream
+            .set_read_timeout(Some(Duration::from_micros(200)))
+            .map_err(|e| Error::Firmware(e.to_string()))?;
+    }
     let trajectory = crate::link::serial::trajectory_of::<2>(scenario)?;
     let mut link =
-        SerialLink::<_, 2, Q>::new(stream, hello, Some(trajectory), Duration::from_secs(10))?
-            .with_step_profile(board.instructions_per_tick(), unit(board));
-    progress.set_message("processor in the loop");
+        SerialLink::<_, 2, Q>::new(stream, hello, Some(trajectory), Duration::from_secs(10))?;
+    if realtime {
+        // free-running, a SysTick tick is time, not instructions: report nanoseconds
+        link = link
+            .realtime(scenario.period, lc.late_policy)
+            .with_step_profile(board.instructions_per_tick(), FREE_RUNNING);
+        progress.set_message("processor in the loop, free-running in real time");
+    } else {
+        link = link.with_step_profile(board.instructions_per_tick(), unit(board));
+        progress.set_message("processor in the loop");
+    }
     let r = run_watched(scenario, arm, &mut link, watch)?;
     drop(qemu);
     Ok(r)
 }
+
+/// How the firmware's counts were made when QEMU runs free.
+const FREE_RUNNING: &str =
+    "nanoseconds of QEMU's virtual clock, free-running (the host's time under emulation, not instructions)";
 
 /// How the firmware's counts were made on `board`.
 fn unit(board: Board) -> &'static str {

@@ -102,6 +102,7 @@ const LAWS: &[&str] = &["paper", "linear", "tracking-only", "no-adaptation"];
 const PRECISIONS: &[&str] = &["f32", "f64"];
 const MODELS: &[&str] = &["two-link", "planar"];
 const POLICIES: &[&str] = &["drop", "apply"];
+const NODE_STEPS: &[&str] = &["event", "timer"];
 const REFERENCE_KINDS: &[&str] = &["sines", "fourier"];
 
 /// The highest reference frequency (rad/s): `reference.omega`'s bound, and the bound on
@@ -691,6 +692,13 @@ pub const KEYS: &[Key] = &[
         "\"drop\"",
         Rule::Choice(POLICIES),
         "a command after its deadline: drop it (hold the torque) or apply it on arrival"
+    ),
+    key!(
+        "link.node_step",
+        "-",
+        "\"event\"",
+        Rule::Choice(NODE_STEPS),
+        "node steps each measurement on arrival (event) or the newest at its own periodic tick (timer)"
     ),
     key!("link.seed", "-", "1", Rule::Any, "fault and jitter seed"),
 ];
