@@ -5,6 +5,7 @@ use tsmc_hil::link::{EmulatedLink, LinkConfig};
 use tsmc_hil::run::{run, run_with, LinkKind};
 use tsmc_hil::scenario::arm::Arm;
 use tsmc_hil::scenario::{Each, Scenario};
+use tsmc_hil::Status;
 use tsmc_plant::TwoLinkArm;
 
 fn short(duration: f64) -> Scenario {
@@ -81,6 +82,35 @@ fn infeasible_baud_warns_and_misses() {
     assert!(l.deadline_misses > 50, "{l:?}");
     assert_eq!(l.periods_without_command, 200, "{l:?}");
     assert!(l.utilisation_up > 1.0);
+    // and the run says it failed: the controller was never in the loop
+    assert_eq!(r.summary.outcome.status, Status::LinkFailed);
+    let why = r.summary.outcome.reason.unwrap();
+    assert!(why.contains("200 of 200 periods"), "{why}");
+}
+
+/// A time-triggered node behind the emulated link ticks at the period's start, in phase
+/// with the host's sampling: each measurement is stepped at the next tick, so its
+/// command arrives one period late. Dropped (`late_policy = "drop"`) no command ever
+/// reaches the arm and the run fails as such; applied on arrival the loop runs with one
+/// period of delay and tracks.
+#[test]
+fn a_time_triggered_node_answers_a_period_late() {
+    let mut s = short(2.0);
+    s.link.node_step = tsmc_hil::link::NodeStep::Timer;
+    let (r, _) = run_with(&s, LinkKind::Uart, &ProgressBar::hidden()).unwrap();
+    let l = r.summary.link_stats.clone().unwrap();
+    assert_eq!(l.periods_without_command, 2000, "{l:?}");
+    assert_eq!(r.summary.outcome.status, Status::LinkFailed);
+    s.link.late_policy = tsmc_hil::link::LatePolicy::Apply;
+    let (r, _) = run_with(&s, LinkKind::Uart, &ProgressBar::hidden()).unwrap();
+    let l = r.summary.link_stats.clone().unwrap();
+    // every command but the last (still on the wire at the end) applied a period late
+    assert_eq!((l.late_applied, l.deadline_misses), (1999, 1999), "{l:?}");
+    assert_eq!(r.summary.outcome.status, Status::Ok);
+    for j in &r.summary.joints {
+        // measured 5.3e-3 / 7.8e-3 rad: a period of delay costs little at 1 kHz
+        assert!(j.max_abs_error_after_1s.unwrap() < 2e-2, "{j:?}");
+    }
 }
 
 /// A 100 ms cut at 1 kHz: the node's watchdog trips within its k periods, the host

@@ -95,7 +95,10 @@ proptest! {
                 prop_assert!(t0.elapsed() < Duration::from_secs(60), "{o:?}");
                 if let Ok(Ok(run)) = r {
                     let st = run.summary.outcome.status;
-                    prop_assert!(matches!(st, Status::Ok | Status::Diverged | Status::ControllerRefused | Status::TimedOut), "{st:?}");
+                    // (link_failed: on the emulated link a latency, delay or loss that keeps
+                    // most commands from the arm leaves the controller out of the loop)
+                    prop_assert!(matches!(st, Status::Ok | Status::Diverged | Status::ControllerRefused | Status::TimedOut)
+                        || (uart && st == Status::LinkFailed), "{st:?}");
                     if st != Status::Ok {
                         prop_assert!(run.summary.outcome.reason.is_some());
                         prop_assert!(run.summary.outcome.time.is_some());

@@ -166,3 +166,21 @@ def test_cli_trace_arrow_reads_in_pyarrow_pandas_polars(cli, tmp_path, precision
     frame = pl.read_ipc(out / "trace.arrow")
     assert frame.shape == (3000, len(header))
     np.testing.assert_array_equal(frame["a1"].to_numpy().astype(np.float64), ours["a1"].to_numpy())
+
+
+def test_a_time_triggered_node_answers_a_period_late():
+    # the emulated node ticks at the period's start, in phase with the sampling: each
+    # command is a period late; dropped, the controller is never in the loop and the run
+    # says it failed; applied on arrival, the loop tracks with a period of delay
+    s = tsmc.Scenario.section4().with_(duration=1.5, link__node_step="timer")
+    with pytest.raises(tsmc.InputError) as e:
+        tsmc.simulate(s, link="ideal")
+    assert e.value.field == "link.node_step"
+    r = tsmc.simulate(s, link="uart")
+    assert r.status == "link_failed" and "not in the loop" in r.summary["status_reason"]
+    r = tsmc.simulate(s.with_(link__late_policy="apply"), link="uart")
+    assert r.ok, r.summary["status_reason"]
+    assert r.summary["link_stats"]["late_applied"] == 1499
+    with pytest.raises(tsmc.ScenarioError) as e:
+        s.with_(link__node_step="sometimes")
+    assert "node_step" in e.value.field

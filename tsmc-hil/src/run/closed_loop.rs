@@ -219,6 +219,30 @@ pub fn run_watched<A: Arm<N, Q>, const N: usize, const Q: usize>(
         }
     }
     if outcome.status == Status::Ok {
+        // a run the controller was mostly not in: more than half of its periods passed
+        // without a command reaching the arm (all late and dropped, or lost) — failed,
+        // however well the arm happened to stay near the reference
+        if let Some(l) = link.stats() {
+            if ran > 0 && l.periods_without_command.saturating_mul(2) > ran as u64 {
+                outcome = Outcome::at(
+                    Status::LinkFailed,
+                    start_time + ran as f64 * period,
+                    format!(
+                        "no command reached the arm in {} of {ran} periods ({} late, {} of \
+                         them applied; late_policy \"{}\"): the controller was not in the loop",
+                        l.periods_without_command,
+                        l.deadline_misses,
+                        l.late_applied,
+                        match scenario.link.late_policy {
+                            crate::link::LatePolicy::Drop => "drop",
+                            crate::link::LatePolicy::Apply => "apply",
+                        }
+                    ),
+                );
+            }
+        }
+    }
+    if outcome.status == Status::Ok {
         if let Some((t, why)) = first_refusal {
             outcome = Outcome::at(
                 Status::ControllerRefused,

@@ -22,7 +22,10 @@ pub enum Status {
     /// The controller refused one or more measurements (answered with zero torque);
     /// the run went on to the end.
     ControllerRefused,
-    /// The link failed (a port closed, no answer in time); the run stopped there.
+    /// The link failed (a port closed, no answer in time); the run stopped there. Also
+    /// a run that went to its end with more than half of its periods passing without a
+    /// command reaching the arm (every command late and dropped, or lost): the
+    /// controller was not in the loop.
     LinkFailed,
     /// Stopped by an interrupt (Ctrl-C, SIGTERM); the outputs hold what ran.
     Interrupted,
