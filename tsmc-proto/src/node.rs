@@ -752,6 +752,9 @@ where
         }
     }
 
+    // not inlined: its frame (a controller being built) then sits on the stack only while
+    // a Hello is handled, not under every step (1.2 KB of a firmware's stack)
+    #[inline(never)]
     fn on_hello(&mut self, seq: u32, h: &Hello<N, Q>, out: &mut Outbox) {
         let reason = if h.version != VERSION {
             Some(RejectReason::Version)

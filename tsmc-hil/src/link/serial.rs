@@ -361,7 +361,10 @@ impl<P: Read + Write, const N: usize, const Q: usize> Link<N, Q> for SerialLink<
                 _ => {}
             }
         }
-        self.stats.periods_without_command += 1;
+        // (a late command applied on arrival reached the arm: that period had one)
+        if replies.is_empty() {
+            self.stats.periods_without_command += 1;
+        }
         if let Some(p) = self.pace.as_mut() {
             p.missed();
         }
