@@ -162,9 +162,8 @@ fn golden_recording_replays_against_the_firmware() {
 /// The time-triggered firmware (`link.node_step = "timer"`: the step in the SysTick-
 /// driven control interrupt, replies through the non-blocking transmitter), in lock
 /// step on the F405: each measurement is stepped at the tick after it arrived, with its
-/// own time, so the torques are still the host's bit for bit. (It passes on mps2 too,
-/// in 100 s instead of a few: mps2's receiver is polled, so the time-triggered loop
-/// takes about a byte a period there; not run in CI for its time.)
+/// own time, so the torques are still the host's bit for bit. (On the F405 only: the
+/// time-triggered mps2 firmware is run by the free-running test below.)
 #[test]
 #[ignore = "needs QEMU and the thumbv7em target: run by .ci/run after scripts/install-qemu.sh"]
 fn time_triggered_firmware_matches_the_host() {
