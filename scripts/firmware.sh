@@ -1,15 +1,19 @@
 #!/usr/bin/env bash
-# Builds and checks the firmware for every board and model: clippy, the release ELF,
-# its size against the flash budget, and that no panic path is linked in.
+# Builds and checks the firmware for every board and model: clippy, the ELF, its size
+# against the flash budget, and that no panic path is linked in.
 #
-#   scripts/firmware.sh            mps2 and f405 x (two-link, planar), and the build-only boards
+#   scripts/firmware.sh     mps2 and f405 x (two-link, planar chains of 1 to 6 links),
+#                           and the build-only variants and boards
 #
-# Each build goes to tsmc-fw/target/<board>[-planar], where `tsmc-hil --controller qemu`
-# and the PIL tests look for it. Also builds the silicon variant of the F405 (without
-# the `qemu` feature) and the STM32G431 to check that they compile and fit; they are
-# not run here.
+# Every build shares tsmc-fw/target (the dependencies are compiled once) and is copied
+# to tsmc-fw/target/elf/<name>, as `tsmc-hil --controller qemu` and the PIL tests do
+# (tsmc-hil/src/link/qemu.rs: `build`; they then find it built). The planar chains of
+# three links and more use the `small` profile (opt-level "s"), the rest `release`.
+# Also builds the silicon variant of the F405 (without the `qemu` feature), with defmt
+# logging, and the STM32G431, to check that they compile and fit; they are not run here.
 set -euo pipefail
 cd "$(dirname "$0")/../tsmc-fw"
+unset CARGO_TARGET_DIR RUSTFLAGS # as `tsmc-hil`'s build does: the ELFs are where it looks
 
 # The flash budget (text + rodata + vector table + data, bytes) of every build: 32 KiB.
 # Over it fails the script.
@@ -18,14 +22,30 @@ FLASH_BUDGET=${FLASH_BUDGET:-32768}
 bin="$(dirname "$(find "$(rustc --print sysroot)" -name llvm-size -type f | head -n 1)")"
 test -x "$bin/llvm-size" || { echo "llvm-size not found: rustup component add llvm-tools"; exit 1; }
 
+# name:features:profile
+specs=()
+for board in "mps2:mps2" "f405:f405,qemu"; do
+  b="${board%%:*}"
+  f="${board#*:}"
+  specs+=("$b-two-link:$f:release")
+  for n in 1 2 3 4 5 6; do
+    profile=release
+    [ "$n" -ge 3 ] && profile=small
+    specs+=("$b-planar$n:$f,planar$n:$profile")
+  done
+done
+specs+=("f405-silicon:f405:release" "f405-defmt:f405,defmt:release" "g431:g431:release")
+mkdir -p target/elf
+
 status=0
 printf '%-22s %8s %8s %8s %8s  %s\n' build text rodata flash ram panics
-for spec in "mps2:mps2" "mps2-planar:mps2,planar" "f405:f405,qemu" "f405-planar:f405,qemu,planar" "f405-silicon:f405" "f405-defmt:f405,defmt" "g431:g431"; do
-  name="${spec%%:*}"
-  features="${spec#*:}"
-  cargo clippy --quiet --release --no-default-features --features "$features" --target-dir "target/$name" -- -D warnings
-  cargo build --quiet --release --no-default-features --features "$features" --target-dir "target/$name"
-  elf="target/$name/thumbv7em-none-eabihf/release/tsmc-fw"
+for spec in "${specs[@]}"; do
+  IFS=: read -r name features profile <<<"$spec"
+  cargo clippy --quiet --profile "$profile" --no-default-features --features "$features" -- -D warnings
+  cargo build --quiet --profile "$profile" --no-default-features --features "$features"
+  elf="target/elf/$name"
+  cp "target/thumbv7em-none-eabihf/$profile/tsmc-fw" "$elf.part"
+  mv "$elf.part" "$elf"
   read -r text rodata vectors data bss < <("$bin/llvm-size" -A "$elf" | awk '
     $1==".text"{t=$2} $1==".rodata"{r=$2} $1==".vector_table"{v=$2} $1==".data"{d=$2} $1==".bss"{b=$2}
     END{print t+0, r+0, v+0, d+0, b+0}')

@@ -591,6 +591,8 @@ fn an_arm_of_ones_own_runs_through_the_library() {
             SVector::zeros()
         }
     }
+    // its constant is compiled in: it sends no geometry over a wire and takes none
+    impl tsmc_hil::scenario::arm::WireModel<1> for Model {}
     impl Arm<1, 2> for Pendulum {
         type Model<T: Real> = Model;
         fn model<T: Real>(&self) -> Model {

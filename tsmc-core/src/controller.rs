@@ -201,6 +201,25 @@ impl<T: Real, M: ArmModel<T, N, Q>, const N: usize, const Q: usize> Controller<T
         &self.model
     }
 
+    /// Replaces the arm model (its known constants, e.g. a geometry received over the
+    /// wire) and restarts the filters as [`Controller::restart`] does (`Â` kept): the
+    /// next step is flagged `first`, so no filter carries values of the old model into
+    /// the new one.
+    ///
+    /// ```
+    /// use tsmc_core::{Config, Controller, Planar, PlanarParams, TwoLinkParams};
+    /// let arm = PlanarParams::from_two_link(&TwoLinkParams::<f64>::section4()).model();
+    /// let cfg = Config::<f64, 2, 6>::with_paper_gains(nalgebra::SVector::zeros());
+    /// let mut ctl = Controller::new(arm, cfg)?;
+    /// ctl.set_model(Planar { lengths: [0.5, 0.4], g: 0.0 });
+    /// assert_eq!(ctl.model().lengths, [0.5, 0.4]);
+    /// # Ok::<(), tsmc_core::Error>(())
+    /// ```
+    pub fn set_model(&mut self, model: M) {
+        self.model = model;
+        self.restart();
+    }
+
     /// One control step at a sample `dt` after the previous one (`dt` is ignored
     /// but still validated at the first step).
     pub fn step(

@@ -15,8 +15,11 @@
 //! every Telemetry frame (`step_ticks`); see [`clock`] for ticks as instructions under
 //! QEMU.
 //!
-//! The reference trajectory is the paper's Section 4, compiled in as a
-//! [`PhasedSines`] (integer phase, `f32`: no double precision on the target).
+//! The host sends the arm's geometry and the reference trajectory after each handshake
+//! (Geometry and Trajectory frames); the two-link builds fall back to the paper's
+//! Section 4 arm and reference, compiled in as a [`PhasedSines`] (integer phase, `f32`:
+//! no double precision on the target), and the planar builds of other sizes require
+//! both.
 #![no_std]
 #![no_main]
 #![deny(unsafe_op_in_unsafe_fn)]
@@ -30,33 +33,92 @@ mod stack;
 use board::{Active, Board, PanicPipe};
 use cortex_m::peripheral::scb::SystemHandler;
 use cortex_m_rt::entry;
-use tsmc_core::{PhasedSines, TwoLinkParams};
+use tsmc_core::PhasedSines;
+#[cfg(any(not(feature = "planar"), feature = "planar2"))]
+use tsmc_core::TwoLinkParams;
 use tsmc_proto::{encode, status, Command, Message, Node, Outbox, MAX_FRAME};
 
-/// The controller's arm model: the two-link model (28) of Section 4, seven parameters;
-/// with the `planar` feature the generic planar model of the same arm, six (for
-/// comparing the two on the target: `cargo build --release --features planar`).
+/// The number of links of a planar build (`planar1` … `planar6`); 0 without one.
+#[cfg(feature = "planar")]
+const LINKS: usize = if cfg!(feature = "planar1") {
+    1
+} else if cfg!(feature = "planar2") {
+    2
+} else if cfg!(feature = "planar3") {
+    3
+} else if cfg!(feature = "planar4") {
+    4
+} else if cfg!(feature = "planar5") {
+    5
+} else if cfg!(feature = "planar6") {
+    6
+} else {
+    0
+};
+#[cfg(feature = "planar")]
+const _: () = {
+    let chosen = cfg!(feature = "planar1") as usize
+        + cfg!(feature = "planar2") as usize
+        + cfg!(feature = "planar3") as usize
+        + cfg!(feature = "planar4") as usize
+        + cfg!(feature = "planar5") as usize
+        + cfg!(feature = "planar6") as usize;
+    assert!(chosen == 1, "choose one of the features planar1 … planar6");
+};
+
+/// The controller's arm model: the two-link model (28) of Section 4 (`N = 2`, seven
+/// parameters); with a `planarN` feature the generic planar chain of `N` links (`3N`
+/// parameters), its geometry sent by the host after each handshake (a Geometry frame).
 #[cfg(not(feature = "planar"))]
 type Model = tsmc_core::TwoLink<f32>;
 #[cfg(not(feature = "planar"))]
+const N: usize = 2;
+#[cfg(not(feature = "planar"))]
 const Q: usize = 7;
 #[cfg(feature = "planar")]
-type Model = tsmc_core::Planar<f32, 2>;
+type Model = tsmc_core::Planar<f32, LINKS>;
 #[cfg(feature = "planar")]
-const Q: usize = 6;
+const N: usize = LINKS;
+#[cfg(feature = "planar")]
+const Q: usize = 3 * LINKS;
 
+/// The model a session starts with: Section 4's arm for the two-link builds (used until
+/// a Geometry replaces it, so that a host that sends none runs Section 4); a planar
+/// chain of another size has no arm to assume, so its node requires a Geometry and a
+/// Trajectory each session ([`Node::require_setup`]) and its built-in lengths are never
+/// used.
 #[cfg(not(feature = "planar"))]
 fn model() -> Model {
     TwoLinkParams::<f32>::section4().model()
 }
-#[cfg(feature = "planar")]
+#[cfg(feature = "planar2")]
 fn model() -> Model {
     tsmc_core::PlanarParams::from_two_link(&TwoLinkParams::<f32>::section4()).model()
 }
+#[cfg(all(feature = "planar", not(feature = "planar2")))]
+fn model() -> Model {
+    tsmc_core::Planar {
+        lengths: [f32::NAN; N],
+        g: f32::NAN,
+    }
+}
 
-/// Section 4's reference, computed by the compiler: integer phase and `f32` on the
-/// target, the same bits as the host's `f32` runs (`tsmc_proto::node::Reference`).
-const SECTION4: PhasedSines<2, 2> = PhasedSines::section4();
+/// Whether the node of this build needs a Geometry and a Trajectory each session (see
+/// [`model`]).
+const NEEDS_SETUP: bool = cfg!(feature = "planar") && N != 2;
+
+/// The reference a session follows until a Trajectory frame replaces it: Section 4's,
+/// computed by the compiler (integer phase and `f32` on the target, the same bits as
+/// the host's `f32` runs, `tsmc_proto::node::Reference`). A planar chain of another
+/// size has none (its node requires a Trajectory, see [`model`]): zero, never used.
+#[cfg(any(not(feature = "planar"), feature = "planar2"))]
+const BUILT_IN: PhasedSines<N, 2> = PhasedSines::section4();
+#[cfg(all(feature = "planar", not(feature = "planar2")))]
+const BUILT_IN: PhasedSines<N, 2> =
+    match PhasedSines::new([0.0; N], [[0.0; 2]; N], [[0.0; 2]; N], [[0.0; 2]; N]) {
+        Some(r) => r,
+        None => panic!("zero is a valid reference"),
+    };
 
 /// Parks the core for good (the host's drive timeout holds zero torque from then on).
 fn park() -> ! {
@@ -66,7 +128,7 @@ fn park() -> ! {
 }
 
 /// The node of this build.
-pub type FwNode = Node<f32, Model, PhasedSines<2, 2>, 2, Q>;
+pub type FwNode = Node<f32, Model, PhasedSines<N, 2>, N, Q>;
 
 #[entry]
 fn main() -> ! {
@@ -92,8 +154,11 @@ fn main() -> ! {
     // SAFETY: priorities are not used for critical sections anywhere in this firmware
     unsafe { core.SCB.set_priority(SystemHandler::PendSV, 0xFF) };
     let max_period_us = (clock::FREE + 1) / <Active as Board>::TICKS_PER_US;
-    let node = NODE.write(Node::new(model(), SECTION4));
+    let node = NODE.write(Node::new(model(), BUILT_IN));
     node.limit_sampled_period(max_period_us);
+    if NEEDS_SETUP {
+        node.require_setup();
+    }
     if !<Active as Board>::TIMED {
         node.withdraw_options(tsmc_proto::options::SAMPLED);
     }
@@ -106,8 +171,8 @@ fn main() -> ! {
 #[panic_handler]
 fn panic(_: &core::panic::PanicInfo) -> ! {
     let mut buf = [0u8; MAX_FRAME];
-    let safe = Message::<2, Q>::Command(Command {
-        torque: [0.0; 2],
+    let safe = Message::<N, Q>::Command(Command {
+        torque: [0.0; N],
         status: status::WATCHDOG | status::REJECTED,
     });
     if let Ok(n) = encode(u32::MAX, &safe, &mut buf) {

@@ -65,7 +65,8 @@ fn three_link_scenario_runs() {
     for f in ["fig2_tracking_errors.png", "fig4_parameters.png"] {
         assert!(dir.path().join(f).exists(), "{f} missing");
     }
-    // the firmware paths are the two-link model's: a clear refusal
+    // a node on a port runs f32 (the firmware has a build for every chain): a clear
+    // refusal of the f64 run, before any port is opened
     let out = bin()
         .args(["--scenario"])
         .arg(concat!(
@@ -77,13 +78,19 @@ fn three_link_scenario_runs() {
             "serial",
             "--port",
             "/dev/null",
+            "--precision",
+            "f64",
             "--quiet",
             "--no-plots",
         ])
         .output()
         .unwrap();
     assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("two-link model"));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("use --precision f32"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 #[test]

@@ -15,7 +15,21 @@ use tsmc_hil::scenario::Scenario;
 /// Rust code and the same math on both sides, IEEE arithmetic on both FPUs, no fused
 /// multiply-add contraction), so the lock-step trace equals the ideal link's bit for
 /// bit.
-fn pil_matches_sil(mut scenario: Scenario, board: Board) -> RunResult {
+fn pil_matches_sil(scenario: Scenario, board: Board) -> RunResult {
+    pil_matches_sil_within(scenario, board, 0.05, STACK_BUDGET)
+}
+
+/// The two-link firmware's stack budget (bytes).
+const STACK_BUDGET: u32 = 4096;
+
+/// As [`pil_matches_sil`], the tracking error after the first second within `bound`
+/// (rad) on every joint and the stack high-water within `stack` bytes.
+fn pil_matches_sil_within(
+    mut scenario: Scenario,
+    board: Board,
+    bound: f64,
+    stack: u32,
+) -> RunResult {
     scenario.duration = 3.0;
     let pil =
         pil::run(&scenario, board, false, &Watch::new(&ProgressBar::hidden())).expect("PIL run");
@@ -43,10 +57,10 @@ fn pil_matches_sil(mut scenario: Scenario, board: Board) -> RunResult {
     );
     // a 1 ms period is tens of thousands of instructions' worth: no overrun
     assert_eq!(d.overruns, 0, "{d:?}");
-    // the stack budget (4 KiB), measured by painting: a real count, within it
-    assert!(p.stack_bytes > 256 && p.stack_bytes <= 4096, "{p:?}");
+    // the stack budget, measured by painting: a real count, within it
+    assert!(p.stack_bytes > 256 && p.stack_bytes <= stack, "{p:?}");
     for j in &pil.summary.joints {
-        assert!(j.max_abs_error_after_1s.unwrap() < 0.05, "{j:?}");
+        assert!(j.max_abs_error_after_1s.unwrap() < bound, "{j:?}");
     }
     // the ideal link has no node: the same scenario with the event-triggered one
     let mut event = scenario.clone();
@@ -89,6 +103,110 @@ fn planar_firmware_in_the_loop_matches_the_host() {
         let pil = pil_matches_sil(Scenario::parse(&text, &[]).unwrap(), board);
         assert_eq!(pil.summary.true_parameters.len(), 6);
     }
+}
+
+/// The shipped three-link scenario on the `planar3` firmware (built at opt-level "s";
+/// its geometry and reference sent over the wire, which it requires), on both boards:
+/// bit-exact with the host.
+#[test]
+#[ignore = "needs QEMU and the thumbv7em target: run by .ci/run after scripts/install-qemu.sh"]
+fn three_link_firmware_in_the_loop_matches_the_host() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../scenarios/three_link.toml"
+    ))
+    .unwrap();
+    for board in Board::ALL {
+        let s = Scenario::parse(&text, &[]).unwrap();
+        let pil = pil_matches_sil_within(s, board, THREE_LINK_BOUND, CHAIN_STACK_BUDGET);
+        assert_eq!(pil.summary.true_parameters.len(), 9);
+    }
+}
+
+/// The three-link scenario's error bound after the first second of its 3 s: its host
+/// run (`--link ideal --duration 3`, which PIL must equal bit for bit) reaches 0.010
+/// rad at most; five times that fails a run that stops tracking.
+const THREE_LINK_BOUND: f64 = 0.05;
+
+/// A six-link chain (the largest a scenario describes), every link of another length
+/// and mass so that a length taken from the wrong index shows, with the boundary
+/// layer, the projection and the torque limit on: the `planar6` firmware on the
+/// STM32F405 equals the host bit for bit.
+#[test]
+#[ignore = "needs QEMU and the thumbv7em target: run by .ci/run after scripts/install-qemu.sh"]
+fn six_link_firmware_in_the_loop_matches_the_host() {
+    let pil = pil_matches_sil_within(six_link(), Board::F405, SIX_LINK_BOUND, CHAIN_STACK_BUDGET);
+    assert_eq!(pil.summary.true_parameters.len(), 18);
+}
+
+/// The stack budget of the chains' firmware (bytes): their matrices are up to
+/// 6 × 18 and 18 × 18 `f32`s, and the `small` profile inlines less (deeper frames).
+const CHAIN_STACK_BUDGET: u32 = 16 * 1024;
+
+/// As [`THREE_LINK_BOUND`], for [`six_link`]: its host run's largest error after the
+/// first second is 0.052 rad (six joints still converging from 0.2 rad at rest), twice
+/// that fails a run that stops tracking.
+const SIX_LINK_BOUND: f64 = 0.1;
+
+fn six_link() -> Scenario {
+    let links: Vec<String> = (0..6)
+        .map(|i| {
+            let l = 0.45 - 0.05 * f64::from(i);
+            format!(
+                "{{ mass = {m}, length = {l}, com = {c}, inertia = {j}, friction = 0.1 }}",
+                m = 1.5 - 0.2 * f64::from(i),
+                c = l / 2.0,
+                j = 0.02 - 0.002 * f64::from(i),
+            )
+        })
+        .collect();
+    let rows = |row: &str| [row; 6].join(", ");
+    let text = format!(
+        r#"name = "six_link"
+duration = 3.0
+period = 1e-3
+precision = "f32"
+decimate = 1
+[controller]
+law = "paper"
+lambda = 10.0
+k = 1.5
+rho = 0.1
+adaptation = 0.5
+gamma = 0.1
+lambda_f = 10.0
+p = [13, 15]
+r = [9, 11]
+a_hat0 = [{a0}]
+error_floor = 1e-6
+boundary_layer = 1e-3
+projection_lower = 0.0
+projection_upper = 5.0
+torque_limit = 200.0
+[arm]
+model = "planar"
+g = 9.81
+links = [{links}]
+[initial]
+q = 0.2
+qd = 0.0
+[reference]
+offset = 0.2
+amplitude = [{amp}]
+omega = [{omega}]
+phase = [{phase}]
+[plant]
+max_substep = 1e-3
+"#,
+        a0 = [vec!["0.3"; 6], vec!["0.5"; 6], vec!["0.0"; 6]]
+            .concat()
+            .join(", "),
+        links = links.join(", "),
+        amp = rows("[0.1, 0.1]"),
+        omega = rows("[0.7, 0.1]"),
+        phase = rows("[0.0, 0.0]"),
+    );
+    Scenario::parse(&text, &[]).unwrap()
 }
 
 /// The paper's scenario on the STM32F405 build (USART2 by interrupt into a ring, SysTick

@@ -43,7 +43,8 @@ fn two_processes_over_a_pty() {
     );
     // give the child a moment to open the port, then handshake (retried inside)
     std::thread::sleep(Duration::from_millis(300));
-    let mut link = SerialLink::new(master, hello, None, Duration::from_secs(5)).expect("handshake");
+    let mut link =
+        SerialLink::new(master, hello, None, None, Duration::from_secs(5)).expect("handshake");
     let r = run(
         &scenario,
         TwoLinkArm::section4(),
@@ -202,7 +203,7 @@ fn serial_host_recovers_from_a_latched_fault() {
         scenario.period,
         &scenario.link,
     );
-    let mut link = SerialLink::new(port, hello, None, Duration::from_secs(1)).unwrap();
+    let mut link = SerialLink::new(port, hello, None, None, Duration::from_secs(1)).unwrap();
     let r = run(
         &scenario,
         TwoLinkArm::section4(),

@@ -21,7 +21,8 @@ use crc::{Crc, CRC_32_ISO_HDLC};
 use serde::Serialize;
 
 use crate::message::{
-    Command, Fault, Hello, HelloReject, Kind, Measurement, Message, Telemetry, Trajectory, VERSION,
+    Command, Fault, Geometry, Hello, HelloReject, Kind, Measurement, Message, Telemetry,
+    Trajectory, VERSION,
 };
 
 /// The CRC of every frame.
@@ -136,28 +137,7 @@ pub fn encode_with<const N: usize, const Q: usize>(
         Message::Telemetry(t) => write(&(tag, seq, t), scratch, buf),
         Message::Fault(f) => write(&(tag, seq, f), scratch, buf),
         Message::Trajectory(t) => write(&(tag, seq, t), scratch, buf),
-    }
-}
-
-/// As [`encode_with`], for the kinds a node sends (HelloAck, HelloReject, Command,
-/// Telemetry, Fault, Heartbeat); the host's kinds (Hello, Measurement, Trajectory) are
-/// refused. A node built on this carries no serialiser for them (the Hello's is the
-/// largest: 5 KB of the firmware). The arms repeat those of [`encode_with`] on purpose:
-/// `encode_with` delegating to this one made the firmware 4 KB larger (measured).
-pub fn encode_reply_with<const N: usize, const Q: usize>(
-    seq: u32,
-    msg: &Message<N, Q>,
-    scratch: &mut [u8; MAX_FRAME],
-    buf: &mut [u8],
-) -> Result<usize, EncodeError> {
-    let tag = (VERSION << 4) | msg.kind() as u8;
-    match msg {
-        Message::HelloAck | Message::Heartbeat => write(&(tag, seq), scratch, buf),
-        Message::HelloReject(r) => write(&(tag, seq, r), scratch, buf),
-        Message::Command(c) => write(&(tag, seq, c), scratch, buf),
-        Message::Telemetry(t) => write(&(tag, seq, t), scratch, buf),
-        Message::Fault(f) => write(&(tag, seq, f), scratch, buf),
-        Message::Hello(_) | Message::Measurement(_) | Message::Trajectory(_) => Err(EncodeError),
+        Message::Geometry(g) => write(&(tag, seq, g), scratch, buf),
     }
 }
 
@@ -177,7 +157,11 @@ fn write<T: Serialize>(
 /// Appends the CRC to the `n` serialised bytes of `raw` and COBS-encodes them into
 /// `buf` with the delimiter (one copy of this code, whatever the message type).
 #[inline(never)]
-fn seal(raw: &mut [u8; MAX_FRAME], n: usize, buf: &mut [u8]) -> Result<usize, EncodeError> {
+pub(crate) fn seal(
+    raw: &mut [u8; MAX_FRAME],
+    n: usize,
+    buf: &mut [u8],
+) -> Result<usize, EncodeError> {
     let crc = CRC32.checksum(raw.get(..n).ok_or(EncodeError)?);
     raw.get_mut(n..n + 4)
         .ok_or(EncodeError)?
@@ -243,6 +227,7 @@ pub fn parse<const N: usize, const Q: usize>(
             Message::Heartbeat
         }
         Kind::Trajectory => Message::Trajectory(body::<Trajectory<N>>(rest)?),
+        Kind::Geometry => Message::Geometry(body::<Geometry<N>>(rest)?),
     };
     Ok((Header { version, kind, seq }, msg))
 }

@@ -8,8 +8,11 @@
 //!   [`Fault`], [`Heartbeat`]);
 //! - [`frame`]: postcard + CRC-32 + COBS framing, [`encode`] and the byte-wise
 //!   [`Decoder`];
+//! - [`reply`]: the node's own encoder of what it sends, postcard's bytes by hand;
 //! - [`node`]: the controller node: decode, sequence checks, watchdog, `tsmc-core`
-//!   step, encode.
+//!   step, encode;
+//! - [`geometry`]: the model's known constants on the wire ([`Geometry`],
+//!   [`WireModel`]).
 //!
 //! The byte layout of every message is specified in `docs/PROTOCOL.md`.
 #![no_std]
@@ -28,15 +31,16 @@
 mod array;
 pub mod cobs;
 pub mod frame;
+pub mod geometry;
 pub mod message;
 pub mod node;
+pub mod reply;
 
-pub use frame::{
-    encode, encode_reply_with, encode_with, parse, DecodeError, Decoder, EncodeError, Header,
-    MAX_FRAME,
-};
+pub use frame::{encode, encode_with, parse, DecodeError, Decoder, EncodeError, Header, MAX_FRAME};
+pub use geometry::WireModel;
 pub use message::{
-    options, status, Command, Fault, FaultCode, Heartbeat, Hello, HelloReject, Kind, Measurement,
-    Message, RejectReason, Telemetry, Trajectory, VERSION,
+    options, status, Command, Fault, FaultCode, Geometry, Heartbeat, Hello, HelloReject, Kind,
+    Measurement, Message, RejectReason, Telemetry, Trajectory, VERSION,
 };
 pub use node::{Node, NodeStats, Outbox};
+pub use reply::encode_reply_with;

@@ -28,6 +28,10 @@ pub enum Kind {
     /// Host → node: the reference trajectory (after the handshake; answered with a
     /// HelloAck, or a HelloReject with [`RejectReason::Trajectory`]).
     Trajectory = 8,
+    /// Host → node: the arm's geometry, the model's constants that are not adapted
+    /// (after the handshake; answered with a HelloAck, or a HelloReject with
+    /// [`RejectReason::Geometry`]).
+    Geometry = 9,
 }
 
 impl Kind {
@@ -43,6 +47,7 @@ impl Kind {
             6 => Kind::Fault,
             7 => Kind::Heartbeat,
             8 => Kind::Trajectory,
+            9 => Kind::Geometry,
             _ => return None,
         })
     }
@@ -150,6 +155,27 @@ pub enum RejectReason {
     Watchdog = 7,
     /// A [`Trajectory`] with a non-finite coefficient, or sent before a handshake.
     Trajectory = 8,
+    /// A [`Geometry`] the node's model cannot take (a length that is not finite and
+    /// positive, lengths sent to the two-link model, a gravity that is not finite and
+    /// non-negative), or sent before a handshake.
+    Geometry = 9,
+}
+
+/// The arm's geometry, host → node: the constants of the controller's model that are
+/// not adapted, so that one firmware serves every arm of its model's shape. Sent after
+/// each accepted Hello (before the [`Trajectory`]); a node without one uses the model it
+/// was built with, or, if its platform requires one ([`crate::Node::require_geometry`]),
+/// answers every measurement with [`status::UNCONFIGURED`] until it arrives. The node
+/// takes these values as they are: the controller's model becomes bit for bit the one
+/// the host's `f32` model is ([`crate::WireModel`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Geometry<const N: usize> {
+    /// Gravity along the plane's downward axis (m/s², finite, ≥ 0).
+    pub g: f32,
+    /// The link lengths of a planar chain (m, finite, > 0); all zero for the two-link
+    /// model (28), whose parameters carry its lengths.
+    #[serde(with = "crate::array")]
+    pub lengths: [f32; N],
 }
 
 /// The reference trajectory, host → node: a sum of two sines a joint in the
@@ -367,6 +393,8 @@ pub enum Message<const N: usize, const Q: usize> {
     Heartbeat,
     /// See [`Trajectory`].
     Trajectory(Trajectory<N>),
+    /// See [`Geometry`].
+    Geometry(Geometry<N>),
 }
 
 impl<const N: usize, const Q: usize> Message<N, Q> {
@@ -382,6 +410,7 @@ impl<const N: usize, const Q: usize> Message<N, Q> {
             Message::Fault(_) => Kind::Fault,
             Message::Heartbeat => Kind::Heartbeat,
             Message::Trajectory(_) => Kind::Trajectory,
+            Message::Geometry(_) => Kind::Geometry,
         }
     }
 }

@@ -45,11 +45,13 @@ use tsmc_core::{
 };
 use tsmc_core::{Output, PhasedSines, ReferencePoint, SumOfSines};
 
-use crate::frame::{encode_reply_with, DecodeError, Decoder, MAX_FRAME};
+use crate::frame::{DecodeError, Decoder, MAX_FRAME};
+use crate::geometry::WireModel;
 use crate::message::{
-    options, status, Command, Fault, FaultCode, Hello, HelloReject, Measurement, Message,
+    options, status, Command, Fault, FaultCode, Geometry, Hello, HelloReject, Measurement, Message,
     RejectReason, Telemetry, Trajectory, SCALAR_F32, SCALAR_F64, VERSION,
 };
+use crate::reply::encode_reply_with;
 
 /// Bytes waiting to be sent.
 pub type Outbox = heapless::Vec<u8, 1024>;
@@ -467,6 +469,11 @@ pub struct Node<T: Real, M, R, const N: usize, const Q: usize> {
     /// The reference sent over the wire since the last accepted Hello, if any (it
     /// replaces the one the node was built with).
     trajectory: Option<PhasedSines<N, 2>>,
+    /// The platform's rule: a session needs a [`Geometry`] and a [`Trajectory`] before
+    /// its first step ([`Node::require_setup`]).
+    setup_required: bool,
+    /// What this session still lacks of them: (geometry, trajectory).
+    setup_pending: (bool, bool),
     prev_period: [u32; 4],
     overruns: u32,
     /// Time-triggered: the newest measurement not yet stepped, with its sequence number.
@@ -501,7 +508,7 @@ struct Marks {
 impl<T, M, R, const N: usize, const Q: usize> Node<T, M, R, N, Q>
 where
     T: Real,
-    M: ArmModel<T, N, Q> + Clone,
+    M: ArmModel<T, N, Q> + WireModel<N> + Clone,
     R: Reference<T, N>,
 {
     /// A node for `model`, following `reference`, not yet configured.
@@ -523,6 +530,8 @@ where
             stack_bytes: 0,
             marks: None,
             trajectory: None,
+            setup_required: false,
+            setup_pending: (false, false),
             prev_period: [0; 4],
             overruns: 0,
             pending: None,
@@ -549,6 +558,16 @@ where
     /// In place, as [`Node::withdraw_options`].
     pub fn limit_sampled_period(&mut self, us: u32) {
         self.sampled_period_max_us = us;
+    }
+
+    /// Every session must send a [`Geometry`] and a [`Trajectory`] (in either order)
+    /// before the node steps: until both have been accepted, measurements are answered
+    /// with the safe torque and [`status::UNCONFIGURED`]. For a firmware built for a
+    /// model shape with no arm and no reference to assume (a planar chain of any
+    /// lengths); without it the node's own model and reference are used until a
+    /// Geometry or a Trajectory replaces them. In place, as [`Node::withdraw_options`].
+    pub fn require_setup(&mut self) {
+        self.setup_required = true;
     }
 
     /// Whether the accepted handshake asked for time-triggered stepping
@@ -691,6 +710,7 @@ where
                         }
                         Message::Heartbeat => self.send(header.seq, &Message::Heartbeat, out),
                         Message::Trajectory(t) => self.on_trajectory(header.seq, &t, out),
+                        Message::Geometry(g) => self.on_geometry(header.seq, &g, out),
                         _ => self.stats.unexpected = self.stats.unexpected.saturating_add(1),
                     }
                 }
@@ -780,6 +800,9 @@ where
             (None, None) => Err(RejectReason::Config),
             (None, Some(cfg)) => match (&mut self.controller, self.hello) {
                 (Some(ctl), Some(old)) if same_hello(&old, h) => {
+                    // a new session starts from the built-in model, as from the
+                    // built-in trajectory, until told otherwise
+                    ctl.set_model(self.model.clone());
                     if self.fault == Some(FaultCode::Refused) {
                         ctl.reset();
                     } else {
@@ -813,6 +836,7 @@ where
                 self.hello = Some(*h);
                 self.pending = None;
                 self.trajectory = None; // a new session follows the built-in one until told
+                self.setup_pending = (self.setup_required, self.setup_required);
                 self.fault = None;
                 self.refused_in_row = 0;
                 self.last_seq = None;
@@ -834,11 +858,34 @@ where
         match (self.hello, t.sines()) {
             (Some(_), Some(p)) => {
                 self.trajectory = Some(p);
+                self.setup_pending.1 = false;
                 self.send(seq, &Message::HelloAck, out);
             }
             _ => {
                 self.stats.hello_rejected = self.stats.hello_rejected.saturating_add(1);
                 let reason = RejectReason::Trajectory;
+                self.send(seq, &Message::HelloReject(HelloReject { reason }), out);
+            }
+        }
+    }
+
+    /// The arm's geometry over the wire: accepted after a handshake if the model takes
+    /// it ([`WireModel::with_geometry`]; HelloAck), else refused (HelloReject,
+    /// [`RejectReason::Geometry`]). The controller keeps `Â` and restarts its filters.
+    fn on_geometry(&mut self, seq: u32, g: &Geometry<N>, out: &mut Outbox) {
+        match (
+            self.hello,
+            self.controller.as_mut(),
+            self.model.with_geometry(g),
+        ) {
+            (Some(_), Some(ctl), Some(model)) => {
+                ctl.set_model(model);
+                self.setup_pending.0 = false;
+                self.send(seq, &Message::HelloAck, out);
+            }
+            _ => {
+                self.stats.hello_rejected = self.stats.hello_rejected.saturating_add(1);
+                let reason = RejectReason::Geometry;
                 self.send(seq, &Message::HelloReject(HelloReject { reason }), out);
             }
         }
@@ -892,6 +939,10 @@ where
         if self.fault.is_some() {
             let flags = self.fault_flags();
             self.safe(seq, flags, out);
+            return;
+        }
+        if self.setup_pending != (false, false) {
+            self.safe(seq, status::UNCONFIGURED, out);
             return;
         }
         let dt_us = match self.last_time_us {

@@ -39,6 +39,10 @@ fn all_messages() -> Vec<M> {
         }),
         M::Heartbeat,
         M::Trajectory(Trajectory::of(&tsmc_core::PhasedSines::section4())),
+        M::Geometry(Geometry {
+            g: 9.81,
+            lengths: [0.0; 2],
+        }),
     ]
 }
 
@@ -62,7 +66,7 @@ fn the_node_encoder_is_the_encoder_for_the_node_kinds() {
     for m in all_messages() {
         let got = encode_reply_with(9, &m, &mut scratch, &mut buf).map(|n| buf[..n].to_vec());
         match m {
-            M::Hello(_) | M::Measurement(_) | M::Trajectory(_) => {
+            M::Hello(_) | M::Measurement(_) | M::Trajectory(_) | M::Geometry(_) => {
                 assert_eq!(got, Err(EncodeError))
             }
             _ => assert_eq!(got, Ok(frame(9, &m)), "{m:?}"),
@@ -114,6 +118,20 @@ fn golden_frames() {
         [
             0x03, 0x24, 0x01, 0x01, 0x03, 0xc0, 0x3f, 0x01, 0x01, 0x02, 0xc0, 0x05, 0x3a, 0xdb,
             0xcb, 0x40, 0x00
+        ]
+    );
+    // the geometry of a planar two-link chain (g = 9.81, lengths 1 and 0.7): tag 0x29
+    // (version 2, kind 9), seq 01, three f32 LE; computed independently with Python's
+    // `struct`, `zlib.crc32` and a COBS of a few lines
+    let g = M::Geometry(Geometry {
+        g: 9.81,
+        lengths: [1.0, 0.7],
+    });
+    assert_eq!(
+        frame(1, &g),
+        [
+            0x07, 0x29, 0x01, 0xc3, 0xf5, 0x1c, 0x41, 0x01, 0x0b, 0x80, 0x3f, 0x33, 0x33, 0x33,
+            0x3f, 0x32, 0xef, 0xb5, 0xff, 0x00
         ]
     );
     // the CRC is CRC-32/ISO-HDLC: its check value
@@ -323,7 +341,11 @@ fn frame_sizes_for_every_kind() {
             ph1: [x; 2],
         })
     };
-    let cases: [(&str, usize, usize); 9] = [
+    let geo = M::Geometry(Geometry {
+        g: 9.81,
+        lengths: [1.0, 0.7],
+    });
+    let cases: [(&str, usize, usize); 10] = [
         (
             "Measurement",
             frame(0, &meas(0)).len(),
@@ -361,6 +383,7 @@ fn frame_sizes_for_every_kind() {
             frame(0, &traj(0)).len(),
             frame(max, &traj(u64::MAX)).len(),
         ),
+        ("Geometry", frame(0, &geo).len(), frame(max, &geo).len()),
     ];
     let want = [
         // 1 tag + 1–5 seq + 1–6 time + 4 f32 + 4 CRC + 2
@@ -375,6 +398,8 @@ fn frame_sizes_for_every_kind() {
         ("Heartbeat", 8, 12),
         // 1 tag + 1–5 seq + 14 f32 + eight u64 varints of 1–10 bytes + 4 CRC + 2
         ("Trajectory", 72, 148),
+        // 1 tag + 1–5 seq + 3 f32 (g, two lengths) + 4 CRC + 2
+        ("Geometry", 20, 24),
     ];
     assert_eq!(cases, want);
     // the 64-bit time at its very longest (10 bytes): 4 more than at 2⁴⁰

@@ -16,7 +16,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use tsmc_core::{ArmModel, Config, Real, SumOfSines};
 use tsmc_proto::node::SineReference;
-use tsmc_proto::{status, Decoder, Hello, Measurement, Message, Node, Outbox};
+use tsmc_proto::{status, Decoder, Hello, Measurement, Message, Node, Outbox, WireModel};
 
 use crate::link::record::Direction;
 
@@ -103,7 +103,7 @@ fn chance(rng: &mut ChaCha8Rng, p: f64) -> bool {
     p > 0.0 && rng.random_bool(p.min(1.0))
 }
 
-impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize>
+impl<T: Real, M: ArmModel<T, N, Q> + WireModel<N> + Clone, const N: usize, const Q: usize>
     EmulatedLink<T, M, N, Q>
 {
     /// A link around a new node for `model`; the handshake is done before `t = 0`.
@@ -472,8 +472,8 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize>
     }
 }
 
-impl<T: Real, M: ArmModel<T, N, Q> + Clone, const N: usize, const Q: usize> Link<N, Q>
-    for EmulatedLink<T, M, N, Q>
+impl<T: Real, M: ArmModel<T, N, Q> + WireModel<N> + Clone, const N: usize, const Q: usize>
+    Link<N, Q> for EmulatedLink<T, M, N, Q>
 {
     fn exchange(
         &mut self,

@@ -109,25 +109,62 @@ impl Board {
 pub enum Firmware {
     /// The two-link model (28) of Section 4 (seven parameters): the default build.
     TwoLink,
-    /// The generic planar model of the same arm (six parameters): `--features planar`.
-    Planar,
+    /// The generic planar chain of this many links (1 to 6; `3N` parameters):
+    /// `--features planarN`.
+    Planar(usize),
 }
 
-/// The firmware ELF for `board` and `model`, built with `cargo build --release` in
-/// `tsmc-fw/` (cargo reads `tsmc-fw/.cargo/config.toml` from the current directory, so
-/// it runs there), each pair in its own target directory so that all coexist:
-/// `tsmc-fw/target/{mps2,f405}[-planar]`.
+impl Firmware {
+    /// The build's name: `two-link` or `planarN`.
+    pub fn name(self) -> String {
+        match self {
+            Firmware::TwoLink => "two-link".into(),
+            Firmware::Planar(n) => format!("planar{n}"),
+        }
+    }
+
+    /// The cargo profile of the build: `release` (opt-level 2) for the two-link arm and
+    /// the chains of one and two links; `small` (opt-level "s") for the chains of three
+    /// to six links, whose `3N`-parameter matrix code level 2 unrolls to 39 KB (three
+    /// links) to 88 KB (six) of flash (measured on mps2).
+    pub fn profile(self) -> &'static str {
+        match self {
+            Firmware::Planar(n) if n >= 3 => "small",
+            _ => "release",
+        }
+    }
+}
+
+/// The firmware ELF for `board` and `model`, built with `cargo build` in `tsmc-fw/`
+/// (cargo reads `tsmc-fw/.cargo/config.toml` from the current directory, so it runs
+/// there) and copied to `tsmc-fw/target/elf/<board>-<model>` (e.g. `f405-planar3`),
+/// where every build stays next to the others. All builds share `tsmc-fw/target`, so
+/// the dependencies are compiled once and a build already made costs a copy; a lock
+/// file (`tsmc-fw/target/elf/.lock`) keeps builds of other processes and threads from
+/// overwriting the ELF between its build and its copy.
 pub fn build(board: Board, model: Firmware) -> Result<PathBuf, Error> {
     let dir = repo_root().join("tsmc-fw");
     let mut features = board.features().to_string();
-    let mut sub = board.name().to_string();
-    if model == Firmware::Planar {
-        features.push_str(",planar");
-        sub.push_str("-planar");
+    if let Firmware::Planar(links) = model {
+        if !(1..=crate::scenario::arm::MAX_PLANAR_LINKS).contains(&links) {
+            return Err(Error::Firmware(format!(
+                "no firmware build for a planar chain of {links} links (1 to {} are built)",
+                crate::scenario::arm::MAX_PLANAR_LINKS
+            )));
+        }
+        features.push_str(&format!(",planar{links}"));
     }
-    let target = dir.join("target").join(&sub);
+    let target = dir.join("target");
+    let elf_dir = target.join("elf");
+    let fail = |what: &str, e: std::io::Error| {
+        Error::Firmware(format!("{what} {}: {e}", elf_dir.display()))
+    };
+    std::fs::create_dir_all(&elf_dir).map_err(|e| fail("creating", e))?;
+    let lock = std::fs::File::create(elf_dir.join(".lock")).map_err(|e| fail("locking", e))?;
+    lock.lock().map_err(|e| fail("locking", e))?;
     let status = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()))
-        .args(["build", "--release", "--quiet", "--no-default-features"])
+        .args(["build", "--quiet", "--no-default-features"])
+        .args(["--profile", model.profile()])
         .args(["--features", &features])
         .arg("--target-dir")
         .arg(&target)
@@ -138,12 +175,22 @@ pub fn build(board: Board, model: Firmware) -> Result<PathBuf, Error> {
         .map_err(|e| Error::Firmware(format!("cargo build in {}: {e}", dir.display())))?;
     if !status.success() {
         return Err(Error::Firmware(format!(
-            "firmware build for {} failed in {} (are the thumbv7em-none-eabihf target and the flip-link linker installed? `rustup target add thumbv7em-none-eabihf`, `cargo install flip-link`)",
+            "firmware build for {} ({}) failed in {} (are the thumbv7em-none-eabihf target and the flip-link linker installed? `rustup target add thumbv7em-none-eabihf`, `cargo install flip-link`)",
             board.name(),
+            model.name(),
             dir.display()
         )));
     }
-    Ok(target.join("thumbv7em-none-eabihf/release/tsmc-fw"))
+    let built = target
+        .join("thumbv7em-none-eabihf")
+        .join(model.profile())
+        .join("tsmc-fw");
+    let elf = elf_dir.join(format!("{}-{}", board.name(), model.name()));
+    // through a temporary name: a QEMU of another thread may be reading `elf`
+    let part = elf.with_extension("part");
+    std::fs::copy(&built, &part).map_err(|e| fail("copying the ELF into", e))?;
+    std::fs::rename(&part, &elf).map_err(|e| fail("copying the ELF into", e))?;
+    Ok(elf)
 }
 
 /// `qemu-system-arm`: `$TSMC_QEMU`, else `.tools/qemu-system-arm` (made by

@@ -14,7 +14,7 @@ use std::time::{Duration, Instant};
 use nalgebra::SVector;
 use tsmc_core::{SumOfSines, TwoLink};
 use tsmc_proto::node::SineReference;
-use tsmc_proto::{status, Command, Decoder, Hello, Message, Node, Outbox, Trajectory};
+use tsmc_proto::{status, Command, Decoder, Geometry, Hello, Message, Node, Outbox, Trajectory};
 
 use crate::link::record::Direction;
 use crate::link::{frame_bytes, hello_bytes, LatePolicy, Link, Reply, Sample, Telemetry};
@@ -67,6 +67,7 @@ pub struct SerialLink<P: Read + Write, const N: usize = 2, const Q: usize = 7> {
     stack_bytes: u32,
     ticks_to_instructions: Option<(f64, &'static str)>,
     hello: Hello<N, Q>,
+    geometry: Option<Geometry<N>>,
     trajectory: Option<Trajectory<N>>,
     need_hello: bool,
     /// Every frame written and read, for a recording (wall-clock times).
@@ -84,12 +85,14 @@ pub struct SerialLink<P: Read + Write, const N: usize = 2, const Q: usize = 7> {
 }
 
 impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
-    /// Handshakes over `port` and, given one, sends the reference `trajectory` (else the
-    /// node follows the one it was built with); `timeout` bounds every wait for an
-    /// answer.
+    /// Handshakes over `port` and, given them, sends the arm's `geometry` (the
+    /// controller's model's known constants, [`tsmc_proto::WireModel`]) and the
+    /// reference `trajectory` (else the node uses the ones it was built with); `timeout`
+    /// bounds every wait for an answer.
     pub fn new(
         port: P,
         hello: Hello<N, Q>,
+        geometry: Option<Geometry<N>>,
         trajectory: Option<Trajectory<N>>,
         timeout: Duration,
     ) -> Result<Self, Error> {
@@ -107,6 +110,7 @@ impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
             stack_bytes: 0,
             ticks_to_instructions: None,
             hello,
+            geometry,
             trajectory,
             need_hello: false,
             tap: crate::link::record::Tap::default(),
@@ -127,12 +131,16 @@ impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
     /// preceded by a lone `0x00`, which ends any partial frame at the node. A repeated
     /// Hello is harmless: the same Hello again restarts the same controller.
     ///
-    /// Then, if the link has a trajectory, sends it the same way: a node follows the
-    /// trajectory of its last accepted Trajectory frame, or the one it was built with.
+    /// Then, if the link has them, sends the geometry and the trajectory the same way:
+    /// a node uses those of the session's last accepted Geometry and Trajectory frames,
+    /// or the ones it was built with (every Hello starts a session).
     fn handshake(&mut self) -> Result<(), Error> {
         let hello = hello_bytes(self.hello)?;
         self.stats.handshakes += 1;
         self.exchange(&hello, "handshake")?;
+        if let Some(g) = self.geometry {
+            self.exchange(&frame_bytes(0, &Message::<N, Q>::Geometry(g)), "geometry")?;
+        }
         if let Some(t) = self.trajectory {
             let frame = frame_bytes(0, &Message::<N, Q>::Trajectory(t));
             if frame.is_empty() {

@@ -184,7 +184,7 @@ pub fn run_watched<A: Arm<N, Q>, const N: usize, const Q: usize>(
             if let Some(sink) = watch.trace {
                 sink.row(&row).map_err(Error::Output)?;
             }
-            if made % keep == 0 {
+            if made.is_multiple_of(keep) {
                 rows.push(row);
             }
             made += 1;

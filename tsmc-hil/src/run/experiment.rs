@@ -11,8 +11,8 @@ use tsmc_core::Real;
 use super::{run_watched, RunResult, Watch};
 use crate::link::qemu::Board;
 use crate::link::{emulated::hello_of, EmulatedLink, IdealLink, SerialLink};
-use crate::scenario::arm::{visit, Arm, Visit};
-use crate::scenario::{ArmSpec, Precision, Scenario};
+use crate::scenario::arm::{visit, Arm, Visit, WireModel};
+use crate::scenario::{Precision, Scenario};
 use crate::Error;
 
 /// Which path the runner uses between sensor and controller (the CLI's `--link`).
@@ -97,8 +97,9 @@ const SERIAL_TIMEOUT: Duration = Duration::from_secs(2);
 
 impl Experiment {
     /// Checks that `target` can run `scenario`: the node on a port and the firmware run
-    /// `f32` and the two-link model of Section 4 (the firmware also a planar two-link
-    /// chain; the reference goes to either over the wire). The scenario itself was
+    /// `f32` (a node on a port refuses, by name, a Hello for another arm than its own;
+    /// the firmware has a build for the two-link model and for each planar chain; the
+    /// geometry and the reference go to either over the wire). The scenario itself was
     /// validated when it was made.
     pub fn new(scenario: Scenario, target: Target) -> Result<Experiment, Error> {
         if target == Target::Ideal && scenario.link.node_step == crate::link::NodeStep::Timer {
@@ -116,9 +117,6 @@ impl Experiment {
                     return Err(Error::Link(
                         "the node on the port runs f32: use --precision f32".into(),
                     ));
-                }
-                if !matches!(scenario.arm, ArmSpec::TwoLink(_)) {
-                    return Err(Error::Link(NOT_TWO_LINK.into()));
                 }
             }
             Target::Qemu { .. } => super::pil::check(&scenario)?,
@@ -179,24 +177,51 @@ impl Experiment {
                 baud,
                 realtime,
             } => {
-                let ArmSpec::TwoLink(arm) = &s.arm else {
-                    return Err(Error::Link(NOT_TWO_LINK.into()));
+                struct Go<'a> {
+                    port: &'a str,
+                    baud: u32,
+                    realtime: bool,
+                    watch: &'a Watch<'a>,
+                }
+                impl Visit for Go<'_> {
+                    type Out = Result<RunResult, Error>;
+                    fn visit<A: Arm<N, Q>, const N: usize, const Q: usize>(
+                        self,
+                        s: &Scenario,
+                        arm: A,
+                    ) -> Self::Out {
+                        let mut port = crate::link::serial::open_port(self.port, self.baud)?;
+                        if self.realtime {
+                            // reads poll the port for at most 1 ms (the Unix driver's
+                            // poll granularity) so that a wait ends close to the period's
+                            // end
+                            port.set_timeout(Duration::from_millis(1)).map_err(|e| {
+                                Error::Link(format!("setting the port's read timeout: {e}"))
+                            })?;
+                        }
+                        let hello = hello_of(&s.config::<f32, N, Q>()?, s.period, &s.link);
+                        let geometry = arm.model::<f32>().geometry();
+                        let trajectory = crate::link::serial::trajectory_of::<N>(s)?;
+                        let mut link = SerialLink::<_, N, Q>::new(
+                            port,
+                            hello,
+                            geometry,
+                            Some(trajectory),
+                            SERIAL_TIMEOUT,
+                        )?;
+                        if self.realtime {
+                            link = link.realtime(s.period, s.link.late_policy);
+                        }
+                        run_watched(s, arm, &mut link, self.watch)
+                    }
+                }
+                let go = Go {
+                    port,
+                    baud: *baud,
+                    realtime: *realtime,
+                    watch,
                 };
-                let mut port = crate::link::serial::open_port(port, *baud)?;
-                if *realtime {
-                    // reads poll the port for at most 1 ms (the Unix driver's poll
-                    // granularity) so that a wait ends close to the period's end
-                    port.set_timeout(Duration::from_millis(1)).map_err(|e| {
-                        Error::Link(format!("setting the port's read timeout: {e}"))
-                    })?;
-                }
-                let hello = hello_of(&s.config::<f32, 2, 7>()?, s.period, &s.link);
-                let trajectory = crate::link::serial::trajectory_of::<2>(s)?;
-                let mut link = SerialLink::new(port, hello, Some(trajectory), SERIAL_TIMEOUT)?;
-                if *realtime {
-                    link = link.realtime(s.period, s.link.late_policy);
-                }
-                run_watched(s, *arm, &mut link, watch)
+                visit(s, go)?
             }
             Target::Ideal | Target::Uart => {
                 struct Go<'a>(bool, &'a Watch<'a>);
@@ -218,9 +243,6 @@ impl Experiment {
         }
     }
 }
-
-const NOT_TWO_LINK: &str = "the firmware and `tsmc-hil node` run the two-link model of \
-     Section 4; run other arms with --link ideal or --link uart";
 
 /// Runs `scenario` on `arm` in this process, the controller in `T`: stepped in place,
 /// or behind the emulated UART when `uart`.

@@ -196,7 +196,8 @@ impl<const N: usize, const Q: usize> Metrics<N, Q> {
             self.ww += d.w * d.w.transpose() * self.period;
             self.yy += d.regressor.transpose() * d.regressor * self.period;
             self.regressor_samples += 1;
-            if self.snapshot_every > 0 && self.regressor_samples % self.snapshot_every == 0 {
+            if self.snapshot_every > 0 && self.regressor_samples.is_multiple_of(self.snapshot_every)
+            {
                 let t = self.regressor_samples as f64 * self.period;
                 self.growth.push(Snapshot {
                     t,

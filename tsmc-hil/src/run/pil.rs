@@ -9,34 +9,46 @@ use super::{run_watched, RunResult, Watch};
 use crate::link::emulated::hello_of;
 use crate::link::qemu::{build, Board, Firmware, Qemu};
 use crate::link::SerialLink;
-use crate::scenario::arm::Arm;
+use crate::scenario::arm::{visit, Arm, Visit, WireModel};
 use crate::scenario::{ArmSpec, Precision, Scenario};
 use crate::Error;
 
-/// Whether the firmware can run `scenario`: it is built for `f32` and the two-link
-/// model (28) (or, in its `planar` build, a planar chain of two links); the reference
-/// trajectory goes over the wire (any sum of two sines a joint).
+/// Whether the firmware can run `scenario`: it runs `f32`, and has a build for the
+/// two-link model (28) and for each planar chain of 1 to 6 links; the arm's geometry
+/// and the reference trajectory (any sum of two sines a joint: the `sines` and
+/// `fourier` kinds) go over the wire.
 pub fn check(scenario: &Scenario) -> Result<(), Error> {
     if scenario.precision != Precision::F32 {
         return Err(Error::Link(
             "the firmware runs f32: use --precision f32".into(),
         ));
     }
-    crate::link::serial::trajectory_of::<2>(scenario)?;
-    if let ArmSpec::Planar(p) = &scenario.arm {
-        if p.links.len() != 2 {
-            return Err(Error::Link(
-                "the planar firmware is built for two links".into(),
-            ));
+    struct Probe;
+    impl Visit for Probe {
+        type Out = Result<(), Error>;
+        fn visit<A: Arm<N, Q>, const N: usize, const Q: usize>(
+            self,
+            s: &Scenario,
+            _: A,
+        ) -> Self::Out {
+            crate::link::serial::trajectory_of::<N>(s).map(|_| ())
         }
     }
-    Ok(())
+    visit(scenario, Probe)?
+}
+
+/// The firmware build for `scenario`'s arm.
+pub fn firmware_of(scenario: &Scenario) -> Firmware {
+    match &scenario.arm {
+        ArmSpec::TwoLink(_) => Firmware::TwoLink,
+        ArmSpec::Planar(p) => Firmware::Planar(p.links.len()),
+    }
 }
 
 /// Runs `scenario` with its controller in the firmware for `board` under QEMU, in lock
 /// step or (`realtime`) free-running against the plant paced to the wall clock: the
-/// two-link arm on the default build, a planar two-link arm on the `planar` build
-/// (other scenarios are refused by [`check`], with the reason).
+/// two-link arm on the default build, a planar chain of `N` links on the `planarN`
+/// build (what the firmware cannot run is refused by [`check`], with the reason).
 pub fn run(
     scenario: &Scenario,
     board: Board,
@@ -44,17 +56,34 @@ pub fn run(
     watch: &Watch<'_>,
 ) -> Result<RunResult, Error> {
     check(scenario)?;
-    match &scenario.arm {
-        ArmSpec::TwoLink(a) => {
-            in_the_loop::<_, 7>(scenario, *a, board, Firmware::TwoLink, realtime, watch)
-        }
-        ArmSpec::Planar(p) => {
-            let arm = p
-                .chain::<2>()
-                .ok_or_else(|| Error::Link("the planar firmware is built for two links".into()))?;
-            in_the_loop::<_, 6>(scenario, arm, board, Firmware::Planar, realtime, watch)
+    struct Go<'a> {
+        board: Board,
+        realtime: bool,
+        watch: &'a Watch<'a>,
+    }
+    impl Visit for Go<'_> {
+        type Out = Result<RunResult, Error>;
+        fn visit<A: Arm<N, Q>, const N: usize, const Q: usize>(
+            self,
+            s: &Scenario,
+            arm: A,
+        ) -> Self::Out {
+            in_the_loop(
+                s,
+                arm,
+                self.board,
+                firmware_of(s),
+                self.realtime,
+                self.watch,
+            )
         }
     }
+    let go = Go {
+        board,
+        realtime,
+        watch,
+    };
+    visit(scenario, go)?
 }
 
 /// The shortest period at which free-running QEMU carries a measurement and its
@@ -81,7 +110,7 @@ pub fn free_running_feasibility(scenario: &Scenario) -> Option<String> {
     })
 }
 
-fn in_the_loop<A: Arm<2, Q>, const Q: usize>(
+fn in_the_loop<A: Arm<N, Q>, const N: usize, const Q: usize>(
     scenario: &Scenario,
     arm: A,
     board: Board,
@@ -105,7 +134,7 @@ fn in_the_loop<A: Arm<2, Q>, const Q: usize>(
         lc.telemetry_every = 1;
         Qemu::start(board, &elf)?
     };
-    let config = scenario.config::<f32, 2, Q>()?;
+    let config = scenario.config::<f32, N, Q>()?;
     let hello = hello_of(&config, scenario.period, &lc);
     let stream = qemu
         .stream
@@ -117,9 +146,15 @@ fn in_the_loop<A: Arm<2, Q>, const Q: usize>(
             .set_read_timeout(Some(Duration::from_micros(200)))
             .map_err(|e| Error::Firmware(e.to_string()))?;
     }
-    let trajectory = crate::link::serial::trajectory_of::<2>(scenario)?;
-    let mut link =
-        SerialLink::<_, 2, Q>::new(stream, hello, Some(trajectory), Duration::from_secs(10))?;
+    let trajectory = crate::link::serial::trajectory_of::<N>(scenario)?;
+    let geometry = arm.model::<f32>().geometry();
+    let mut link = SerialLink::<_, N, Q>::new(
+        stream,
+        hello,
+        geometry,
+        Some(trajectory),
+        Duration::from_secs(10),
+    )?;
     if realtime {
         // free-running, a SysTick tick is time, not instructions: report nanoseconds
         link = link

@@ -18,7 +18,7 @@ use tsmc_proto::{Decoder, Hello, Message, Node, Outbox};
 use crate::link::qemu::{build, Board, Firmware, Qemu};
 use crate::link::record::Direction;
 use crate::scenario::arm::{self, Arm, Visit};
-use crate::scenario::{ArmSpec, Scenario};
+use crate::scenario::Scenario;
 use crate::Error;
 
 /// One recorded event.
@@ -347,20 +347,29 @@ const FIRMWARE_TIMEOUT: Duration = Duration::from_secs(10);
 const HELLO_RETRY: Duration = Duration::from_millis(200);
 
 /// Replays `rec` against the firmware for `board` under QEMU, in lock step: each
-/// recorded input frame is written to its UART and, for a Hello or a Trajectory, its
-/// answer awaited (the Hello resent while the board starts), for a Measurement its
-/// command. A recording of the two-link model (or a planar two-link chain, on the
-/// planar build) in f32; the emulated node's ticks are not replayed (the firmware
-/// keeps its own timer; under lock step its watchdog is parked, as in PIL).
+/// recorded input frame is written to its UART and, for a Hello, a Geometry or a
+/// Trajectory, its answer awaited (the Hello resent while the board starts), for a
+/// Measurement its command. A recording of an arm the firmware has a build for (the
+/// two-link model, a planar chain of 1 to 6 links) in f32; the emulated node's ticks
+/// are not replayed (the firmware keeps its own timer; under lock step its watchdog is
+/// parked, as in PIL).
 pub fn against_firmware(rec: &Recording, board: Board) -> Result<ReplayReport, Error> {
     crate::run::pil::check(&rec.scenario)?;
-    match &rec.scenario.arm {
-        ArmSpec::TwoLink(_) => firmware::<7>(rec, board, Firmware::TwoLink),
-        ArmSpec::Planar(_) => firmware::<6>(rec, board, Firmware::Planar),
+    struct Go<'a>(&'a Recording, Board);
+    impl Visit for Go<'_> {
+        type Out = Result<ReplayReport, Error>;
+        fn visit<A: Arm<N, Q>, const N: usize, const Q: usize>(
+            self,
+            s: &Scenario,
+            _: A,
+        ) -> Self::Out {
+            firmware::<N, Q>(self.0, self.1, crate::run::pil::firmware_of(s))
+        }
     }
+    arm::visit(&rec.scenario, Go(rec, board))?
 }
 
-fn firmware<const Q: usize>(
+fn firmware<const N: usize, const Q: usize>(
     rec: &Recording,
     board: Board,
     which: Firmware,
@@ -382,14 +391,14 @@ fn firmware<const Q: usize>(
         .filter(|e| e.direction == Direction::ToNode)
     {
         inputs += 1;
-        let Some((kind, seq)) = header_of::<2, Q>(&e.raw) else {
+        let Some((kind, seq)) = header_of::<N, Q>(&e.raw) else {
             // a corrupted frame as the node received it: feed it, expect nothing
             write(&mut port, &e.raw)?;
             continue;
         };
         let deadline = Instant::now() + FIRMWARE_TIMEOUT;
         match kind {
-            tsmc_proto::Kind::Hello | tsmc_proto::Kind::Trajectory => {
+            tsmc_proto::Kind::Hello | tsmc_proto::Kind::Geometry | tsmc_proto::Kind::Trajectory => {
                 let mut resend = Instant::now();
                 loop {
                     if Instant::now() >= resend {
@@ -399,7 +408,7 @@ fn firmware<const Q: usize>(
                     }
                     let f = reader.next(&mut port, resend.min(deadline))?;
                     if let Some(f) = f {
-                        let k = header_of::<2, Q>(&f).map(|h| h.0);
+                        let k = header_of::<N, Q>(&f).map(|h| h.0);
                         if matches!(
                             k,
                             Some(tsmc_proto::Kind::HelloAck | tsmc_proto::Kind::HelloReject)
@@ -420,7 +429,7 @@ fn firmware<const Q: usize>(
                 loop {
                     match reader.next(&mut port, deadline)? {
                         Some(f) => {
-                            if let Some(s) = command_seq::<2, Q>(&f) {
+                            if let Some(s) = command_seq::<N, Q>(&f) {
                                 got.push((s, f));
                                 if s == seq {
                                     break;
@@ -440,10 +449,10 @@ fn firmware<const Q: usize>(
         }
     }
     drop(qemu);
-    Ok(ReplayReport::compare::<2, Q>(
+    Ok(ReplayReport::compare::<N, Q>(
         format!("firmware ({})", board.name()),
         inputs,
-        &rec.commands::<2, Q>(),
+        &rec.commands::<N, Q>(),
         &got,
     ))
 }

@@ -8,11 +8,16 @@ use tsmc_plant::{Dynamics, PlanarArm, TwoLinkArm};
 
 use crate::scenario::{ArmSpec, Scenario, ScenarioError};
 
+/// What a model sends over a wire of its constants (the [`Arm::Model`] bound): for a
+/// model of one's own arm, whose constants are compiled in, `impl WireModel<N> for
+/// MyModel {}` (it sends none and takes none).
+pub use tsmc_proto::WireModel;
+
 /// An arm as the closed loop needs it: plant dynamics, the controller's model, the true
 /// parameter vector.
 pub trait Arm<const N: usize, const Q: usize>: Dynamics<N> + Clone + Send + Sync + 'static {
     /// The controller's model in scalar type `T`.
-    type Model<T: Real>: ArmModel<T, N, Q> + Clone + Send + Sync + 'static;
+    type Model<T: Real>: ArmModel<T, N, Q> + WireModel<N> + Clone + Send + Sync + 'static;
     /// The controller's model (what it knows: kinematics and gravity).
     fn model<T: Real>(&self) -> Self::Model<T>;
     /// The true parameter vector `A`, from the physical parameters.
