@@ -512,6 +512,9 @@ where
     R: Reference<T, N>,
 {
     /// A node for `model`, following `reference`, not yet configured.
+    // inlined, so that a firmware writing it into its static builds it there, not in a
+    // stack temporary that is then copied (2.7 KB of stack at start-up, measured)
+    #[inline(always)]
     pub fn new(model: M, reference: R) -> Self {
         Node {
             model,
