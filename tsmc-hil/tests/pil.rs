@@ -209,6 +209,43 @@ max_substep = 1e-3
     Scenario::parse(&text, &[]).unwrap()
 }
 
+/// Every scenario the repository ships (`scenarios/*.toml`: the two-link and planar
+/// Section 4 runs with either reference, the soak run's noise, quantisation and
+/// projection, the three-link arm) runs on the STM32F405 firmware built for its arm,
+/// 1 s of it, and its torques are the host's bit for bit.
+#[test]
+#[ignore = "needs QEMU and the thumbv7em target: run by .ci/run after scripts/install-qemu.sh"]
+fn every_shipped_scenario_runs_on_the_firmware() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios");
+    let mut names: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    names.sort();
+    assert!(names.len() >= 6, "{names:?}");
+    for path in names {
+        let text = std::fs::read_to_string(&path).unwrap();
+        let mut s = Scenario::parse(&text, &[]).unwrap();
+        s.duration = 1.0;
+        s.link.node_step = tsmc_hil::link::NodeStep::Event;
+        let bar = ProgressBar::hidden();
+        let pil = pil::run(&s, Board::F405, false, &Watch::new(&bar))
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        assert_eq!(
+            pil.summary.outcome.status,
+            tsmc_hil::run::status::Status::Ok,
+            "{}",
+            path.display()
+        );
+        let (sil, _) = run_with(&s, LinkKind::Ideal, &ProgressBar::hidden()).unwrap();
+        assert_eq!(sil.rows.len(), pil.rows.len(), "{}", path.display());
+        for (a, b) in sil.rows.iter().zip(&pil.rows) {
+            assert_eq!(a.tau(), b.tau(), "{} at t = {}", path.display(), a.t());
+        }
+    }
+}
+
 /// The paper's scenario on the STM32F405 build (USART2 by interrupt into a ring, SysTick
 /// at 168 MHz), under QEMU's netduinoplus2: bit-exact with the host.
 #[test]
