@@ -128,10 +128,10 @@ fn three_link_firmware_in_the_loop_matches_the_host() {
 /// rad at most; five times that fails a run that stops tracking.
 const THREE_LINK_BOUND: f64 = 0.05;
 
-/// A six-link chain (the largest a scenario describes), every link of another length
-/// and mass so that a length taken from the wrong index shows, with the boundary
-/// layer, the projection and the torque limit on: the `planar6` firmware on the
-/// STM32F405 equals the host bit for bit.
+/// The shipped six-link chain (`scenarios/six_link.toml`: the largest a scenario
+/// describes, every link of another length and mass so that a length taken from the
+/// wrong index shows, with the boundary layer, the projection and the torque limit
+/// on): the `planar6` firmware on the STM32F405 equals the host bit for bit.
 #[test]
 #[ignore = "needs QEMU and the thumbv7em target: run by .ci/run after scripts/install-qemu.sh"]
 fn six_link_firmware_in_the_loop_matches_the_host() {
@@ -143,69 +143,16 @@ fn six_link_firmware_in_the_loop_matches_the_host() {
 /// 6 × 18 and 18 × 18 `f32`s, and the `small` profile inlines less (deeper frames).
 const CHAIN_STACK_BUDGET: u32 = 16 * 1024;
 
-/// As [`THREE_LINK_BOUND`], for [`six_link`]: its host run's largest error after the
-/// first second is 0.052 rad (six joints still converging from 0.2 rad at rest), twice
-/// that fails a run that stops tracking.
-const SIX_LINK_BOUND: f64 = 0.1;
+/// As [`THREE_LINK_BOUND`], for [`six_link`]: its host run reaches 0.015 rad at most
+/// after the first second of 3 s; three times that fails a run that stops tracking.
+const SIX_LINK_BOUND: f64 = 0.05;
 
 fn six_link() -> Scenario {
-    let links: Vec<String> = (0..6)
-        .map(|i| {
-            let l = 0.45 - 0.05 * f64::from(i);
-            format!(
-                "{{ mass = {m}, length = {l}, com = {c}, inertia = {j}, friction = 0.1 }}",
-                m = 1.5 - 0.2 * f64::from(i),
-                c = l / 2.0,
-                j = 0.02 - 0.002 * f64::from(i),
-            )
-        })
-        .collect();
-    let rows = |row: &str| [row; 6].join(", ");
-    let text = format!(
-        r#"name = "six_link"
-duration = 3.0
-period = 1e-3
-precision = "f32"
-decimate = 1
-[controller]
-law = "paper"
-lambda = 10.0
-k = 1.5
-rho = 0.1
-adaptation = 0.5
-gamma = 0.1
-lambda_f = 10.0
-p = [13, 15]
-r = [9, 11]
-a_hat0 = [{a0}]
-error_floor = 1e-6
-boundary_layer = 1e-3
-projection_lower = 0.0
-projection_upper = 5.0
-torque_limit = 200.0
-[arm]
-model = "planar"
-g = 9.81
-links = [{links}]
-[initial]
-q = 0.2
-qd = 0.0
-[reference]
-offset = 0.2
-amplitude = [{amp}]
-omega = [{omega}]
-phase = [{phase}]
-[plant]
-max_substep = 1e-3
-"#,
-        a0 = [vec!["0.3"; 6], vec!["0.5"; 6], vec!["0.0"; 6]]
-            .concat()
-            .join(", "),
-        links = links.join(", "),
-        amp = rows("[0.1, 0.1]"),
-        omega = rows("[0.7, 0.1]"),
-        phase = rows("[0.0, 0.0]"),
-    );
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../scenarios/six_link.toml"
+    ))
+    .unwrap();
     Scenario::parse(&text, &[]).unwrap()
 }
 

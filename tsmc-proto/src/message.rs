@@ -164,7 +164,7 @@ pub enum RejectReason {
 /// The arm's geometry, host → node: the constants of the controller's model that are
 /// not adapted, so that one firmware serves every arm of its model's shape. Sent after
 /// each accepted Hello (before the [`Trajectory`]); a node without one uses the model it
-/// was built with, or, if its platform requires one ([`crate::Node::require_geometry`]),
+/// was built with, or, if its platform requires one ([`crate::Node::require_setup`]),
 /// answers every measurement with [`status::UNCONFIGURED`] until it arrives. The node
 /// takes these values as they are: the controller's model becomes bit for bit the one
 /// the host's `f32` model is ([`crate::WireModel`]).
