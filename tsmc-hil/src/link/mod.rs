@@ -184,6 +184,12 @@ pub trait Link<const N: usize, const Q: usize> {
     /// A short name for reports.
     fn name(&self) -> &'static str;
 
+    /// Whether the link's times are the wall clock's (a port or a QEMU socket), not the
+    /// simulation's (the recording's `clock`).
+    fn wall_clock(&self) -> bool {
+        false
+    }
+
     /// Records every frame from now on (and the handshake made while the link was
     /// built) into `recorder`; `None`: no recording, the link stops keeping its
     /// handshake. The runner calls it once, before the first exchange.

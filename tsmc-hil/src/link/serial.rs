@@ -82,6 +82,8 @@ pub struct SerialLink<P: Read + Write, const N: usize = 2, const Q: usize = 7> {
     late_policy: LatePolicy,
     /// Paced: the sequence number of the last command applied.
     last_applied: Option<u32>,
+    /// The link's name in reports and recordings (`serial`, or what is behind it).
+    label: &'static str,
 }
 
 impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
@@ -119,6 +121,7 @@ impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
             pace: None,
             late_policy: LatePolicy::Drop,
             last_applied: None,
+            label: "serial",
         };
         link.handshake()?;
         Ok(link)
@@ -199,6 +202,13 @@ impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
     /// The real-time statistics, when paced.
     pub fn realtime_stats(&self) -> Option<crate::link::realtime::RealtimeStats> {
         self.pace.as_ref().map(|p| p.stats())
+    }
+
+    /// Names the link `label` in the report and the recording (`serial` unless told:
+    /// e.g. `qemu-f405` for the firmware under QEMU).
+    pub fn labelled(mut self, label: &'static str) -> Self {
+        self.label = label;
+        self
     }
 
     /// Reports the node's `step_ticks` telemetry as a step profile, `factor`
@@ -380,7 +390,11 @@ impl<P: Read + Write, const N: usize, const Q: usize> Link<N, Q> for SerialLink<
     }
 
     fn name(&self) -> &'static str {
-        "serial"
+        self.label
+    }
+
+    fn wall_clock(&self) -> bool {
+        true
     }
 
     fn record(&mut self, recorder: Option<std::sync::Arc<crate::link::record::Recorder>>) {

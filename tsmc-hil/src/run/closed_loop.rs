@@ -66,7 +66,7 @@ pub fn run_watched<A: Arm<N, Q>, const N: usize, const Q: usize>(
     let mut replies: Vec<Reply<N, Q>> = Vec::with_capacity(4);
     let recorder = match watch.record {
         Some(path) => {
-            let clock = if link.name() == "serial" {
+            let clock = if link.wall_clock() {
                 Clock::Wall
             } else {
                 Clock::Virtual

@@ -155,6 +155,12 @@ fn in_the_loop<A: Arm<N, Q>, const N: usize, const Q: usize>(
         Some(trajectory),
         Duration::from_secs(10),
     )?;
+    link = link.labelled(match (board, realtime) {
+        (Board::Mps2, false) => "qemu-mps2",
+        (Board::F405, false) => "qemu-f405",
+        (Board::Mps2, true) => "qemu-mps2 free-running",
+        (Board::F405, true) => "qemu-f405 free-running",
+    });
     if realtime {
         // free-running, a SysTick tick is time, not instructions: report nanoseconds
         link = link
