@@ -87,6 +87,24 @@ pub struct SerialLink<P: Read + Write, const N: usize = 2, const Q: usize = 7> {
 }
 
 impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
+    /// [`SerialLink::new`] for `scenario` on `arm`: the Hello of its `f32` controller
+    /// with the link settings `link`, the geometry of the arm's model, the scenario's
+    /// reference (what a board or the firmware under QEMU needs to run it).
+    pub fn for_scenario<A: crate::scenario::arm::Arm<N, Q>>(
+        port: P,
+        scenario: &crate::scenario::Scenario,
+        arm: &A,
+        link: &crate::link::LinkConfig,
+        timeout: Duration,
+    ) -> Result<Self, Error> {
+        use crate::scenario::arm::WireModel;
+        let config = scenario.config::<f32, N, Q>()?;
+        let hello = crate::link::emulated::hello_of(&config, scenario.period, link);
+        let geometry = arm.model::<f32>().geometry();
+        let trajectory = trajectory_of::<N>(scenario)?;
+        Self::new(port, hello, geometry, Some(trajectory), timeout)
+    }
+
     /// Handshakes over `port` and, given them, sends the arm's `geometry` (the
     /// controller's model's known constants, [`tsmc_proto::WireModel`]) and the
     /// reference `trajectory` (else the node uses the ones it was built with); `timeout`

@@ -10,8 +10,8 @@ use tsmc_core::Real;
 
 use super::{run_watched, RunResult, Watch};
 use crate::link::qemu::Board;
-use crate::link::{emulated::hello_of, EmulatedLink, IdealLink, SerialLink};
-use crate::scenario::arm::{visit, Arm, Visit, WireModel};
+use crate::link::{EmulatedLink, IdealLink, SerialLink};
+use crate::scenario::arm::{visit, Arm, Visit};
 use crate::scenario::{Precision, Scenario};
 use crate::Error;
 
@@ -199,14 +199,11 @@ impl Experiment {
                                 Error::Link(format!("setting the port's read timeout: {e}"))
                             })?;
                         }
-                        let hello = hello_of(&s.config::<f32, N, Q>()?, s.period, &s.link);
-                        let geometry = arm.model::<f32>().geometry();
-                        let trajectory = crate::link::serial::trajectory_of::<N>(s)?;
-                        let mut link = SerialLink::<_, N, Q>::new(
+                        let mut link = SerialLink::<_, N, Q>::for_scenario(
                             port,
-                            hello,
-                            geometry,
-                            Some(trajectory),
+                            s,
+                            &arm,
+                            &s.link,
                             SERIAL_TIMEOUT,
                         )?;
                         if self.realtime {

@@ -6,10 +6,9 @@
 use std::time::Duration;
 
 use super::{run_watched, RunResult, Watch};
-use crate::link::emulated::hello_of;
 use crate::link::qemu::{build, Board, Firmware, Qemu};
 use crate::link::SerialLink;
-use crate::scenario::arm::{visit, Arm, Visit, WireModel};
+use crate::scenario::arm::{visit, Arm, Visit};
 use crate::scenario::{ArmSpec, Precision, Scenario};
 use crate::Error;
 
@@ -134,8 +133,6 @@ fn in_the_loop<A: Arm<N, Q>, const N: usize, const Q: usize>(
         lc.telemetry_every = 1;
         Qemu::start(board, &elf)?
     };
-    let config = scenario.config::<f32, N, Q>()?;
-    let hello = hello_of(&config, scenario.period, &lc);
     let stream = qemu
         .stream
         .try_clone()
@@ -146,15 +143,8 @@ fn in_the_loop<A: Arm<N, Q>, const N: usize, const Q: usize>(
             .set_read_timeout(Some(Duration::from_micros(200)))
             .map_err(|e| Error::Firmware(e.to_string()))?;
     }
-    let trajectory = crate::link::serial::trajectory_of::<N>(scenario)?;
-    let geometry = arm.model::<f32>().geometry();
-    let mut link = SerialLink::<_, N, Q>::new(
-        stream,
-        hello,
-        geometry,
-        Some(trajectory),
-        Duration::from_secs(10),
-    )?;
+    let mut link =
+        SerialLink::<_, N, Q>::for_scenario(stream, scenario, &arm, &lc, Duration::from_secs(10))?;
     link = link.labelled(match (board, realtime) {
         (Board::Mps2, false) => "qemu-mps2",
         (Board::F405, false) => "qemu-f405",
