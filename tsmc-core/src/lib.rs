@@ -86,6 +86,7 @@ pub mod planar;
 mod power;
 mod reference;
 mod scalar;
+pub mod spatial;
 mod surface;
 mod two_link;
 
@@ -106,5 +107,6 @@ pub use planar::{two_link_map, Planar, PlanarLink, PlanarParams};
 pub use power::{sgn, signed_pow, OddRatio};
 pub use reference::{ReferencePoint, SumOfSines};
 pub use scalar::Real;
+pub use spatial::Spatial;
 pub use surface::Surface;
 pub use two_link::{TwoLink, TwoLinkParams};
