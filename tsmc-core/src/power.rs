@@ -37,7 +37,7 @@ impl OddRatio {
                 reason: "z1 and z2 must be positive",
             });
         }
-        if z1 % 2 == 0 || z2 % 2 == 0 {
+        if z1.is_multiple_of(2) || z2.is_multiple_of(2) {
             return Err(Error::InvalidRatio {
                 z1,
                 z2,

@@ -15,6 +15,16 @@ pub trait Dynamics<const N: usize> {
     fn friction(&self, qd: &SVector<f64, N>) -> SVector<f64, N>;
     /// The potential energy, whose gradient is `G`.
     fn potential(&self, q: &SVector<f64, N>) -> f64;
+    /// `τ − C(Θ,Θ̇)Θ̇ − G(Θ)`, what the integrator needs (in this order of rounding); an
+    /// arm with a cheaper way than forming `C` (a Newton–Euler pass) overrides it.
+    fn remove_bias(
+        &self,
+        tau: &SVector<f64, N>,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+    ) -> SVector<f64, N> {
+        tau - self.coriolis(q, qd) * qd - self.gravity(q)
+    }
     /// Kinetic energy `½ Θ̇ᵀ M Θ̇`.
     fn kinetic(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> f64 {
         0.5 * qd.dot(&(self.mass_matrix(q) * qd))

@@ -40,6 +40,7 @@ mod integrator;
 mod planar;
 mod plant;
 mod sensor;
+mod spatial;
 
 pub use arm::{Dynamics, Terms, TwoLinkArm};
 pub use check::check_model;
@@ -47,3 +48,4 @@ pub use integrator::{rk4_step, Axpy};
 pub use planar::{Body, PlanarArm};
 pub use plant::{Disturbance, PayloadChange, Plant, PlantConfig, State, Work};
 pub use sensor::{Sensor, SensorConfig};
+pub use spatial::SpatialArm;

@@ -256,8 +256,7 @@ impl<A: Dynamics<N> + Clone, const N: usize> Plant<A, N> {
             .config
             .disturbance
             .map_or(SVector::<f64, N>::zeros(), |d| d.at(t));
-        let rhs =
-            self.torque - self.arm.coriolis(&x.q, &x.qd) * x.qd - self.arm.gravity(&x.q) - f - d;
+        let rhs = self.arm.remove_bias(&self.torque, &x.q, &x.qd) - f - d;
         // M is symmetric positive definite (property (i)), so Cholesky cannot fail for a
         // physical arm; a model that breaks (i) makes the state NaN, which the runner
         // reports, rather than a silently wrong motion.

@@ -26,7 +26,7 @@ fn check(src: &[u8]) {
     assert_eq!(&buf[..n], src);
     // the other spelling of a message ending in a full block (an empty block after it)
     // decodes to the same bytes
-    if src.len() % 254 == 0 && !src.is_empty() && !src.contains(&0) {
+    if src.len().is_multiple_of(254) && !src.is_empty() && !src.contains(&0) {
         let mut longer = enc.clone();
         longer.push(1);
         let n = cobs::decode_in_place(&mut longer).expect("valid COBS");
