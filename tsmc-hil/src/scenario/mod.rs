@@ -5,6 +5,7 @@
 pub mod arm;
 pub mod exciting;
 pub mod keys;
+pub mod urdf;
 pub mod validate;
 
 use std::fmt;

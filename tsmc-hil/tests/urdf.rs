@@ -1,0 +1,278 @@
+//! URDF in: the shipped arms load, links merge and joints lock as the physics says, and
+//! every class of bad file or selection is refused naming the element and the rule.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use nalgebra::{SMatrix, SVector, Vector3};
+use tsmc_hil::scenario::urdf::{Urdf, UrdfChain, UrdfError};
+use tsmc_plant::{Dynamics, SpatialArm};
+
+fn robots() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../robots")
+}
+
+fn load(name: &str, joints: Option<&[&str]>) -> UrdfChain {
+    let u = Urdf::load(&robots().join(name)).unwrap_or_else(|e| panic!("{e}"));
+    let owned: Option<Vec<String>> = joints.map(|j| j.iter().map(|s| s.to_string()).collect());
+    u.chain(owned.as_deref(), &BTreeMap::new())
+        .unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn arm<const N: usize>(c: &UrdfChain) -> SpatialArm<N> {
+    SpatialArm {
+        joints: c.joints.clone().try_into().expect("N joints"),
+        gravity: Vector3::new(0.0, 0.0, -9.81),
+        bodies: c.bodies.clone().try_into().expect("N bodies"),
+        viscous: c.viscous.clone().try_into().expect("N"),
+        tip: c.tip,
+    }
+}
+
+const PANDA: [&str; 7] = [
+    "panda_joint1",
+    "panda_joint2",
+    "panda_joint3",
+    "panda_joint4",
+    "panda_joint5",
+    "panda_joint6",
+    "panda_joint7",
+];
+
+/// The three shipped arms: their joints, limits and total moving mass, summed from the
+/// files' `<mass>` elements by hand.
+#[test]
+fn shipped_arms_load() {
+    let panda = load("panda.urdf", Some(&PANDA));
+    assert_eq!(panda.joint_names, PANDA);
+    // links 1–7 and the hand with its two fingers: 4.970684 + 0.646926 + 3.228604 +
+    // 3.587895 + 1.225946 + 1.666555 + 0.735522 + 0.73 + 2·0.015
+    let moving: f64 = panda.bodies.iter().map(|b| b.mass).sum();
+    assert!((moving - 16.822132).abs() < 1e-9, "{moving}");
+    assert_eq!(panda.limits[3].upper, Some(-0.0698));
+    assert_eq!(panda.limits[0].effort, Some(87.0));
+    assert_eq!(panda.tip_link, "panda_hand_tcp");
+    // the hand and fingers are the last body's
+    assert!(panda.links[6].iter().any(|l| l == "panda_leftfinger"));
+
+    let ur5 = load("ur5.urdf", None);
+    assert_eq!(ur5.joint_names.len(), 6);
+    assert_eq!(ur5.joint_names[0], "shoulder_pan_joint");
+    let moving: f64 = ur5.bodies.iter().map(|b| b.mass).sum();
+    // shoulder 3.7 + upper arm 8.393 + forearm 2.275 + wrists 1.219 + 1.219 + 0.1879
+    assert!((moving - 16.9939).abs() < 1e-9, "{moving}");
+
+    let iiwa = load("iiwa.urdf", None);
+    assert_eq!(iiwa.joint_names.len(), 7);
+    assert!(iiwa.viscous.iter().all(|&v| v == 0.5));
+}
+
+/// A fixed child link is merged: the body's mass and centre of mass are the two links'.
+#[test]
+fn fixed_links_merge_into_their_body() {
+    let text = two_links(
+        r#"<joint name="tool" type="fixed"><parent link="b"/><child link="t"/><origin xyz="0 0 1"/></joint>
+        <link name="t"><inertial><origin xyz="0 0 0"/><mass value="1"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>"#,
+    );
+    let c = Urdf::parse(&text, "t.urdf")
+        .unwrap()
+        .chain(None, &BTreeMap::new())
+        .unwrap();
+    let b = c.bodies[0];
+    assert_eq!(b.mass, 3.0);
+    // b's centre at (0.5, 0, 0) with 2 kg, t's at (0, 0, 1) with 1 kg
+    assert!((b.com - Vector3::new(1.0 / 3.0, 0.0, 1.0 / 3.0)).amax() < 1e-15);
+    assert_eq!(c.tip_link, "t");
+    assert_eq!(c.tip, Vector3::new(0.0, 0.0, 1.0));
+}
+
+/// A locked joint is rigid at its value: the chain with joint 2 of 3 locked at 0.7 has
+/// the mass matrix of the full chain at q₂ = 0.7 with row and column 2 taken out.
+#[test]
+fn locked_joints_are_rigid_at_their_value() {
+    let u = Urdf::load(&robots().join("panda.urdf")).unwrap();
+    let three: Vec<String> = ["panda_joint1", "panda_joint2", "panda_joint3"]
+        .map(String::from)
+        .to_vec();
+    let two: Vec<String> = ["panda_joint1", "panda_joint3"].map(String::from).to_vec();
+    // joints 4–7 locked at their defaults (0 is outside joint 4's limits: lock it at −1)
+    let mut locked = BTreeMap::from([("panda_joint4".to_string(), -1.0)]);
+    let full = arm::<3>(&u.chain(Some(&three), &locked).unwrap());
+    locked.insert("panda_joint2".into(), 0.7);
+    let reduced = arm::<2>(&u.chain(Some(&two), &locked).unwrap());
+    let q3 = SVector::<f64, 3>::new(0.3, 0.7, -0.4);
+    let q2 = SVector::<f64, 2>::new(0.3, -0.4);
+    let m3 = full.mass_matrix(&q3);
+    let m2: SMatrix<f64, 2, 2> = reduced.mass_matrix(&q2);
+    let want = SMatrix::<f64, 2, 2>::new(m3[(0, 0)], m3[(0, 2)], m3[(2, 0)], m3[(2, 2)]);
+    // entries of order 0.1–1 through different frame compositions: ~10 ulp
+    assert!((m2 - want).amax() < 1e-13, "{m2} {want}");
+    let g3 = full.gravity(&q3);
+    let g2 = reduced.gravity(&q2);
+    assert!((g2 - SVector::<f64, 2>::new(g3[0], g3[2])).amax() < 1e-12);
+}
+
+/// A one-joint robot with room for more elements.
+fn two_links(extra: &str) -> String {
+    format!(
+        r#"<?xml version="1.0"?>
+<robot name="t">
+  <link name="base"/>
+  <link name="b"><inertial><origin xyz="0.5 0 0"/><mass value="2"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.2" iyz="0" izz="0.2"/></inertial></link>
+  <joint name="j" type="revolute"><parent link="base"/><child link="b"/><axis xyz="0 0 1"/><limit effort="10" velocity="1" lower="-1" upper="1"/></joint>
+  {extra}
+</robot>"#
+    )
+}
+
+fn refused(text: &str, joints: Option<&[&str]>, locked: &[(&str, f64)]) -> UrdfError {
+    let locked: BTreeMap<String, f64> = locked.iter().map(|(k, v)| (k.to_string(), *v)).collect();
+    let owned: Option<Vec<String>> = joints.map(|j| j.iter().map(|s| s.to_string()).collect());
+    match Urdf::parse(text, "bad.urdf").and_then(|u| u.chain(owned.as_deref(), &locked)) {
+        Ok(_) => panic!("accepted:\n{text}"),
+        Err(e) => e,
+    }
+}
+
+/// Every class of bad file: the message names the file, the element and the rule, and
+/// the line where the element is.
+#[test]
+fn bad_files_are_refused_by_element() {
+    let cases: Vec<(String, &str, &str)> = vec![
+        ("<robot".into(), "the document", "not well-formed"),
+        ("<sdf name=\"x\"/>".into(), "<sdf>", "not a URDF"),
+        (two_links("").replace("<mass value=\"2\"/>", ""), "<inertial> of link \"b\"", "no <mass>"),
+        (two_links("").replace("value=\"2\"", "value=\"-2\""), "<mass> of link \"b\"", "must be ≥ 0"),
+        (two_links("").replace("value=\"2\"", "value=\"abc\""), "<mass> of link \"b\"", "not a finite number"),
+        (two_links("").replace("value=\"2\"", "value=\"NaN\""), "<mass> of link \"b\"", "not a finite number"),
+        (two_links("").replace("iyy=\"0.2\"", "iyy=\"-0.2\""), "<inertia> of link \"b\"", "not positive definite"),
+        (two_links("").replace("ixx=\"0.1\"", "ixx=\"0.5\""), "<inertia> of link \"b\"", "triangle inequality"),
+        (two_links("").replace("value=\"2\"", "value=\"0\""), "<inertia> of link \"b\"", "mass 0 must have an inertia of 0"),
+        (two_links("<link name=\"b\"/>"), "<link name=\"b\">", "a second link"),
+        (two_links("<link name=\"c\"/>"), "<link name=\"c\">", "a second root"),
+        (two_links("<link name=\"c\"/><joint name=\"k\" type=\"fixed\"><parent link=\"base\"/><child link=\"b\"/></joint><joint name=\"k2\" type=\"fixed\"><parent link=\"b\"/><child link=\"c\"/></joint>"), "<joint name=\"k\">", "already the child"),
+        (two_links("<link name=\"c\"/><link name=\"d\"/><joint name=\"k\" type=\"fixed\"><parent link=\"c\"/><child link=\"d\"/></joint><joint name=\"k2\" type=\"fixed\"><parent link=\"d\"/><child link=\"c\"/></joint>"), "<link name=\"c\">", "loop"),
+        (two_links("<link name=\"c\"/><joint name=\"k\" type=\"fixed\"><parent link=\"nope\"/><child link=\"c\"/></joint>"), "<parent> of joint \"k\"", "no link of the file"),
+        (two_links("<link name=\"c\"/><joint name=\"k\" type=\"floating\"><parent link=\"b\"/><child link=\"c\"/></joint>"), "<joint name=\"k\">", "neither controlled nor locked"),
+        (two_links("<link name=\"c\"/><joint name=\"k\" type=\"planar\"><parent link=\"b\"/><child link=\"c\"/></joint>"), "<joint name=\"k\">", "neither controlled nor locked"),
+        (two_links("<link name=\"c\"/><joint name=\"k\" type=\"hinge\"><parent link=\"b\"/><child link=\"c\"/></joint>"), "<joint name=\"k\">", "not one of"),
+        (two_links("").replace("<axis xyz=\"0 0 1\"/>", "<axis xyz=\"0 0 0\"/>"), "<axis> of joint \"j\"", "cannot be zero"),
+        (two_links("").replace("<axis xyz=\"0 0 1\"/>", "<axis xyz=\"0 1\"/>"), "<axis> of joint \"j\"", "three finite numbers"),
+        (two_links("").replace("<limit effort=\"10\" velocity=\"1\" lower=\"-1\" upper=\"1\"/>", ""), "<joint name=\"j\">", "needs a <limit>"),
+        (two_links("").replace("effort=\"10\" ", ""), "<limit> of joint \"j\"", "effort and velocity"),
+        (two_links("").replace("lower=\"-1\"", "lower=\"2\""), "<limit> of joint \"j\"", "above upper"),
+        (two_links("").replace("<mass value=\"2\"/><inertia ixx=\"0.1\" ixy=\"0\" ixz=\"0\" iyy=\"0.2\" iyz=\"0\" izz=\"0.2\"/>", "<mass value=\"0\"/><inertia ixx=\"0\" ixy=\"0\" ixz=\"0\" iyy=\"0\" iyz=\"0\" izz=\"0\"/>"), "<joint name=\"j\">", "moves no mass"),
+    ];
+    for (text, element, rule) in &cases {
+        let e = refused(text, None, &[]);
+        let msg = e.to_string();
+        assert!(msg.starts_with("bad.urdf:"), "{msg}");
+        assert_eq!(&e.element, element, "{msg}");
+        assert!(e.rule.contains(rule), "{msg} lacks {rule:?}");
+        assert!(e.at.is_some(), "{msg} has no position");
+    }
+    // the position is the element's own line
+    let e = refused(
+        &two_links("").replace("value=\"2\"", "value=\"-2\""),
+        None,
+        &[],
+    );
+    assert_eq!(e.at.map(|a| a.0), Some(4));
+}
+
+/// Every class of bad selection names the key and the entry.
+#[test]
+fn bad_selections_are_refused_by_key() {
+    let chain3 = two_links(
+        r#"<link name="c"><inertial><mass value="1"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>
+        <joint name="k" type="revolute"><parent link="b"/><child link="c"/><limit effort="1" velocity="1" lower="-1" upper="1"/></joint>
+        <link name="d"><inertial><mass value="1"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>
+        <joint name="m" type="revolute"><parent link="b"/><child link="d"/><mimic joint="k"/><limit effort="1" velocity="1" lower="-1" upper="1"/></joint>
+        <link name="e"/><joint name="f" type="fixed"><parent link="c"/><child link="e"/></joint>"#,
+    );
+    let cases: Vec<(Option<Vec<&str>>, Vec<(&str, f64)>, &str, &str)> = vec![
+        (Some(vec![]), vec![], "arm.joints", "is empty"),
+        (
+            Some(vec!["j", "nope"]),
+            vec![],
+            "arm.joints[1]",
+            "no joint of the file",
+        ),
+        (
+            Some(vec!["j", "j"]),
+            vec![],
+            "arm.joints[1]",
+            "listed twice",
+        ),
+        (Some(vec!["j", "f"]), vec![], "arm.joints[1]", "fixed joint"),
+        (Some(vec!["j", "m"]), vec![], "arm.joints[1]", "mimics"),
+        (
+            Some(vec!["k", "j"]),
+            vec![],
+            "arm.joints[1]",
+            "from the base out",
+        ),
+        (
+            Some(vec!["j"]),
+            vec![("nope", 0.0)],
+            "arm.locked.nope",
+            "no joint of the file",
+        ),
+        (
+            Some(vec!["j"]),
+            vec![("j", 0.0)],
+            "arm.locked.j",
+            "is controlled",
+        ),
+        (
+            Some(vec!["j"]),
+            vec![("f", 0.0)],
+            "arm.locked.f",
+            "fixed joint",
+        ),
+        (
+            Some(vec!["j"]),
+            vec![("k", 1.5)],
+            "arm.locked.k",
+            "outside the joint's limits",
+        ),
+        (
+            Some(vec!["j"]),
+            vec![("k", f64::NAN)],
+            "arm.locked.k",
+            "finite",
+        ),
+    ];
+    for (joints, locked, key, rule) in &cases {
+        let e = refused(&chain3, joints.as_deref(), locked);
+        assert_eq!(&e.element, key, "{e}");
+        assert!(e.rule.contains(rule), "{e} lacks {rule:?}");
+    }
+    // two branches: a second movable joint off b, beside k
+    let branches = chain3.replace("<mimic joint=\"k\"/>", "");
+    let e = refused(&branches, Some(&["k", "m"]), &[]);
+    assert!(e.rule.contains("different branches"), "{e}");
+    // the default selection skips the mimic joint
+    let c = Urdf::parse(&chain3, "ok.urdf")
+        .unwrap()
+        .chain(None, &BTreeMap::new())
+        .unwrap();
+    assert_eq!(c.joint_names, ["j", "k"]);
+    // and d (the mimic joint's child, locked at 0) joins body j
+    assert!(c.links[0].iter().any(|l| l == "d"));
+}
+
+/// A file that cannot be read says why, as an `io::ErrorKind`.
+#[test]
+fn missing_file_is_not_found() {
+    let e = match Urdf::load(Path::new("robots/nope.urdf")) {
+        Err(e) => e,
+        Ok(_) => panic!("a missing file loaded"),
+    };
+    assert_eq!(e.io, Some(std::io::ErrorKind::NotFound));
+    assert!(
+        e.to_string()
+            .starts_with("robots/nope.urdf: the file: cannot be read"),
+        "{e}"
+    );
+}
