@@ -24,6 +24,9 @@ pub enum Error {
     Firmware(String),
     /// An output (trace, summary, figure, sweep file) could not be written or read.
     Output(String),
+    /// A URDF refused: the file, line and column, the element and the rule
+    /// ([`crate::scenario::urdf::UrdfError`]).
+    Urdf(crate::scenario::urdf::UrdfError),
     /// An argument of a call refused (a step's measurement that is not finite, of the
     /// wrong length, beyond the input limit; a `dt` out of range); nothing changed.
     Input {
@@ -40,6 +43,7 @@ impl Error {
         match self {
             Error::Scenario(e) => e.field.as_deref(),
             Error::Input { field, .. } if !field.is_empty() => Some(field),
+            Error::Urdf(e) if e.element.starts_with("arm.") => Some(&e.element),
             _ => None,
         }
     }
@@ -50,6 +54,7 @@ impl fmt::Display for Error {
         match self {
             Error::Scenario(e) => e.fmt(f),
             Error::Link(m) | Error::Firmware(m) | Error::Output(m) => f.write_str(m),
+            Error::Urdf(e) => e.fmt(f),
             // a message that names its field already (the core's) is not prefixed again
             Error::Input { field, message }
                 if field.is_empty() || message.contains(field.as_str()) =>
@@ -65,8 +70,15 @@ impl std::error::Error for Error {
     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
         match self {
             Error::Scenario(e) => Some(e),
+            Error::Urdf(e) => Some(e),
             _ => None,
         }
+    }
+}
+
+impl From<crate::scenario::urdf::UrdfError> for Error {
+    fn from(e: crate::scenario::urdf::UrdfError) -> Self {
+        Error::Urdf(e)
     }
 }
 

@@ -190,7 +190,9 @@ fn bad_selections_are_refused_by_key() {
         <joint name="m" type="revolute"><parent link="b"/><child link="d"/><mimic joint="k"/><limit effort="1" velocity="1" lower="-1" upper="1"/></joint>
         <link name="e"/><joint name="f" type="fixed"><parent link="c"/><child link="e"/></joint>"#,
     );
-    let cases: Vec<(Option<Vec<&str>>, Vec<(&str, f64)>, &str, &str)> = vec![
+    // (arm.joints, arm.locked, the key named, the rule)
+    type Case<'a> = (Option<Vec<&'a str>>, Vec<(&'a str, f64)>, &'a str, &'a str);
+    let cases: Vec<Case> = vec![
         (Some(vec![]), vec![], "arm.joints", "is empty"),
         (
             Some(vec!["j", "nope"]),

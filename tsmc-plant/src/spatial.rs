@@ -129,25 +129,9 @@ impl<const N: usize> SpatialArm<N> {
         }
     }
 
-    /// The chain the controller knows (kinematics and gravity).
-    pub fn chain<T: Real>(&self) -> Option<Spatial<T, N>> {
-        let joints = self.joints.map(|j| {
-            let o = j.origin();
-            Joint::new(
-                j.kind(),
-                tsmc_core::spatial::Pose {
-                    rotation: o.rotation.map(T::of),
-                    translation: o.translation.map(T::of),
-                },
-                j.axis().map(T::of),
-            )
-        });
-        let mut out = Vec::with_capacity(N);
-        for j in joints {
-            out.push(j.ok()?);
-        }
-        let joints: [Joint<T>; N] = out.try_into().ok()?;
-        Spatial::new(joints, self.gravity.map(T::of)).ok()
+    /// The chain the controller knows (kinematics and gravity), in scalar type `T`.
+    pub fn chain<T: Real>(&self) -> Spatial<T, N> {
+        Spatial::from_parts(self.joints, self.gravity).cast()
     }
 
     /// The true parameter vector `A` (`Q = 10N`, or `12N` with the viscous
@@ -432,7 +416,7 @@ mod tests {
     #[test]
     fn the_core_regressor_matches_the_plant() {
         let arm = arm();
-        let chain = arm.chain::<f64>().unwrap();
+        let chain = arm.chain::<f64>();
         let a = arm.parameters::<48>();
         for [q, qd, qdd] in states() {
             let qd_r = qdd.map(|x| 0.7 * x - 0.2);

@@ -95,6 +95,11 @@ impl<T: Real, const N: usize> WireModel<N> for Planar<T, N> {
     }
 }
 
+/// A spatial chain's geometry is compiled into the node or set up by the host in the
+/// process (the emulated link): it sends none and takes none over the wire yet (a
+/// spatial Geometry frame is future work, with the spatial firmware builds).
+impl<T: Real, const N: usize> WireModel<N> for tsmc_core::Spatial<T, N> {}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -21,6 +21,12 @@ fn raise(py: Python<'_>, e: Error) -> PyErr {
         Error::Link(_) => "LinkError",
         Error::Firmware(_) => "FirmwareError",
         Error::Output(_) => "OutputError",
+        Error::Urdf(u) => match u.io {
+            Some(std::io::ErrorKind::NotFound) => "UrdfNotFoundError",
+            Some(std::io::ErrorKind::PermissionDenied) => "UrdfPermissionError",
+            Some(_) => "UrdfReadError",
+            None => "UrdfError",
+        },
         _ => "TsmcError",
     };
     let made = py
@@ -621,6 +627,153 @@ fn keys() -> Vec<(String, String, String, String, String)> {
         .collect()
 }
 
+/// Any 1-D array-like (strided views included) as a vector, copied.
+fn owned(x: &Vector<'_>) -> Vec<f64> {
+    x.as_array().iter().copied().collect()
+}
+
+/// A URDF arm's model: the controller's regressors and the plant's dynamics.
+#[pyclass(module = "tsmc._tsmc", frozen)]
+struct Model(tsmc_hil::dynamic::Model);
+
+#[pymethods]
+impl Model {
+    #[staticmethod]
+    #[pyo3(signature = (path, joints=None, locked=None, friction=false, gravity=[0.0, 0.0, -9.81]))]
+    fn from_urdf(
+        py: Python<'_>,
+        path: std::path::PathBuf,
+        joints: Option<Vec<String>>,
+        locked: Option<std::collections::BTreeMap<String, f64>>,
+        friction: bool,
+        gravity: [f64; 3],
+    ) -> PyResult<Model> {
+        tsmc_hil::dynamic::Model::from_urdf(
+            &path,
+            joints.as_deref(),
+            &locked.unwrap_or_default(),
+            friction,
+            gravity,
+        )
+        .map(Model)
+        .map_err(|e| raise(py, e))
+    }
+
+    #[getter]
+    fn n(&self) -> usize {
+        self.0.joints()
+    }
+
+    #[getter]
+    fn joint_names(&self) -> Vec<String> {
+        self.0.chain().joint_names.clone()
+    }
+
+    #[getter]
+    fn parameter_names(&self) -> Vec<String> {
+        self.0.parameter_names()
+    }
+
+    fn parameters<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.0.parameters().into_pyarray(py)
+    }
+
+    fn regressor<'py>(
+        &self,
+        py: Python<'py>,
+        q: Vector<'py>,
+        qd: Vector<'py>,
+        qd_r: Vector<'py>,
+        qdd_r: Vector<'py>,
+    ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+        let (q, qd, qd_r, qdd_r) = (owned(&q), owned(&qd), owned(&qd_r), owned(&qdd_r));
+        let y = self
+            .0
+            .regressor([&q, &qd, &qd_r, &qdd_r])
+            .map_err(|e| raise(py, e))?;
+        matrix(py, &y)
+    }
+
+    fn energy_regressor<'py>(
+        &self,
+        py: Python<'py>,
+        q: Vector<'py>,
+        qd: Vector<'py>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        self.0
+            .energy_regressor(&owned(&q), &owned(&qd))
+            .map(|h| h.into_pyarray(py))
+            .map_err(|e| raise(py, e))
+    }
+
+    fn mass_matrix<'py>(
+        &self,
+        py: Python<'py>,
+        q: Vector<'py>,
+    ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+        let m = self.0.mass_matrix(&owned(&q)).map_err(|e| raise(py, e))?;
+        matrix(py, &m)
+    }
+
+    fn coriolis<'py>(
+        &self,
+        py: Python<'py>,
+        q: Vector<'py>,
+        qd: Vector<'py>,
+    ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+        let c = self
+            .0
+            .coriolis(&owned(&q), &owned(&qd))
+            .map_err(|e| raise(py, e))?;
+        matrix(py, &c)
+    }
+
+    fn gravity<'py>(&self, py: Python<'py>, q: Vector<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        self.0
+            .gravity(&owned(&q))
+            .map(|g| g.into_pyarray(py))
+            .map_err(|e| raise(py, e))
+    }
+
+    fn forward_dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        q: Vector<'py>,
+        qd: Vector<'py>,
+        tau: Vector<'py>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        self.0
+            .forward_dynamics(&owned(&q), &owned(&qd), &owned(&tau))
+            .map(|a| a.into_pyarray(py))
+            .map_err(|e| raise(py, e))
+    }
+
+    /// `(independent names, dependent names, beta, base values, combinations, without effect)`.
+    #[allow(clippy::type_complexity)]
+    fn base_parameters<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(
+        Vec<String>,
+        Vec<String>,
+        Bound<'py, numpy::PyArray2<f64>>,
+        Bound<'py, PyArray1<f64>>,
+        Vec<String>,
+        Vec<String>,
+    )> {
+        let b = self.0.base_parameters();
+        let name = |k: &usize| b.names[*k].clone();
+        Ok((
+            b.independent.iter().map(name).collect(),
+            b.dependent.iter().map(name).collect(),
+            matrix(py, &b.beta)?,
+            b.values(&self.0.parameters()).into_pyarray(py),
+            b.combinations(),
+            b.without_effect().iter().map(|s| s.to_string()).collect(),
+        ))
+    }
+}
+
 /// The extension module.
 #[pymodule]
 fn _tsmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -628,6 +781,7 @@ fn _tsmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Controller>()?;
     m.add_class::<Plant>()?;
     m.add_class::<Study>()?;
+    m.add_class::<Model>()?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(keys, m)?)?;
     m.add("SECTION4_TOML", tsmc_hil::scenario::SECTION4)?;

@@ -72,6 +72,22 @@ impl<T: Real> Joint<T> {
         })
     }
 
+    /// The same joint in another scalar type, each entry rounded to nearest. A joint
+    /// checked in `f64` stays within the checks in `f32` (a rounded rotation is
+    /// orthonormal to a few `ε_f32`, inside the `100 ε` of [`Joint::new`]), so this is
+    /// not checked again.
+    pub fn cast<U: Real>(&self) -> Joint<U> {
+        let r = |x: &T| U::of(x.to_f64());
+        Joint {
+            kind: self.kind,
+            origin: Pose {
+                rotation: self.origin.rotation.map(|x| r(&x)),
+                translation: self.origin.translation.map(|x| r(&x)),
+            },
+            axis: self.axis.map(|x| r(&x)),
+        }
+    }
+
     /// The joint's kind.
     pub fn kind(&self) -> JointKind {
         self.kind
@@ -141,6 +157,21 @@ impl<T: Real, const N: usize> Spatial<T, N> {
             });
         }
         Ok(Spatial { joints, gravity })
+    }
+
+    /// The same chain in another scalar type ([`Joint::cast`]).
+    pub fn cast<U: Real>(&self) -> Spatial<U, N> {
+        Spatial {
+            joints: self.joints.map(|j| j.cast()),
+            gravity: self.gravity.map(|x| U::of(x.to_f64())),
+        }
+    }
+
+    /// The chain from joints already checked and a gravity vector taken as it is (a
+    /// non-finite gravity makes every regressor non-finite, which the controller
+    /// refuses); for callers that checked gravity themselves ([`Spatial::new`] checks).
+    pub fn from_parts(joints: [Joint<T>; N], gravity: Vector3<T>) -> Self {
+        Spatial { joints, gravity }
     }
 
     /// The joints, base outwards.

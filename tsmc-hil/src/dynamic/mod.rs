@@ -8,10 +8,14 @@
 //! [`Error::Input`], naming the argument; the state is then
 //! unchanged.
 
+pub mod base;
 pub mod controller;
+pub mod model;
 pub mod plant;
 
+pub use base::BaseSet;
 pub use controller::{Controller, StepOutput};
+pub use model::{Model, MAX_SPATIAL_JOINTS};
 pub use plant::{Plant, Terms};
 
 use nalgebra::SVector;

@@ -109,6 +109,7 @@ pub fn study(inputs: &[(String, Scenario)]) -> Result<Vec<Convergence>, Error> {
             let model = match s.arm {
                 ArmSpec::TwoLink(_) => "two-link",
                 ArmSpec::Planar(_) => "planar",
+                ArmSpec::Urdf(_) => "urdf",
             };
             simulate(s, LinkKind::Ideal).map(|r| Convergence::of(&r, model))
         })

@@ -17,6 +17,7 @@ use crate::Error;
 /// and the reference trajectory (any sum of two sines a joint: the `sines` and
 /// `fourier` kinds) go over the wire.
 pub fn check(scenario: &Scenario) -> Result<(), Error> {
+    firmware_of(scenario)?;
     if scenario.precision != Precision::F32 {
         return Err(Error::Link(
             "the firmware runs f32: use --precision f32".into(),
@@ -36,11 +37,16 @@ pub fn check(scenario: &Scenario) -> Result<(), Error> {
     visit(scenario, Probe)?
 }
 
-/// The firmware build for `scenario`'s arm.
-pub fn firmware_of(scenario: &Scenario) -> Firmware {
+/// The firmware build for `scenario`'s arm; a URDF (spatial) chain has none yet.
+pub fn firmware_of(scenario: &Scenario) -> Result<Firmware, Error> {
     match &scenario.arm {
-        ArmSpec::TwoLink(_) => Firmware::TwoLink,
-        ArmSpec::Planar(p) => Firmware::Planar(p.links.len()),
+        ArmSpec::TwoLink(_) => Ok(Firmware::TwoLink),
+        ArmSpec::Planar(p) => Ok(Firmware::Planar(p.links.len())),
+        ArmSpec::Urdf(_) => Err(Error::Link(
+            "the firmware has builds for the two-link model and the planar chains, none for a \
+             URDF (spatial) chain yet: run it on the emulated or ideal link (--link uart or ideal)"
+                .into(),
+        )),
     }
 }
 
@@ -71,7 +77,7 @@ pub fn run(
                 s,
                 arm,
                 self.board,
-                firmware_of(s),
+                firmware_of(s)?,
                 self.realtime,
                 self.watch,
             )

@@ -363,7 +363,7 @@ pub fn against_firmware(rec: &Recording, board: Board) -> Result<ReplayReport, E
             s: &Scenario,
             _: A,
         ) -> Self::Out {
-            firmware::<N, Q>(self.0, self.1, crate::run::pil::firmware_of(s))
+            firmware::<N, Q>(self.0, self.1, crate::run::pil::firmware_of(s)?)
         }
     }
     arm::visit(&rec.scenario, Go(rec, board))?

@@ -3,8 +3,8 @@
 //! of arm into the compile-time sizes `N` (joints) and `Q` (parameters).
 
 use nalgebra::SVector;
-use tsmc_core::{ArmModel, Planar, Real, TwoLink, TwoLinkParams};
-use tsmc_plant::{Dynamics, PlanarArm, TwoLinkArm};
+use tsmc_core::{ArmModel, Planar, Real, Spatial, TwoLink, TwoLinkParams};
+use tsmc_plant::{Dynamics, PlanarArm, SpatialArm, TwoLinkArm};
 
 use crate::scenario::{ArmSpec, Scenario, ScenarioError};
 
@@ -61,6 +61,18 @@ impl<const N: usize, const Q: usize> Arm<N, Q> for PlanarArm<N> {
     }
 }
 
+impl<const N: usize, const Q: usize> Arm<N, Q> for SpatialArm<N> {
+    type Model<T: Real> = Spatial<T, N>;
+
+    fn model<T: Real>(&self) -> Spatial<T, N> {
+        self.chain::<T>()
+    }
+
+    fn parameters(&self) -> SVector<f64, Q> {
+        SpatialArm::parameters::<Q>(self)
+    }
+}
+
 /// Something to do with the scenario's arm once its sizes are known.
 pub trait Visit {
     /// What it returns.
@@ -73,12 +85,17 @@ pub trait Visit {
 /// The largest planar chain a scenario can describe (each size is compiled separately).
 pub const MAX_PLANAR_LINKS: usize = 6;
 
+/// The largest spatial chain a scenario can describe.
+pub use crate::dynamic::MAX_SPATIAL_JOINTS;
+
 /// Calls `v.visit` with the scenario's arm and its sizes: the two-link arm of Section
-/// 4 (`N = 2`, `Q = 7`) or a planar chain (`N` = 1 to [`MAX_PLANAR_LINKS`], `Q = 3N`).
+/// 4 (`N = 2`, `Q = 7`), a planar chain (`N` = 1 to [`MAX_PLANAR_LINKS`], `Q = 3N`) or
+/// a URDF chain (`N` = 1 to [`MAX_SPATIAL_JOINTS`], `Q = 10N`, or `12N` with friction).
 pub fn visit<V: Visit>(s: &Scenario, v: V) -> Result<V::Out, ScenarioError> {
     let p = match &s.arm {
         ArmSpec::TwoLink(a) => return Ok(v.visit::<_, 2, 7>(s, *a)),
         ArmSpec::Planar(p) => p,
+        ArmSpec::Urdf(u) => return visit_urdf(s, u, v),
     };
     let too_many = || {
         ScenarioError::field(
@@ -99,4 +116,43 @@ pub fn visit<V: Visit>(s: &Scenario, v: V) -> Result<V::Out, ScenarioError> {
         _ => None,
     }
     .ok_or_else(too_many)
+}
+
+fn visit_urdf<V: Visit>(
+    s: &Scenario,
+    u: &crate::scenario::UrdfSpec,
+    v: V,
+) -> Result<V::Out, ScenarioError> {
+    let chain = u.chain()?;
+    macro_rules! sized {
+        ($n:literal) => {
+            u.arm::<$n>(&chain).map(|a| {
+                if u.friction {
+                    v.visit::<_, $n, { 12 * $n }>(s, a)
+                } else {
+                    v.visit::<_, $n, { 10 * $n }>(s, a)
+                }
+            })
+        };
+    }
+    match chain.joints.len() {
+        1 => sized!(1),
+        2 => sized!(2),
+        3 => sized!(3),
+        4 => sized!(4),
+        5 => sized!(5),
+        6 => sized!(6),
+        7 => sized!(7),
+        _ => None,
+    }
+    .ok_or_else(|| {
+        ScenarioError::field(
+            "arm.joints",
+            format!(
+                "1 to {MAX_SPATIAL_JOINTS} controlled joints supported, {} given ({})",
+                chain.joints.len(),
+                chain.joint_names.join(", ")
+            ),
+        )
+    })
 }

@@ -29,6 +29,10 @@ pub enum Rule {
     Any,
     /// A choice among names.
     Choice(&'static [&'static str]),
+    /// A string (a name, a path).
+    Text,
+    /// `true` or `false`.
+    Flag,
 }
 
 impl Rule {
@@ -42,7 +46,7 @@ impl Rule {
             Rule::Range(lo, hi) => x >= lo && x <= hi,
             Rule::PositiveAtMost(m) => x.is_finite() && x > 0.0 && x <= m,
             Rule::AtLeast(n) => x >= n as f64,
-            Rule::Any | Rule::Choice(_) => true,
+            Rule::Any | Rule::Choice(_) | Rule::Text | Rule::Flag => true,
         }
     }
 }
@@ -59,6 +63,8 @@ impl fmt::Display for Rule {
             Rule::AtLeast(n) => write!(f, "must be a whole number ≥ {n}"),
             Rule::Any => f.write_str("any whole number"),
             Rule::Choice(c) => write!(f, "one of {}", c.join(", ")),
+            Rule::Text => f.write_str("a string"),
+            Rule::Flag => f.write_str("true or false"),
         }
     }
 }
@@ -100,7 +106,7 @@ pub const MAX_TRACE_BYTES: f64 = 4.0 * 1024.0 * 1024.0 * 1024.0;
 
 const LAWS: &[&str] = &["paper", "linear", "tracking-only", "no-adaptation"];
 const PRECISIONS: &[&str] = &["f32", "f64"];
-const MODELS: &[&str] = &["two-link", "planar"];
+const MODELS: &[&str] = &["two-link", "planar", "urdf"];
 const POLICIES: &[&str] = &["drop", "apply"];
 const NODE_STEPS: &[&str] = &["event", "timer"];
 const REFERENCE_KINDS: &[&str] = &["sines", "fourier"];
@@ -123,8 +129,8 @@ macro_rules! key {
 
 /// Every key a scenario has.
 pub const KEYS: &[Key] = &[
-    key!("name", "-", "required", Rule::Any, "short name"),
-    key!("description", "-", "\"\"", Rule::Any, "one line"),
+    key!("name", "-", "required", Rule::Text, "short name"),
+    key!("description", "-", "\"\"", Rule::Text, "one line"),
     key!(
         "duration",
         "s",
@@ -228,7 +234,14 @@ pub const KEYS: &[Key] = &[
         "-",
         "required",
         Rule::Magnitude(1e6),
-        "initial estimate Â(0), one a parameter"
+        "initial estimate Â(0), one a parameter (or controller.a_hat0_scale)"
+    ),
+    key!(
+        "controller.a_hat0_scale",
+        "-",
+        "none",
+        Rule::Range(-10.0, 10.0),
+        "Â(0) as this multiple of the arm's true parameters, instead of controller.a_hat0"
     ),
     key!(
         "controller.error_floor",
@@ -271,6 +284,41 @@ pub const KEYS: &[Key] = &[
         "required",
         Rule::Choice(MODELS),
         "which arm"
+    ),
+    key!(
+        "arm.urdf",
+        "-",
+        "required",
+        Rule::Text,
+        "urdf: the URDF file (relative to the scenario file's folder)"
+    ),
+    key!(
+        "arm.joints",
+        "-",
+        "movable joints",
+        Rule::Text,
+        "urdf: the controlled joints' names, base out (a list; default every movable joint that mimics none)"
+    ),
+    key!(
+        "arm.locked",
+        "rad or m",
+        "0",
+        Rule::Magnitude(INPUT_LIMIT),
+        "urdf: a table, joint name = position of an uncontrolled movable joint (within its URDF limits)"
+    ),
+    key!(
+        "arm.gravity",
+        "m/s²",
+        "[0, 0, -9.81]",
+        Rule::Magnitude(1e3),
+        "urdf: gravity in the URDF root link's frame (three numbers)"
+    ),
+    key!(
+        "arm.friction",
+        "-",
+        "false",
+        Rule::Flag,
+        "urdf: the controller's model estimates viscous and Coulomb friction a joint (12 parameters a joint, else 10)"
     ),
     key!(
         "arm.m1",

@@ -199,8 +199,13 @@ pub struct ControllerSpec {
     pub p: [u32; 2],
     /// `r` as `[z1, z2]`.
     pub r: [u32; 2],
-    /// `Â(0)`, one a parameter.
+    /// `Â(0)`, one a parameter (empty with `a_hat0_scale`).
+    #[serde(default)]
     pub a_hat0: Vec<f64>,
+    /// `Â(0)` as this multiple of the arm's true parameters (instead of `a_hat0`): for
+    /// an arm of many parameters (a URDF arm has ten a body), a known perturbation.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub a_hat0_scale: Option<f64>,
     /// Guard floor on `|e|` (rad).
     pub error_floor: f64,
     /// Boundary-layer widths (option; absent: `sgn`).
@@ -382,6 +387,76 @@ pub enum ArmSpec {
     /// A planar chain of 1 to 6 links; the controller uses the planar model, `3N`
     /// parameters.
     Planar(PlanarSpec),
+    /// A spatial serial chain of 1 to 7 joints read from a URDF; the controller uses
+    /// the spatial model (`tsmc_core::spatial`), `10N` parameters (`12N` with friction).
+    Urdf(UrdfSpec),
+}
+
+/// A URDF arm (`arm.model = "urdf"`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UrdfSpec {
+    /// The URDF file. A relative path is taken from the scenario file's folder (from the
+    /// working directory for a scenario given as text); it is stored resolved.
+    pub urdf: std::path::PathBuf,
+    /// The controlled joints, base out (default: every movable joint that mimics none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub joints: Option<Vec<String>>,
+    /// Positions of the other movable joints, which are locked (default 0).
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub locked: std::collections::BTreeMap<String, f64>,
+    /// Gravity in the URDF's root link frame (m/s²).
+    #[serde(default = "UrdfSpec::default_gravity")]
+    pub gravity: [f64; 3],
+    /// Whether the controller's model estimates each joint's viscous and Coulomb
+    /// friction (`12N` parameters) or none (`10N`).
+    #[serde(default)]
+    pub friction: bool,
+}
+
+impl UrdfSpec {
+    fn default_gravity() -> [f64; 3] {
+        [0.0, 0.0, -9.81]
+    }
+
+    /// The chain the URDF describes, with this selection; a refusal names the URDF's
+    /// element (file, line, column) or the key.
+    pub fn chain(&self) -> Result<crate::scenario::urdf::UrdfChain, ScenarioError> {
+        let to_err = |e: crate::scenario::urdf::UrdfError| {
+            let field = if e.element.starts_with("arm.") {
+                e.element.clone()
+            } else {
+                "arm.urdf".to_owned()
+            };
+            ScenarioError::field(&field, e.to_string())
+        };
+        crate::scenario::urdf::Urdf::load(&self.urdf)
+            .and_then(|u| u.chain(self.joints.as_deref(), &self.locked))
+            .map_err(to_err)
+    }
+
+    /// The number of controlled joints (reads the URDF when `joints` is not given; 0
+    /// if it cannot be read, which validation reports).
+    pub fn joint_count(&self) -> usize {
+        match &self.joints {
+            Some(j) => j.len(),
+            None => self.chain().map_or(0, |c| c.joints.len()),
+        }
+    }
+
+    /// The plant of exactly `N` joints, `None` for another number.
+    pub fn arm<const N: usize>(
+        &self,
+        chain: &crate::scenario::urdf::UrdfChain,
+    ) -> Option<tsmc_plant::SpatialArm<N>> {
+        Some(tsmc_plant::SpatialArm {
+            joints: chain.joints.clone().try_into().ok()?,
+            gravity: nalgebra::Vector3::from(self.gravity),
+            bodies: chain.bodies.clone().try_into().ok()?,
+            viscous: chain.viscous.clone().try_into().ok()?,
+            tip: chain.tip,
+        })
+    }
 }
 
 impl PlanarSpec {
@@ -398,6 +473,7 @@ impl ArmSpec {
         match self {
             ArmSpec::TwoLink(_) => 2,
             ArmSpec::Planar(p) => p.links.len(),
+            ArmSpec::Urdf(u) => u.joint_count(),
         }
     }
 
@@ -406,6 +482,7 @@ impl ArmSpec {
         match self {
             ArmSpec::TwoLink(_) => 7,
             ArmSpec::Planar(p) => 3 * p.links.len(),
+            ArmSpec::Urdf(u) => u.joint_count() * if u.friction { 12 } else { 10 },
         }
     }
 
@@ -414,6 +491,7 @@ impl ArmSpec {
         match self {
             ArmSpec::TwoLink(a) => a.g,
             ArmSpec::Planar(p) => p.g,
+            ArmSpec::Urdf(u) => nalgebra::Vector3::from(u.gravity).norm(),
         }
     }
 }
@@ -515,6 +593,16 @@ impl Scenario {
 
     /// Parses TOML text, applies `key=value` overrides, and validates.
     pub fn parse(text: &str, overrides: &[String]) -> Result<Self, ScenarioError> {
+        Self::parse_in(text, overrides, None)
+    }
+
+    /// [`Scenario::parse`] of a file's text: relative paths in it (`arm.urdf`) are
+    /// taken from `dir`, the file's folder (from the working directory without one).
+    fn parse_in(
+        text: &str,
+        overrides: &[String],
+        dir: Option<&Path>,
+    ) -> Result<Self, ScenarioError> {
         let mut table: toml::Table =
             toml::from_str(text).map_err(|e| ScenarioError::new(format!("scenario: {e}")))?;
         for o in overrides {
@@ -543,6 +631,14 @@ impl Scenario {
                 ScenarioError::field(&path, message)
             }
         })?;
+        let mut s = s;
+        if let ArmSpec::Urdf(u) = &mut s.arm {
+            let joined = match dir {
+                Some(d) if u.urdf.is_relative() => d.join(&u.urdf),
+                _ => u.urdf.clone(),
+            };
+            u.urdf = std::path::absolute(&joined).unwrap_or(joined);
+        }
         s.validate()?;
         Ok(s)
     }
@@ -619,7 +715,7 @@ impl Scenario {
             Some(p) => {
                 let text = std::fs::read_to_string(p)
                     .map_err(|e| ScenarioError::new(format!("{}: {e}", p.display())))?;
-                Self::parse(&text, overrides)
+                Self::parse_in(&text, overrides, p.parent())
             }
         }
     }
@@ -690,7 +786,24 @@ impl Scenario {
                 gamma = T::zero();
             }
         }
-        let a_hat0 = Each::List(c.a_hat0.clone());
+        let a_hat0 = match c.a_hat0_scale {
+            None => Each::List(c.a_hat0.clone()),
+            Some(scale) => {
+                struct TrueA;
+                impl crate::scenario::arm::Visit for TrueA {
+                    type Out = Vec<f64>;
+                    fn visit<A: crate::scenario::arm::Arm<N, Q>, const N: usize, const Q: usize>(
+                        self,
+                        _: &Scenario,
+                        arm: A,
+                    ) -> Vec<f64> {
+                        arm.parameters().iter().copied().collect()
+                    }
+                }
+                let a = crate::scenario::arm::visit(self, TrueA)?;
+                Each::List(a.iter().map(|x| x * scale).collect())
+            }
+        };
         Ok(Config {
             gains: Gains {
                 lambda: vn(&c.lambda, "controller.lambda")?,

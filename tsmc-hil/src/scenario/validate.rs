@@ -82,6 +82,22 @@ pub fn fields(s: &Scenario) -> Result<(), ScenarioError> {
     c.num("controller.gamma", ctl.gamma)?;
     c.num("controller.lambda_f", ctl.lambda_f)?;
     c.list("controller.a_hat0", &ctl.a_hat0)?;
+    match (ctl.a_hat0_scale, ctl.a_hat0.is_empty()) {
+        (Some(x), true) => c.num("controller.a_hat0_scale", x)?,
+        (Some(_), false) => {
+            return Err(ScenarioError::field(
+                "controller.a_hat0_scale",
+                "given with controller.a_hat0: give one of them",
+            ))
+        }
+        (None, true) => {
+            return Err(ScenarioError::field(
+                "controller.a_hat0",
+                "missing: give Â(0), one a parameter, or controller.a_hat0_scale",
+            ))
+        }
+        (None, false) => {}
+    }
     c.num("controller.error_floor", ctl.error_floor)?;
     for (field, v) in [
         ("controller.boundary_layer", &ctl.boundary_layer),
@@ -237,6 +253,33 @@ fn arm(c: &Checker, a: &ArmSpec) -> Result<(), ScenarioError> {
                         ),
                     ));
                 }
+            }
+        }
+        ArmSpec::Urdf(u) => {
+            for (i, g) in u.gravity.iter().enumerate() {
+                c.num(&format!("arm.gravity[{i}]"), *g)?;
+            }
+            for (name, v) in &u.locked {
+                if !keys::Rule::Magnitude(keys::INPUT_LIMIT).allows(*v) {
+                    return Err(ScenarioError::value(
+                        &format!("arm.locked.{name}"),
+                        *v,
+                        "rad or m",
+                        keys::Rule::Magnitude(keys::INPUT_LIMIT),
+                    ));
+                }
+            }
+            // the file, the selection, the locks and the count: the URDF reader's rules
+            // (each refusal names the element, or the key)
+            let n = u.chain()?.joints.len();
+            if n > crate::scenario::arm::MAX_SPATIAL_JOINTS {
+                return Err(ScenarioError::field(
+                    "arm.joints",
+                    format!(
+                        "1 to {} controlled joints supported, {n} given",
+                        crate::scenario::arm::MAX_SPATIAL_JOINTS
+                    ),
+                ));
             }
         }
     }

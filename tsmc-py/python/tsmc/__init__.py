@@ -17,6 +17,7 @@ The Rust library behind the ``tsmc-hil`` command line, from Python:
 - :func:`simulate`: one run, results as numpy arrays (:class:`Result`);
 - :class:`Controller`: the controller stepped from Python (your own simulator);
 - :class:`Plant`: the simulated arm stepped from Python, with ``M``, ``C``, ``G``;
+- :class:`Model`: a URDF arm's regressors, dynamics and base parameters;
 - :mod:`tsmc.adapters`: python-control and Robotics Toolbox adapters;
 - :mod:`tsmc.study`: grids and Monte-Carlo studies, here or on Dask, Ray, an executor;
 - :func:`tune` (:mod:`tsmc.tuning`): gain tuning on Optuna over perturbed plants;
@@ -41,6 +42,7 @@ from .errors import (
     RunFailed,
     ScenarioError,
     TsmcError,
+    UrdfError,
 )
 
 __all__ = [
@@ -50,6 +52,8 @@ __all__ = [
     "Controller",
     "StepOutput",
     "Plant",
+    "Model",
+    "BaseParameters",
     "keys",
     "TsmcError",
     "ScenarioError",
@@ -58,6 +62,7 @@ __all__ = [
     "FirmwareError",
     "OutputError",
     "RunFailed",
+    "UrdfError",
     "study",
     "tune",
 ]
@@ -540,3 +545,128 @@ class Plant:
 
 from . import study  # noqa: E402  (after the classes it uses)
 from .tuning import tune  # noqa: E402
+
+
+@dataclass(frozen=True)
+class BaseParameters:
+    """The base parameter set of a :class:`Model` (Gautier 1990): the parameters that
+    motion identifies and the combinations they stand for.
+
+    ``Y_b = Y[:, independent]`` and ``A_b = A[independent] + beta @ A[dependent]``, so
+    ``Y_b @ A_b == Y @ A`` for every state.
+    """
+
+    independent: List[str]
+    """The base set's parameters, by name (a subset of :attr:`Model.parameter_names`)."""
+    dependent: List[str]
+    """The others: each enters only through ``beta``."""
+    beta: np.ndarray
+    """``(len(independent), len(dependent))``."""
+    values: np.ndarray
+    """``A_b`` for the URDF's parameters."""
+    combinations: List[str]
+    """Each base parameter as the combination it is (``"l2.Izz + 0.01·l3.m"``)."""
+    without_effect: List[str]
+    """Dependent parameters that change nothing in the dynamics: no motion identifies them."""
+
+
+class Model:
+    """A URDF arm: the controller's regressors (``tsmc_core::spatial``) and the plant's
+    dynamics (``tsmc_plant::SpatialArm``), over its controlled joints, base out.
+
+    Parameters, ten a body in Pinocchio's order ``[m, m·cx, m·cy, m·cz, Ixx, Ixy, Iyy,
+    Ixz, Iyz, Izz]`` (about the body frame's origin, body axes; fixed links merged into
+    their body), then with ``friction=True`` each joint's viscous and then Coulomb
+    coefficient.
+
+    >>> m = tsmc.Model.from_urdf("robots/panda.urdf",
+    ...                          joints=[f"panda_joint{i}" for i in range(1, 8)])
+    >>> m.n, m.parameters().shape
+    (7, (70,))
+    >>> q = np.zeros(7)
+    >>> y = m.regressor(q, q, q, q)             # at rest: Y·A is the gravity torque
+    >>> bool(np.allclose(y @ m.parameters(), m.gravity(q), atol=1e-12))
+    True
+    """
+
+    def __init__(self, inner: Any) -> None:
+        self._m = inner
+
+    @staticmethod
+    def from_urdf(
+        path: Any,
+        joints: Optional[Sequence[str]] = None,
+        locked: Optional[Mapping[str, float]] = None,
+        friction: bool = False,
+        gravity: Sequence[float] = (0.0, 0.0, -9.81),
+    ) -> "Model":
+        """The model of ``path``'s chain: ``joints`` controlled (default: every movable
+        joint that mimics none), every other movable joint locked at ``locked[name]`` or
+        0; ``gravity`` in the root link's frame. A bad file raises :class:`UrdfError`
+        naming the element (:class:`~tsmc.errors.UrdfNotFoundError`, a
+        ``FileNotFoundError``, for a missing one)."""
+        import os
+
+        return Model(
+            _tsmc.Model.from_urdf(
+                os.fspath(path),
+                None if joints is None else [str(j) for j in joints],
+                None if locked is None else {str(k): float(v) for k, v in locked.items()},
+                bool(friction),
+                [float(g) for g in gravity],
+            )
+        )
+
+    @property
+    def n(self) -> int:
+        """The number of controlled joints."""
+        return self._m.n
+
+    @property
+    def joint_names(self) -> List[str]:
+        """The controlled joints, base out."""
+        return self._m.joint_names
+
+    @property
+    def parameter_names(self) -> List[str]:
+        """Each parameter's name: ``<link>.m`` … ``<link>.Izz``, ``<joint>.viscous``,
+        ``<joint>.coulomb``."""
+        return self._m.parameter_names
+
+    def parameters(self) -> np.ndarray:
+        """The URDF's parameter vector ``A``, shape ``(10n,)`` (``(12n,)`` with friction)."""
+        return self._m.parameters()
+
+    def regressor(self, q: Any, qd: Any, qd_r: Any, qdd_r: Any) -> np.ndarray:
+        """``Y(q, qd, qd_r, qdd_r)``, shape ``(n, 10n)``: ``Y @ A = M qdd_r + C qd_r + G``
+        (``+ F(qd)`` with friction), ``C`` the Christoffel matrix."""
+        return self._m.regressor(q, qd, qd_r, qdd_r)
+
+    def energy_regressor(self, q: Any, qd: Any) -> np.ndarray:
+        """``h(q, qd)``: ``h @ A`` is the kinetic plus potential energy (zero at the base
+        frame's origin)."""
+        return self._m.energy_regressor(q, qd)
+
+    def mass_matrix(self, q: Any) -> np.ndarray:
+        """``M(q)`` (the plant's CRBA)."""
+        return self._m.mass_matrix(q)
+
+    def coriolis(self, q: Any, qd: Any) -> np.ndarray:
+        """``C(q, qd)``, the Christoffel Coriolis matrix (``Ṁ − 2C`` skew)."""
+        return self._m.coriolis(q, qd)
+
+    def gravity(self, q: Any) -> np.ndarray:
+        """``G(q)``."""
+        return self._m.gravity(q)
+
+    def forward_dynamics(self, q: Any, qd: Any, tau: Any) -> np.ndarray:
+        """``qdd = M⁻¹(tau − C qd − G − F_viscous)``."""
+        return self._m.forward_dynamics(q, qd, tau)
+
+    def base_parameters(self) -> BaseParameters:
+        """The base parameter set (seeded random states: the same every call)."""
+        ind, dep, beta, values, comb, none = self._m.base_parameters()
+        return BaseParameters(ind, dep, beta, values, comb, none)
+
+    def __repr__(self) -> str:
+        return f"Model(n={self.n}, joints={self.joint_names!r})"

@@ -18,6 +18,10 @@ __all__ = [
     "FirmwareError",
     "OutputError",
     "RunFailed",
+    "UrdfError",
+    "UrdfNotFoundError",
+    "UrdfPermissionError",
+    "UrdfReadError",
 ]
 
 
@@ -48,6 +52,24 @@ class FirmwareError(TsmcError, RuntimeError):
 
 class OutputError(TsmcError, OSError):
     """An output could not be written or read."""
+
+
+class UrdfError(TsmcError, ValueError):
+    """A URDF refused: the message names the file, line and column, the element and the
+    rule (``robots/x.urdf:12:5: <mass> of link "l1": value=-1 must be ≥ 0``); ``field``
+    is the key (``"arm.joints[2]"``) where a selection, not the file, is at fault."""
+
+
+class UrdfReadError(UrdfError, OSError):
+    """A URDF file that could not be read."""
+
+
+class UrdfNotFoundError(UrdfReadError, FileNotFoundError):
+    """A URDF file that does not exist."""
+
+
+class UrdfPermissionError(UrdfReadError, PermissionError):
+    """A URDF file that may not be read."""
 
 
 class RunFailed(TsmcError, RuntimeError):
