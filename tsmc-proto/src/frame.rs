@@ -32,8 +32,14 @@ pub const CRC32: Crc<u32> = Crc::<u32>::new(&CRC_32_ISO_HDLC);
 /// arrays are always sent whole (`5N + 4Q` f32s): 185 bytes for the two-link arm
 /// (N = 2, Q = 7) and 445 for a six-link planar chain (N = 6, Q = 18, the largest the
 /// host's scenarios describe) at the longest sequence number; both are pinned by
-/// `tests/frames.rs`.
+/// `tests/frames.rs`. With the `large-frames` feature, 2,048: a URDF arm's Hello (seven
+/// joints and 84 parameters: 1,484 bytes of floats).
+#[cfg(not(feature = "large-frames"))]
 pub const MAX_FRAME: usize = 512;
+/// Largest encoded frame, delimiter included: 2,048 bytes with `large-frames`, so that a
+/// seven-joint chain's Hello of 84 parameters (`5N + 4Q` f32s, 1,484 bytes) fits.
+#[cfg(feature = "large-frames")]
+pub const MAX_FRAME: usize = 2048;
 
 /// The header of a frame.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -224,24 +224,7 @@ impl Model {
     /// the body of each joint (named by the joint's child link), then
     /// `<joint>.viscous` and `<joint>.coulomb`.
     pub fn parameter_names(&self) -> Vec<String> {
-        const P: [&str; 10] = [
-            "m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz",
-        ];
-        let mut out: Vec<String> = self
-            .chain
-            .links
-            .iter()
-            .flat_map(|links| {
-                let body = links.first().cloned().unwrap_or_default();
-                P.iter().map(move |p| format!("{body}.{p}"))
-            })
-            .collect();
-        if self.friction {
-            for kind in ["viscous", "coulomb"] {
-                out.extend(self.chain.joint_names.iter().map(|j| format!("{j}.{kind}")));
-            }
-        }
-        out
+        self.chain.parameter_names(self.friction)
     }
 
     /// The URDF's parameter vector `A`.

@@ -234,11 +234,21 @@ pub fn excitation_lines(x: &crate::run::excitation::Excitation) -> String {
             d.eigenvalue, d.combination
         );
     }
-    for d in &x.unidentifiable {
+    // a spatial arm has tens of such combinations, most of them structural (no motion
+    // identifies them): the first few, then the count
+    const SHOWN: usize = 6;
+    for d in x.unidentifiable.iter().take(SHOWN) {
         let _ = writeln!(
             o,
             "excitation: NOT IDENTIFIABLE from this trajectory: {}",
             d.combination
+        );
+    }
+    if x.unidentifiable.len() > SHOWN {
+        let _ = writeln!(
+            o,
+            "excitation: … and {} more combinations not identifiable (all are in summary.json)",
+            x.unidentifiable.len() - SHOWN
         );
     }
     let _ = writeln!(
@@ -384,9 +394,16 @@ pub fn table(s: &Summary) -> String {
         let _ = writeln!(o);
     }
     let printed = s.printed_parameters.map(|p| p.to_vec());
+    let width = s
+        .parameter_names
+        .iter()
+        .map(|n| n.chars().count())
+        .max()
+        .unwrap_or(0)
+        .max(6);
     let _ = writeln!(
         o,
-        "{:<6} {:>9} {:>9} {:>9} {:>9}",
+        "{:<width$} {:>9} {:>9} {:>9} {:>9}",
         "param",
         "true A",
         if printed.is_some() { "printed" } else { "" },
@@ -398,10 +415,14 @@ pub fn table(s: &Summary) -> String {
         let p = printed
             .as_ref()
             .map_or(String::new(), |p| format!("{:.4}", at(p)));
+        let name = s
+            .parameter_names
+            .get(i)
+            .cloned()
+            .unwrap_or_else(|| format!("a{}", i + 1));
         let _ = writeln!(
             o,
-            "a{:<5} {:>9.4} {:>9} {:>9.4} {:>9.4}",
-            i + 1,
+            "{name:<width$} {:>9.4} {:>9} {:>9.4} {:>9.4}",
             at(&s.true_parameters),
             p,
             at(&s.a_hat_initial),

@@ -275,7 +275,12 @@ pub fn run_watched<A: Arm<N, Q>, const N: usize, const Q: usize>(
         parameter_error_initial: parameter_error(&a_hat0, &a_true),
         parameter_error_final: parameter_error(&a_hat, &a_true),
         joints: metrics.joints(),
-        excitation: metrics.excitation(&config.gains.adaptation, config.gains.gamma),
+        excitation: {
+            let mut x = metrics.excitation(&config.gains.adaptation, config.gains.gamma);
+            x.rename(&scenario.parameter_names());
+            x
+        },
+        parameter_names: scenario.parameter_names(),
         max_abs_prediction_error: metrics.max_abs_ef(),
         non_finite_samples: metrics.non_finite(),
         controller: scenario.controller.clone(),

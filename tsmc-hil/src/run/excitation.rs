@@ -126,6 +126,12 @@ fn eigen(q: usize, m: &[f64]) -> Vec<(f64, Vec<f64>)> {
 impl Direction {
     /// The direction of `vector` (any norm and sign) with its eigenvalue.
     pub fn new(eigenvalue: f64, vector: &[f64]) -> Direction {
+        Direction::named(eigenvalue, vector, &[])
+    }
+
+    /// [`Direction::new`] with the parameters' names (`panda_link2.mcx`) in the
+    /// combination; `a1`, `a2`, … where `names` has none.
+    pub fn named(eigenvalue: f64, vector: &[f64], names: &[String]) -> Direction {
         let norm = vector.iter().map(|x| x * x).sum::<f64>().sqrt();
         let big = vector
             .iter()
@@ -147,7 +153,10 @@ impl Direction {
             } else {
                 combination.push_str(&format!(" {sign} "));
             }
-            combination.push_str(&format!("{:.3} a{}", c.abs(), i + 1));
+            match names.get(i) {
+                Some(n) => combination.push_str(&format!("{:.3} {n}", c.abs())),
+                None => combination.push_str(&format!("{:.3} a{}", c.abs(), i + 1)),
+            }
         }
         Direction {
             eigenvalue,
@@ -158,6 +167,14 @@ impl Direction {
 }
 
 impl Excitation {
+    /// The combinations written with the parameters' names.
+    pub fn rename(&mut self, names: &[String]) {
+        let re = |d: &mut Direction| *d = Direction::named(d.eigenvalue, &d.vector, names);
+        self.ww_weakest.iter_mut().for_each(re);
+        self.yy_weakest.iter_mut().for_each(re);
+        self.unidentifiable.iter_mut().for_each(re);
+    }
+
     /// The analysis of `ww = ∫ W Wᵀ dt` and `yy = ∫ Yᵀ Y dt` (column-major, `q × q`)
     /// accumulated over `time` seconds, for adaptation gains `adaptation` (`Γ`'s
     /// diagonal) and `gamma` (`γ`). All-zero matrices (no regressors carried) give the

@@ -145,6 +145,10 @@ pub struct Summary {
     /// `A` as printed in (31), not used (the two-link arm only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub printed_parameters: Option<[f64; 7]>,
+    /// The parameters' names where the arm gives them (a URDF arm: `panda_link2.mcx`,
+    /// …); empty for the others (`a1`, `a2`, …).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub parameter_names: Vec<String>,
     /// `Â(0)`.
     pub a_hat_initial: Vec<f64>,
     /// `Â` at the end.

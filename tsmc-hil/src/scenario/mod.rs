@@ -584,7 +584,60 @@ pub fn set_path(
     Err(ScenarioError::new(format!("override `{path}`: empty key")))
 }
 
+/// The reference of a URDF arm's scenario stays within the URDF's position and
+/// velocity limits over the whole run (sampled at every control period, at most 10⁵
+/// samples spread over the run); a refusal names the joint, the time and the limit.
+fn within_urdf_limits<const N: usize>(
+    s: &Scenario,
+    u: &UrdfSpec,
+    reference: &SumOfSines<f64, N, 2>,
+) -> Result<(), ScenarioError> {
+    let chain = u.chain()?;
+    let samples = s.steps().clamp(1, 100_000);
+    let dt = s.duration / samples as f64;
+    for k in 0..=samples {
+        let t = s.start_time + k as f64 * dt;
+        let p = reference.evaluate(t);
+        for (i, lim) in chain.limits.iter().enumerate().take(N) {
+            let name = chain.joint_names.get(i).map_or("", |n| n.as_str());
+            let (q, qd) = (p.q[i], p.qd[i]);
+            if let (Some(lo), Some(hi)) = (lim.lower, lim.upper) {
+                if q < lo || q > hi {
+                    return Err(ScenarioError::field(
+                        &format!("reference.offset[{i}]"),
+                        format!(
+                            "the reference of joint {i} ({name}) reaches {q:.4} at t = {t:.3} s, outside the URDF's limits [{lo}, {hi}]"
+                        ),
+                    ));
+                }
+            }
+            if let Some(v) = lim.velocity {
+                if qd.abs() > v {
+                    return Err(ScenarioError::field(
+                        &format!("reference.amplitude[{i}]"),
+                        format!(
+                            "the reference of joint {i} ({name}) moves at {qd:.4} at t = {t:.3} s, above the URDF's velocity limit {v}"
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
 impl Scenario {
+    /// The parameters' names where the arm gives them (a URDF arm's, in URDF terms:
+    /// [`crate::scenario::urdf::UrdfChain::parameter_names`]); empty for the others.
+    pub fn parameter_names(&self) -> Vec<String> {
+        match &self.arm {
+            ArmSpec::Urdf(u) => u
+                .chain()
+                .map_or(Vec::new(), |c| c.parameter_names(u.friction)),
+            _ => Vec::new(),
+        }
+    }
+
     /// The shipped Section 4 scenario.
     pub fn section4() -> Self {
         // The shipped file is tested to parse (tests::shipped_scenario_parses).
@@ -733,7 +786,10 @@ impl Scenario {
                 s: &Scenario,
                 arm: A,
             ) -> Self::Out {
-                s.reference::<N>()?;
+                let reference = s.reference::<N>()?;
+                if let ArmSpec::Urdf(u) = &s.arm {
+                    within_urdf_limits(s, u, &reference)?;
+                }
                 s.limits::<N>()?;
                 s.plant_config::<A, N>(arm)?;
                 s.config::<f64, N, Q>()?.validate().map_err(|e| match e {

@@ -104,6 +104,31 @@ pub struct UrdfChain {
     pub tip_link: String,
 }
 
+impl UrdfChain {
+    /// Each parameter's name in URDF terms: `<link>.m`, `<link>.mcx` … `<link>.Izz` for
+    /// the body of each controlled joint (named by the joint's child link), then, with
+    /// `friction`, `<joint>.viscous` a joint and `<joint>.coulomb` a joint.
+    pub fn parameter_names(&self, friction: bool) -> Vec<String> {
+        const P: [&str; 10] = [
+            "m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz",
+        ];
+        let mut out: Vec<String> = self
+            .links
+            .iter()
+            .flat_map(|links| {
+                let body = links.first().cloned().unwrap_or_default();
+                P.iter().map(move |p| format!("{body}.{p}"))
+            })
+            .collect();
+        if friction {
+            for kind in ["viscous", "coulomb"] {
+                out.extend(self.joint_names.iter().map(|j| format!("{j}.{kind}")));
+            }
+        }
+        out
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Kind {
     Revolute,
