@@ -278,3 +278,63 @@ fn missing_file_is_not_found() {
         "{e}"
     );
 }
+
+fn scenarios() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios")
+}
+
+/// The three shipped URDF scenarios load (their arm.urdf relative to the scenario file),
+/// name their parameters in URDF terms, and track on the emulated link: 2 s, every
+/// joint's error at the end below a tenth of its initial 0.1 rad.
+#[test]
+fn shipped_urdf_scenarios_track() {
+    use tsmc_hil::{simulate, LinkKind, Scenario, Status};
+    for (name, n, q) in [("panda", 7, 70), ("ur5", 6, 60), ("iiwa", 7, 84)] {
+        let file = scenarios().join(format!("{name}.toml"));
+        let s = Scenario::load(Some(&file), &["duration = 2".to_string()])
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!((s.arm.joints(), s.arm.parameters()), (n, q), "{name}");
+        let names = s.parameter_names();
+        assert_eq!(names.len(), q);
+        let run = simulate(&s, LinkKind::Uart).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(run.summary.outcome.status, Status::Ok, "{name}");
+        assert_eq!(run.summary.parameter_names, names);
+        let tr = run.trace();
+        let last = &tr.e[(tr.rows - 1) * n..tr.rows * n];
+        // the error starts at 0.1 rad on every joint; the sliding surface's 0.2 s time
+        // constant brings it below 1e-2 within 2 s (the full runs reach ~1e-3)
+        assert!(last.iter().all(|e| e.abs() < 1e-2), "{name}: {last:?}");
+    }
+}
+
+/// A URDF scenario's bad values are refused by key: a joint the file does not have, a
+/// locked joint outside its limits, a reference beyond the URDF's limits, a file that
+/// is not there.
+#[test]
+fn bad_urdf_scenarios_are_refused_by_key() {
+    use tsmc_hil::Scenario;
+    let file = scenarios().join("panda.toml");
+    let refuse = |set: &str| match Scenario::load(Some(&file), &[set.to_string()]) {
+        Ok(_) => panic!("{set} accepted"),
+        Err(e) => e,
+    };
+    let e = refuse("arm.joints = [\"panda_joint1\", \"nope\"]");
+    assert_eq!(e.field.as_deref(), Some("arm.joints[1]"), "{e}");
+    assert!(e.message.contains("no joint of the file"), "{e}");
+    let e = refuse("arm.locked.panda_finger_joint1 = 0.5");
+    assert_eq!(e.field.as_deref(), Some("arm.locked.panda_finger_joint1"), "{e}");
+    assert!(e.message.contains("outside the joint's limits"), "{e}");
+    let e = refuse("reference.offset = [0.0, -0.785, 0.0, -0.1, 0.0, 1.571, 0.785]");
+    assert_eq!(e.field.as_deref(), Some("reference.offset[3]"), "{e}");
+    assert!(e.message.contains("outside the URDF's limits"), "{e}");
+    let e = refuse("reference.omega = [[9.0, 2.1], [0.9, 1.7], [1.0, 1.3], [0.7, 1.9], [1.1, 2.3], [0.6, 1.5], [1.2, 2.5]]");
+    assert!(e.message.contains("velocity limit"), "{e}");
+    let e = refuse("arm.urdf = \"../robots/nope.urdf\"");
+    assert_eq!(e.field.as_deref(), Some("arm.urdf"), "{e}");
+    assert!(e.message.contains("cannot be read"), "{e}");
+    let e = refuse("arm.gravity = [0.0, 0.0, nan]");
+    assert_eq!(e.field.as_deref(), Some("arm.gravity[2]"), "{e}");
+    // Â(0) both ways, or neither
+    let e = refuse("controller.a_hat0 = [1.0]");
+    assert_eq!(e.field.as_deref(), Some("controller.a_hat0_scale"), "{e}");
+}
