@@ -362,3 +362,85 @@ fn realtime_elsewhere_is_refused() {
         assert!(!dir.path().join("summary.json").exists());
     }
 }
+
+/// The node keeps its period when nothing arrives: after a Hello and no measurement,
+/// its watchdog trips after `watchdog_periods` ticks and it then sends one latched
+/// safe Command a tick. With the port's fixed 10 ms read timeout it ticked in bursts
+/// of ten at each timeout (trip after 10–13 ms at `watchdog_periods = 5`, Commands 10
+/// at a time every 10 ms). Checked on the median gap between Commands, robust to a
+/// loaded machine's occasional stall: a burst node's median gap is ~0, a periodic
+/// node's one period (1 ms); and on the trip time's median over several handshakes.
+#[test]
+fn idle_node_ticks_once_a_period() {
+    use std::io::{Read, Write};
+    use std::time::Instant;
+    use tsmc_proto::{Decoder, Message};
+
+    let (path, _keep, server) = node_on_a_pty();
+    let mut host = serialport::new(&path, 921_600)
+        .timeout(Duration::from_millis(2))
+        .open_native()
+        .expect("open the pty");
+    let mut scenario = Scenario::section4();
+    scenario.link.watchdog_periods = 5;
+    let hello = hello_of(
+        &scenario.config::<f32, 2, 7>().unwrap(),
+        scenario.period,
+        &scenario.link,
+    );
+    let hello_frame = tsmc_hil::link::frame_bytes::<2, 7>(0, &Message::Hello(hello));
+    let mut trips = Vec::new();
+    let mut gaps = Vec::new();
+    for _ in 0..5 {
+        host.write_all(&hello_frame).unwrap();
+        let sent = Instant::now();
+        let mut dec = Decoder::<2, 7>::default();
+        let mut buf = [0u8; 512];
+        let mut commands: Vec<Instant> = Vec::new();
+        let mut tripped_at = None;
+        // Commands latched before this Hello may still be in flight: count from its ack
+        let mut acked: Option<Instant> = None;
+        while sent.elapsed() < Duration::from_millis(80) {
+            let n = match host.read(&mut buf) {
+                Ok(n) => n,
+                Err(_) => continue,
+            };
+            let now = Instant::now();
+            for &b in &buf[..n] {
+                match (dec.feed(b), acked) {
+                    (Some(Ok((_, Message::HelloAck))), None) => acked = Some(now),
+                    (Some(Ok((_, Message::Command(c)))), Some(at)) => {
+                        if c.status & tsmc_proto::status::WATCHDOG != 0 && tripped_at.is_none() {
+                            tripped_at = Some(now - at);
+                        }
+                        commands.push(now);
+                    }
+                    _ => {}
+                }
+            }
+        }
+        trips.push(
+            tripped_at
+                .expect("the watchdog trips with no measurement")
+                .as_secs_f64(),
+        );
+        gaps.extend(commands.windows(2).map(|w| (w[1] - w[0]).as_secs_f64()));
+    }
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let (trip, gap) = (median(&mut trips), median(&mut gaps));
+    // one period a gap, within half a period either way
+    assert!(
+        (5e-4..1.5e-3).contains(&gap),
+        "median gap between Commands {gap:.2e} s"
+    );
+    // 5 periods to the trip, within one period plus the pty's latency
+    assert!(
+        (4e-3..7.5e-3).contains(&trip),
+        "median trip time {trip:.2e} s"
+    );
+    drop(host);
+    let _ = server.join();
+}

@@ -322,7 +322,11 @@ fn bad_urdf_scenarios_are_refused_by_key() {
     assert_eq!(e.field.as_deref(), Some("arm.joints[1]"), "{e}");
     assert!(e.message.contains("no joint of the file"), "{e}");
     let e = refuse("arm.locked.panda_finger_joint1 = 0.5");
-    assert_eq!(e.field.as_deref(), Some("arm.locked.panda_finger_joint1"), "{e}");
+    assert_eq!(
+        e.field.as_deref(),
+        Some("arm.locked.panda_finger_joint1"),
+        "{e}"
+    );
     assert!(e.message.contains("outside the joint's limits"), "{e}");
     let e = refuse("reference.offset = [0.0, -0.785, 0.0, -0.1, 0.0, 1.571, 0.785]");
     assert_eq!(e.field.as_deref(), Some("reference.offset[3]"), "{e}");
