@@ -28,3 +28,16 @@ def test_the_readme_python_example_runs():
     section = text[text.index("## Python") :]
     block = section[section.index("```python") + len("```python") : section.index("```", section.index("```python") + 3)]
     exec(compile(block, "README.md", "exec"), {})
+
+
+def test_the_readme_urdf_example_runs(monkeypatch):
+    """The README's "Real arms" Python block, as written, from the repository's root
+    (its paths are relative to it)."""
+    from conftest import ROOT
+
+    monkeypatch.chdir(ROOT)
+    text = (ROOT / "README.md").read_text()
+    section = text[text.index("## Real arms") :]
+    start = section.index("```python") + len("```python")
+    block = section[start : section.index("```", start)]
+    exec(compile(block, "README.md", "exec"), {})
