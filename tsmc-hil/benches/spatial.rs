@@ -12,7 +12,7 @@ use std::path::Path;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::{SMatrix, SVector, Vector3};
-use tsmc_core::spatial::{Joint, Spatial};
+use tsmc_core::spatial::Spatial;
 use tsmc_core::{ArmModel, Config, Controller, Measurement, Real, ReferencePoint, SumOfSines};
 use tsmc_hil::scenario::urdf::Urdf;
 use tsmc_plant::SpatialArm;
@@ -25,14 +25,8 @@ fn arm<const N: usize>(file: &str, joints: Option<&[&str]>) -> SpatialArm<N> {
     let c = Urdf::load(&path)
         .and_then(|u| u.chain(names.as_deref(), &BTreeMap::new()))
         .expect("a shipped URDF");
-    let joints: [Joint<f64>; N] = c.joints.try_into().expect("N joints");
-    SpatialArm {
-        joints,
-        gravity: Vector3::new(0.0, 0.0, -9.81),
-        bodies: c.bodies.try_into().expect("N"),
-        viscous: c.viscous.try_into().expect("N"),
-        tip: c.tip,
-    }
+    c.spatial_arm::<N>(Vector3::new(0.0, 0.0, -9.81))
+        .expect("N joints")
 }
 
 fn inputs<T: Real, const N: usize>(
@@ -95,7 +89,8 @@ fn bench<T: Real, const N: usize, const Q: usize>(
 
 fn spatial(c: &mut Criterion) {
     let ur5 = arm::<6>("ur5.urdf", None);
-    let pose6 = [0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0];
+    use std::f64::consts::FRAC_PI_2 as H;
+    let pose6 = [0.0, -H, H, -H, -H, 0.0];
     bench::<f64, 6, 60>(c, "ur5/f64", &ur5, pose6);
     bench::<f32, 6, 60>(c, "ur5/f32", &ur5, pose6);
     let panda = arm::<7>(
@@ -110,7 +105,8 @@ fn spatial(c: &mut Criterion) {
             "panda_joint7",
         ]),
     );
-    let pose7 = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
+    use std::f64::consts::FRAC_PI_4 as Q;
+    let pose7 = [0.0, -Q, 0.0, -3.0 * Q, 0.0, 2.0 * Q, Q];
     bench::<f64, 7, 70>(c, "panda/f64", &panda, pose7);
     bench::<f32, 7, 70>(c, "panda/f32", &panda, pose7);
 }

@@ -20,13 +20,8 @@ fn load(name: &str, joints: Option<&[&str]>) -> UrdfChain {
 }
 
 fn arm<const N: usize>(c: &UrdfChain) -> SpatialArm<N> {
-    SpatialArm {
-        joints: c.joints.clone().try_into().expect("N joints"),
-        gravity: Vector3::new(0.0, 0.0, -9.81),
-        bodies: c.bodies.clone().try_into().expect("N bodies"),
-        viscous: c.viscous.clone().try_into().expect("N"),
-        tip: c.tip,
-    }
+    c.spatial_arm::<N>(Vector3::new(0.0, 0.0, -9.81))
+        .expect("N joints")
 }
 
 const PANDA: [&str; 7] = [

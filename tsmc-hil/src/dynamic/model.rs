@@ -276,32 +276,16 @@ fn sized<const N: usize, const Q: usize>(
     chain: &UrdfChain,
     g: Vector3<f64>,
 ) -> Result<Box<dyn Erased>, Error> {
-    let joints: [tsmc_core::spatial::Joint<f64>; N] =
-        chain.joints.clone().try_into().map_err(|_| Error::Input {
-            field: "joints".into(),
-            message: "size".into(),
-        })?;
-    let spatial = Spatial::new(joints, g).map_err(|e| Error::Input {
+    let size = || Error::Input {
+        field: "joints".into(),
+        message: format!("{} joints, {N} expected", chain.joints.len()),
+    };
+    let arm = chain.spatial_arm::<N>(g).ok_or_else(size)?;
+    let spatial = Spatial::new(arm.joints, g).map_err(|e| Error::Input {
         field: "gravity".into(),
         message: e.to_string(),
     })?;
-    let arm = SpatialArm {
-        joints,
-        gravity: g,
-        bodies: chain.bodies.clone().try_into().map_err(|_| Error::Input {
-            field: "joints".into(),
-            message: "size".into(),
-        })?,
-        viscous: chain.viscous.clone().try_into().map_err(|_| Error::Input {
-            field: "joints".into(),
-            message: "size".into(),
-        })?,
-        tip: chain.tip,
-    };
-    let coulomb = chain.coulomb.clone().try_into().map_err(|_| Error::Input {
-        field: "joints".into(),
-        message: "size".into(),
-    })?;
+    let coulomb = chain.coulomb.clone().try_into().map_err(|_| size())?;
     Ok(Box::new(Sized::<N, Q> {
         chain: spatial,
         arm,

@@ -468,36 +468,10 @@ impl<P: Read + Write, const N: usize, const Q: usize> Link<N, Q> for SerialLink<
     }
 }
 
-/// A byte pipe whose reads can be bounded in time: what the node's loop needs so that
-/// a read never runs past the node's next tick (a port's fixed timeout, 10 ms, made the
-/// node tick in bursts of ten when the line was idle).
-pub trait TimedPort: Read + Write {
-    /// Bounds the next reads to `timeout` (0: return at once when nothing is there).
-    fn set_read_timeout(&mut self, timeout: Duration) -> std::io::Result<()>;
-}
-
-impl TimedPort for Box<dyn serialport::SerialPort> {
-    fn set_read_timeout(&mut self, timeout: Duration) -> std::io::Result<()> {
-        self.set_timeout(timeout).map_err(std::io::Error::other)
-    }
-}
-
-#[cfg(unix)]
-impl TimedPort for serialport::TTYPort {
-    fn set_read_timeout(&mut self, timeout: Duration) -> std::io::Result<()> {
-        serialport::SerialPort::set_timeout(self, timeout).map_err(std::io::Error::other)
-    }
-}
-
-/// The longest a read waits when the node has no period yet (before its first Hello).
-const IDLE_READ: Duration = Duration::from_millis(10);
-
 /// Serves the controller node on `port` until the port closes or `max_idle` passes
-/// without a byte; ticks the node every period of wall time once a Hello set one: each
-/// read waits at most until the next tick is due, so the ticks keep their period when
-/// the line is idle (one a period, not a burst at each read timeout). Returns the
-/// node's counters.
-pub fn serve<P: TimedPort>(
+/// without a byte; ticks the node's watchdog every handshake period of wall time.
+/// Returns the node's counters.
+pub fn serve<P: Read + Write>(
     port: &mut P,
     reference: SumOfSines<f64, 2, 2>,
     g: f64,
@@ -510,21 +484,9 @@ pub fn serve<P: TimedPort>(
     let mut next_tick: Option<Instant> = None;
     loop {
         let mut out = Outbox::new();
-        // wait for bytes no longer than until the next tick
-        let wait = next_tick.map_or(IDLE_READ, |due| {
-            due.saturating_duration_since(Instant::now()).min(IDLE_READ)
-        });
-        let read = if wait.is_zero() {
-            Ok(None)
-        } else {
-            port.set_read_timeout(wait)
-                .and_then(|_| port.read(&mut buf))
-                .map(Some)
-        };
-        match read {
-            Ok(None) => {}
-            Ok(Some(0)) => break,
-            Ok(Some(n)) => {
+        match port.read(&mut buf) {
+            Ok(0) => break,
+            Ok(n) => {
                 last_byte = Instant::now();
                 node.receive(&buf[..n], &mut out);
             }
@@ -535,19 +497,13 @@ pub fn serve<P: TimedPort>(
                 ) => {}
             Err(_) => break, // EIO once the other end has closed a pty
         }
-        match node.period_us() {
-            Some(p) => {
-                let period = Duration::from_micros(u64::from(p));
-                let due = next_tick.get_or_insert_with(|| Instant::now() + period);
-                // one tick a period; after a stall longer than a period (the process
-                // descheduled), the missed ticks are run, as the node's watchdog counts
-                // wall time
-                while Instant::now() >= *due {
-                    node.tick(&mut out);
-                    *due += period;
-                }
+        if let Some(p) = node.period_us() {
+            let period = Duration::from_micros(u64::from(p));
+            let due = next_tick.get_or_insert_with(|| Instant::now() + period);
+            while Instant::now() >= *due {
+                node.tick(&mut out);
+                *due += period;
             }
-            None => next_tick = None,
         }
         if !out.is_empty() && port.write_all(&out).and_then(|_| port.flush()).is_err() {
             break; // the other side stopped reading or closed the port: the session is over

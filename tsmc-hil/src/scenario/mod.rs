@@ -449,13 +449,7 @@ impl UrdfSpec {
         &self,
         chain: &crate::scenario::urdf::UrdfChain,
     ) -> Option<tsmc_plant::SpatialArm<N>> {
-        Some(tsmc_plant::SpatialArm {
-            joints: chain.joints.clone().try_into().ok()?,
-            gravity: nalgebra::Vector3::from(self.gravity),
-            bodies: chain.bodies.clone().try_into().ok()?,
-            viscous: chain.viscous.clone().try_into().ok()?,
-            tip: chain.tip,
-        })
+        chain.spatial_arm::<N>(nalgebra::Vector3::from(self.gravity))
     }
 }
 

@@ -105,6 +105,21 @@ pub struct UrdfChain {
 }
 
 impl UrdfChain {
+    /// The plant of exactly `N` joints with gravity `gravity` (base frame), `None` for
+    /// another number of joints.
+    pub fn spatial_arm<const N: usize>(
+        &self,
+        gravity: Vector3<f64>,
+    ) -> Option<tsmc_plant::SpatialArm<N>> {
+        Some(tsmc_plant::SpatialArm {
+            joints: self.joints.clone().try_into().ok()?,
+            gravity,
+            bodies: self.bodies.clone().try_into().ok()?,
+            viscous: self.viscous.clone().try_into().ok()?,
+            tip: self.tip,
+        })
+    }
+
     /// Each parameter's name in URDF terms: `<link>.m`, `<link>.mcx` … `<link>.Izz` for
     /// the body of each controlled joint (named by the joint's child link), then, with
     /// `friction`, `<joint>.viscous` a joint and `<joint>.coulomb` a joint.
