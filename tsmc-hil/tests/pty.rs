@@ -364,7 +364,10 @@ fn realtime_run_against_a_node_on_a_pty() {
         assert!(rt["priority_note"].as_str().unwrap().contains("SCHED_FIFO"));
     }
     let text = String::from_utf8_lossy(&out.stdout);
-    assert!(text.contains("real time: 3000 periods"), "{text}");
+    assert!(
+        text.contains(&format!("real time: {} periods", n("periods"))),
+        "{text}"
+    );
     if n("on_time") * 2 >= n("periods") {
         // within 3× of the lock-step Section 4 run's worse joint (7.6e-3 rad, README):
         // the torque reaches the arm a latency into each period instead of at its start
