@@ -159,7 +159,9 @@ fn six_link() -> Scenario {
 /// Every scenario the repository ships (`scenarios/*.toml`: the two-link and planar
 /// Section 4 runs with either reference, the soak run's noise, quantisation and
 /// projection, the three-link arm) runs on the STM32F405 firmware built for its arm,
-/// 1 s of it, and its torques are the host's bit for bit.
+/// 1 s of it, and its torques are the host's bit for bit. The URDF (spatial) arms have
+/// no firmware build yet: each of them is refused before anything runs, with the
+/// reason (checked here, so that a new spatial build shows up as a test to extend).
 #[test]
 #[ignore = "needs QEMU and the thumbv7em target: run by .ci/run after scripts/install-qemu.sh"]
 fn every_shipped_scenario_runs_on_the_firmware() {
@@ -172,11 +174,21 @@ fn every_shipped_scenario_runs_on_the_firmware() {
     names.sort();
     assert!(names.len() >= 6, "{names:?}");
     for path in names {
-        let text = std::fs::read_to_string(&path).unwrap();
-        let mut s = Scenario::parse(&text, &[]).unwrap();
+        let mut s = Scenario::load(Some(&path), &[]).unwrap();
         s.duration = 1.0;
         s.link.node_step = tsmc_hil::link::NodeStep::Event;
         let bar = ProgressBar::hidden();
+        if matches!(s.arm, tsmc_hil::scenario::ArmSpec::Urdf(_)) {
+            let e = pil::run(&s, Board::F405, false, &Watch::new(&bar))
+                .err()
+                .unwrap_or_else(|| panic!("{}: a URDF arm ran on the firmware", path.display()));
+            assert!(
+                e.to_string().contains("URDF (spatial) chain"),
+                "{}: {e}",
+                path.display()
+            );
+            continue;
+        }
         let pil = pil::run(&s, Board::F405, false, &Watch::new(&bar))
             .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         assert_eq!(
