@@ -255,6 +255,8 @@ pub fn run_watched<A: Arm<N, Q>, const N: usize, const Q: usize>(
     progress.set_position(steps as u64);
     let wall = start.elapsed().as_secs_f64();
     let as_vec = |v: &SVector<f64, Q>| v.iter().copied().collect::<Vec<f64>>();
+    // a URDF arm's names come from its file: read once for the report and the summary
+    let parameter_names = scenario.parameter_names();
     let summary = Summary {
         outcome,
         refused_steps: refused,
@@ -277,10 +279,10 @@ pub fn run_watched<A: Arm<N, Q>, const N: usize, const Q: usize>(
         joints: metrics.joints(),
         excitation: {
             let mut x = metrics.excitation(&config.gains.adaptation, config.gains.gamma);
-            x.rename(&scenario.parameter_names());
+            x.rename(&parameter_names);
             x
         },
-        parameter_names: scenario.parameter_names(),
+        parameter_names,
         max_abs_prediction_error: metrics.max_abs_ef(),
         non_finite_samples: metrics.non_finite(),
         controller: scenario.controller.clone(),
