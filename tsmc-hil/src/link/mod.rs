@@ -8,6 +8,7 @@
 pub mod config;
 pub mod emulated;
 pub mod ideal;
+pub mod port;
 pub mod qemu;
 pub mod realtime;
 pub mod record;
@@ -18,6 +19,7 @@ pub mod time;
 pub use config::{LatePolicy, LinkConfig, NodeStep};
 pub use emulated::EmulatedLink;
 pub use ideal::IdealLink;
+pub use port::Port;
 pub use serial::SerialLink;
 pub use stats::{LinkStats, PeriodProfile, Spread, StepProfile};
 pub use time::Micros;

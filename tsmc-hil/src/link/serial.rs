@@ -8,7 +8,7 @@
 //! - [`serve`]: the node side, the host's stand-in for the firmware: bytes in, node,
 //!   bytes out, its watchdog ticked by the wall clock at the handshake's period.
 
-use std::io::{ErrorKind, Read, Write};
+use std::io::ErrorKind;
 use std::time::{Duration, Instant};
 
 use nalgebra::SVector;
@@ -16,6 +16,7 @@ use tsmc_core::{SumOfSines, TwoLink};
 use tsmc_proto::node::SineReference;
 use tsmc_proto::{status, Command, Decoder, Geometry, Hello, Message, Node, Outbox, Trajectory};
 
+use crate::link::port::Port;
 use crate::link::record::Direction;
 use crate::link::{frame_bytes, hello_bytes, LatePolicy, Link, Reply, Sample, Telemetry};
 use crate::link::{LinkStats, PeriodProfile, Spread, StepProfile};
@@ -53,7 +54,7 @@ pub fn trajectory_of<const N: usize>(
 }
 
 /// The host side of a real serial link.
-pub struct SerialLink<P: Read + Write, const N: usize = 2, const Q: usize = 7> {
+pub struct SerialLink<P: Port, const N: usize = 2, const Q: usize = 7> {
     port: P,
     decoder: Decoder<N, Q>,
     timeout: Duration,
@@ -84,9 +85,16 @@ pub struct SerialLink<P: Read + Write, const N: usize = 2, const Q: usize = 7> {
     last_applied: Option<u32>,
     /// The link's name in reports and recordings (`serial`, or what is behind it).
     label: &'static str,
+    /// Bytes read from the port and not yet decoded (a read takes what has arrived,
+    /// a frame or more, and the decoder takes them one by one).
+    rx: [u8; 256],
+    /// `rx[rx_at..rx_len]` is still to decode.
+    rx_at: usize,
+    /// See `rx_at`.
+    rx_len: usize,
 }
 
-impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
+impl<P: Port, const N: usize, const Q: usize> SerialLink<P, N, Q> {
     /// [`SerialLink::new`] for `scenario` on `arm`: the Hello of its `f32` controller
     /// with the link settings `link`, the geometry of the arm's model, the scenario's
     /// reference (what a board or the firmware under QEMU needs to run it).
@@ -140,6 +148,9 @@ impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
             late_policy: LatePolicy::Drop,
             last_applied: None,
             label: "serial",
+            rx: [0; 256],
+            rx_at: 0,
+            rx_len: 0,
         };
         link.handshake()?;
         Ok(link)
@@ -243,9 +254,13 @@ impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
         }
         self.stats.frames_up += 1;
         self.stats.bytes_up += bytes.len() as u64;
+        // a serial port bounds its writes by the same timeout as its reads: the link's
+        // own, not what the last read was left with. No flush: on a tty it is
+        // `tcdrain`, which blocks until the bytes have left the UART (2–3 ms a frame
+        // seen on a pty), while `write` has already handed them to the driver
         self.port
-            .write_all(bytes)
-            .and_then(|_| self.port.flush())
+            .wait_at_most(self.timeout)
+            .and_then(|_| self.port.write_all(bytes))
             .map_err(|e| Error::Link(format!("write: {e}")))
     }
 
@@ -255,39 +270,48 @@ impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
     }
 
     fn next_frame(&mut self, deadline: Instant) -> Result<Option<(u32, Message<N, Q>)>, Error> {
-        let mut byte = [0u8; 1];
-        while Instant::now() < deadline {
-            match self.port.read(&mut byte) {
-                Ok(0) => return Err(Error::Link("port closed".into())),
-                Ok(_) => {
-                    self.stats.bytes_down += 1;
-                    if self.tap.wants() {
-                        self.raw.push(byte[0]);
-                    }
-                    let r = self.decoder.feed(byte[0]);
-                    if r.is_some() && self.tap.wants() {
-                        self.tap.frame(Direction::ToHost, self.now, &self.raw);
-                        self.raw.clear();
-                    }
-                    match r {
-                        Some(Ok((h, m))) => {
-                            self.stats.frames_down += 1;
-                            return Ok(Some((h.seq, m)));
-                        }
-                        Some(Err(_)) => self.stats.host_decode_errors += 1,
-                        None => {}
-                    }
+        loop {
+            while self.rx_at < self.rx_len {
+                let byte = self.rx[self.rx_at];
+                self.rx_at += 1;
+                self.stats.bytes_down += 1;
+                if self.tap.wants() {
+                    self.raw.push(byte);
                 }
+                let r = self.decoder.feed(byte);
+                if r.is_some() && self.tap.wants() {
+                    self.tap.frame(Direction::ToHost, self.now, &self.raw);
+                    self.raw.clear();
+                }
+                match r {
+                    Some(Ok((h, m))) => {
+                        self.stats.frames_down += 1;
+                        return Ok(Some((h.seq, m)));
+                    }
+                    Some(Err(_)) => self.stats.host_decode_errors += 1,
+                    None => {}
+                }
+            }
+            let now = Instant::now();
+            if now >= deadline {
+                return Ok(None);
+            }
+            // the wait ends at the deadline, not at the port's own timeout
+            self.port
+                .wait_at_most(deadline - now)
+                .map_err(|e| Error::Link(format!("read timeout: {e}")))?;
+            match self.port.read(&mut self.rx) {
+                Ok(0) => return Err(Error::Link("port closed".into())),
+                Ok(n) => (self.rx_at, self.rx_len) = (0, n),
                 Err(e) if e.kind() == ErrorKind::TimedOut || e.kind() == ErrorKind::WouldBlock => {}
                 Err(e) if e.kind() == ErrorKind::Interrupted => {}
                 Err(e) => return Err(Error::Link(format!("read: {e}"))),
             }
         }
-        Ok(None)
     }
 }
 
-impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
+impl<P: Port, const N: usize, const Q: usize> SerialLink<P, N, Q> {
     /// Command `c` (answering `seq`) reaches the arm at `arrival`.
     fn apply(&mut self, seq: u32, arrival: f64, c: &Command<N>, replies: &mut Vec<Reply<N, Q>>) {
         if c.status & status::WATCHDOG != 0 {
@@ -339,7 +363,7 @@ impl<P: Read + Write, const N: usize, const Q: usize> SerialLink<P, N, Q> {
     }
 }
 
-impl<P: Read + Write, const N: usize, const Q: usize> Link<N, Q> for SerialLink<P, N, Q> {
+impl<P: Port, const N: usize, const Q: usize> Link<N, Q> for SerialLink<P, N, Q> {
     fn exchange(
         &mut self,
         sample: &Sample<N>,
@@ -468,10 +492,13 @@ impl<P: Read + Write, const N: usize, const Q: usize> Link<N, Q> for SerialLink<
     }
 }
 
+/// How long the node server waits for the port to take its answer.
+const WRITE_WAIT: Duration = Duration::from_secs(1);
+
 /// Serves the controller node on `port` until the port closes or `max_idle` passes
 /// without a byte; ticks the node's watchdog every handshake period of wall time.
 /// Returns the node's counters.
-pub fn serve<P: Read + Write>(
+pub fn serve<P: Port>(
     port: &mut P,
     reference: SumOfSines<f64, 2, 2>,
     g: f64,
@@ -484,6 +511,13 @@ pub fn serve<P: Read + Write>(
     let mut next_tick: Option<Instant> = None;
     loop {
         let mut out = Outbox::new();
+        // the wait ends at the next tick (or when the session would end idle): a fixed
+        // poll interval would run the ticks in bursts of it
+        let now = Instant::now();
+        let idle_end = last_byte + max_idle;
+        let until = next_tick.map_or(idle_end, |t| t.min(idle_end));
+        port.wait_at_most(until.saturating_duration_since(now))
+            .map_err(|e| Error::Link(format!("read timeout: {e}")))?;
         match port.read(&mut buf) {
             Ok(0) => break,
             Ok(n) => {
@@ -505,7 +539,14 @@ pub fn serve<P: Read + Write>(
                 *due += period;
             }
         }
-        if !out.is_empty() && port.write_all(&out).and_then(|_| port.flush()).is_err() {
+        // (writes wait at most a second: a host that stopped reading ends the session;
+        // no flush, as in `SerialLink::send`)
+        if !out.is_empty()
+            && port
+                .wait_at_most(WRITE_WAIT)
+                .and_then(|_| port.write_all(&out))
+                .is_err()
+        {
             break; // the other side stopped reading or closed the port: the session is over
         }
         if last_byte.elapsed() > max_idle {

@@ -143,12 +143,6 @@ fn in_the_loop<A: Arm<N, Q>, const N: usize, const Q: usize>(
         .stream
         .try_clone()
         .map_err(|e| Error::Firmware(e.to_string()))?;
-    if realtime {
-        // a read waits at most this long, so that a wait ends close to the period's end
-        stream
-            .set_read_timeout(Some(Duration::from_micros(200)))
-            .map_err(|e| Error::Firmware(e.to_string()))?;
-    }
     let mut link =
         SerialLink::<_, N, Q>::for_scenario(stream, scenario, &arm, &lc, Duration::from_secs(10))?;
     link = link.labelled(match (board, realtime) {
