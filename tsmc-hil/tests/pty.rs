@@ -432,3 +432,101 @@ fn realtime_elsewhere_is_refused() {
         assert!(!dir.path().join("summary.json").exists());
     }
 }
+
+/// The node server keeps its period when nothing arrives (it used to wait out the
+/// port's 10 ms read timeout and then run the missed ticks in a burst): with
+/// `watchdog_periods = 5` at 1 ms, the watchdog's Fault arrives between 5 and 7 ms after
+/// the last measurement (it trips at the sixth tick after it: 5–6 ms, plus one period
+/// for the scheduler of a shared 2-core VM), and the latched WATCHDOG Commands arrive
+/// one a tick — their median spacing within 0.3 ms of the period (a burst gives a
+/// median near 0). Medians over 5 trips, each recovered by one Hello whose answer is
+/// the HelloAck alone (no stale WATCHDOG, no re-trip before the next measurement).
+#[test]
+fn node_server_keeps_its_period_when_the_line_is_idle() {
+    use std::io::{Read, Write};
+    use std::time::Instant;
+    use tsmc_proto::{Decoder, Message};
+    let _alone = WALL_CLOCK.write().unwrap_or_else(|e| e.into_inner());
+    let (path, _keep, server) = node_on_a_pty();
+    let mut port = serialport::new(&path, 921_600)
+        .timeout(Duration::from_millis(1))
+        .open_native()
+        .expect("open the pty");
+    let mut scenario = Scenario::section4();
+    scenario.link.watchdog_periods = 5;
+    let hello = tsmc_hil::link::hello_bytes(hello_of(
+        &scenario.config::<f32, 2, 7>().unwrap(),
+        scenario.period,
+        &scenario.link,
+    ))
+    .unwrap();
+    let mut decoder = Decoder::<2, 7>::new();
+    // every frame that arrives within `for_`, with its arrival time
+    let mut read_for = |port: &mut serialport::TTYPort, for_: Duration| {
+        let end = Instant::now() + for_;
+        let mut got = Vec::new();
+        let mut buf = [0u8; 256];
+        while Instant::now() < end {
+            if let Ok(n) = port.read(&mut buf) {
+                let at = Instant::now();
+                for &b in &buf[..n] {
+                    if let Some(Ok((_, m))) = decoder.feed(b) {
+                        got.push((at, m));
+                    }
+                }
+            }
+        }
+        got
+    };
+    let (mut trips, mut spacings) = (Vec::new(), Vec::new());
+    let mut seq = 0u32;
+    for trial in 0..5 {
+        port.write_all(&hello).unwrap();
+        let answer = read_for(&mut port, Duration::from_millis(30));
+        assert!(
+            matches!(answer.as_slice(), [(_, Message::HelloAck)]),
+            "trial {trial}: {:?}",
+            answer.iter().map(|(_, m)| m).collect::<Vec<_>>()
+        );
+        seq += 1;
+        let m = Message::<2, 7>::Measurement(tsmc_proto::Measurement {
+            time_us: 1000 * u64::from(seq),
+            q: [0.0, 0.0],
+            qd: [0.0, 0.0],
+        });
+        port.write_all(&tsmc_hil::link::frame_bytes(seq, &m))
+            .unwrap();
+        let sent = Instant::now();
+        let got = read_for(&mut port, Duration::from_millis(40));
+        let fault = got
+            .iter()
+            .find(|(_, m)| matches!(m, Message::Fault(_)))
+            .unwrap_or_else(|| panic!("trial {trial}: no Fault in 40 ms"))
+            .0;
+        trips.push((fault - sent).as_secs_f64());
+        let latched: Vec<Instant> = got
+            .iter()
+            .filter(|(at, m)| *at >= fault && matches!(m, Message::Command(_)))
+            .map(|(at, _)| *at)
+            .collect();
+        assert!(
+            latched.len() >= 10,
+            "trial {trial}: {} commands",
+            latched.len()
+        );
+        spacings.extend(latched.windows(2).map(|w| (w[1] - w[0]).as_secs_f64()));
+    }
+    drop(port);
+    server.join().expect("server thread").expect("serve");
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let trip = median(&mut trips);
+    assert!(
+        (5e-3..=7e-3).contains(&trip),
+        "trip after {trip} s: {trips:?}"
+    );
+    let spacing = median(&mut spacings);
+    assert!((0.7e-3..=1.3e-3).contains(&spacing), "spacing {spacing} s");
+}

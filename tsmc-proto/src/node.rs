@@ -13,7 +13,10 @@
 //!   is a duplicate, anything else out of order; both are dropped and counted. A
 //!   newer one after a jump is accepted and the jump counted as a gap. So `seq` may
 //!   wrap from `2³² − 1` to `0` in a session (at 1 kHz, after 49.7 days).
-//! - The watchdog counts ticks since the last valid measurement; when more than
+//! - The watchdog is armed by the first measurement a session accepts (not by its
+//!   `Hello`: however long a host takes from the HelloAck to its first measurement, a
+//!   new handshake is never answered by a trip). From then it counts ticks since the
+//!   last valid measurement; when more than
 //!   `watchdog_periods` ticks pass (that many measurements missed), it latches a fault,
 //!   sends a [`Fault`] frame and from then on answers every measurement and every idle
 //!   tick with the safe torque (zero) and [`status::WATCHDOG`], until a new `Hello`.
@@ -737,6 +740,11 @@ where
                 Some((seq, m)) => self.control(seq, &m, &h, out, &mut clock),
                 None => self.stats.stale_ticks = self.stats.stale_ticks.saturating_add(1),
             }
+        }
+        if self.last_seq.is_none() {
+            // armed by the session's first measurement: the ticks between a HelloAck
+            // and it count nothing, so a recovery Hello is never answered by a re-trip
+            return;
         }
         self.idle_ticks = self.idle_ticks.saturating_add(1);
         if self.idle_ticks > u32::from(h.watchdog_periods) {

@@ -188,6 +188,47 @@ fn watchdog_trips_latches_and_clears() {
     assert_eq!(c.status & status::WATCHDOG, 0);
 }
 
+/// The watchdog's rule at a Hello, at every `watchdog_periods` from 1 to 20: armed by
+/// the session's first measurement, not by the Hello. However many ticks pass between a
+/// HelloAck and the first measurement, nothing is sent (no Fault, no WATCHDOG); from the
+/// first measurement it trips at exactly tick `k + 1`; and the recovery Hello is
+/// answered by a HelloAck alone, after which the same holds again — a host following
+/// the spec recovers on its first Hello, however slow its next measurement.
+#[test]
+fn watchdog_is_armed_by_the_first_measurement_and_a_hello_recovers_at_once() {
+    for k in 1..=20u16 {
+        let mut n = node();
+        let mut s = 0;
+        for round in 0..3 {
+            s += 1;
+            assert_eq!(
+                exchange(&mut n, &bytes(s, &hello(k))),
+                [(s, M::HelloAck)],
+                "k = {k}, round {round}: the Hello's answer is the HelloAck alone"
+            );
+            assert!(!n.faulted());
+            for _ in 0..(3 * u32::from(k) + 50) {
+                assert!(tick(&mut n).is_empty(), "k = {k}: disarmed until measured");
+            }
+            s += 1;
+            let (_, c) = command(&exchange(&mut n, &bytes(s, &meas(s)))).unwrap();
+            assert_eq!(c.status & (status::WATCHDOG | status::FAULT), 0, "k = {k}");
+            let mut tripped_at = None;
+            for i in 1..=u32::from(k) + 3 {
+                let r = tick(&mut n);
+                if fault(&r).is_some() {
+                    assert_eq!(fault(&r), Some(FaultCode::Watchdog));
+                    tripped_at.get_or_insert(i);
+                }
+                // once latched, one WATCHDOG command a tick, none before
+                assert_eq!(command(&r).is_some(), i > u32::from(k), "k = {k}, tick {i}");
+            }
+            assert_eq!(tripped_at, Some(u32::from(k) + 1), "k = {k}");
+        }
+        assert_eq!(n.stats().watchdog_trips, 3);
+    }
+}
+
 fn meas_at(time_us: u64) -> M {
     M::Measurement(Measurement {
         time_us,
