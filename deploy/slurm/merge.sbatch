@@ -1,13 +1,23 @@
 #!/usr/bin/env bash
-# Merges the part files of deploy/slurm/sweep.sbatch into $OUT/sweep.csv (refuses, naming
-# them, when a part or a run index is missing or twice), with the statistics
-# (sweep_stats.json) and the plot (sweep.png). Submit after the array job:
-#   sbatch --dependency=afterok:<array job id> deploy/slurm/merge.sbatch
+# Merges the part files of deploy/slurm/sweep.sbatch into $OUT/sweep.csv, with the
+# statistics (sweep_stats.json) and the plot (sweep.png). deploy/slurm/submit.sh submits
+# it with --dependency=afterany on the array: it runs after the array ends however its
+# tasks ended, and a study with a task lost fails here (never waits for ever), naming
+# the shares to run again and the command; after those, submit this again:
+#   sbatch --export=ALL deploy/slurm/merge.sbatch
 #SBATCH --job-name=tsmc-merge
 #SBATCH --cpus-per-task=1
 #SBATCH --time=00:10:00
-#SBATCH --output=tsmc-merge-%j.out
 set -euo pipefail
-TSMC_HIL=${TSMC_HIL:-tsmc-hil}
+: "${TSMC_HIL:?set TSMC_HIL to the path of the tsmc-hil binary (e.g. \$PWD/target/release/tsmc-hil)}"
+if [ ! -f "$TSMC_HIL" ] || [ ! -x "$TSMC_HIL" ]; then
+  echo "merge.sbatch: TSMC_HIL=$TSMC_HIL is not an executable file" >&2
+  exit 2
+fi
 OUT=${OUT:-out/study}
-exec "$TSMC_HIL" sweep merge "$OUT"
+if ! "$TSMC_HIL" sweep merge "$OUT"; then
+  echo "merge.sbatch: run each share named above again with" >&2
+  echo "  sbatch --export=ALL,SHARD=K/N deploy/slurm/sweep.sbatch" >&2
+  echo "(same TSMC_HIL, OUT and STUDY), then submit this merge again." >&2
+  exit 1
+fi

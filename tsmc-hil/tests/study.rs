@@ -34,6 +34,7 @@ fn sweep(out: &Path, extra: &[&str], env: &[(&str, &str)]) -> std::process::Outp
     for k in [
         "SLURM_ARRAY_TASK_ID",
         "SLURM_ARRAY_TASK_MIN",
+        "SLURM_ARRAY_TASK_STEP",
         "SLURM_ARRAY_TASK_COUNT",
         "JOB_COMPLETION_INDEX",
     ] {
@@ -118,6 +119,37 @@ fn the_scheduler_environment_picks_the_share() {
         Shard::resolve(None, None, &slurm).unwrap(),
         Some(Shard { k: 1, n: 3 })
     );
+    // a stepped array (`--array=0-6:2`: ids 0, 2, 4, 6) gives shares 0–3 of 4
+    for (id, k) in [("0", 0), ("2", 1), ("4", 2), ("6", 3)] {
+        let stepped = env(&[
+            ("SLURM_ARRAY_TASK_ID", id),
+            ("SLURM_ARRAY_TASK_MIN", "0"),
+            ("SLURM_ARRAY_TASK_STEP", "2"),
+            ("SLURM_ARRAY_TASK_COUNT", "4"),
+        ]);
+        assert_eq!(
+            Shard::resolve(None, None, &stepped).unwrap(),
+            Some(Shard { k, n: 4 })
+        );
+    }
+    // `sbatch --array=1` (a task run again as an array of one): refused, it would run
+    // the whole study as one part; `--array=0` is a study of one part
+    let rerun = env(&[
+        ("SLURM_ARRAY_TASK_ID", "1"),
+        ("SLURM_ARRAY_TASK_MIN", "1"),
+        ("SLURM_ARRAY_TASK_COUNT", "1"),
+    ]);
+    let err = Shard::resolve(None, None, &rerun).unwrap_err();
+    assert!(err.to_string().contains("needs its share named"), "{err}");
+    let one = env(&[
+        ("SLURM_ARRAY_TASK_ID", "0"),
+        ("SLURM_ARRAY_TASK_MIN", "0"),
+        ("SLURM_ARRAY_TASK_COUNT", "1"),
+    ]);
+    assert_eq!(
+        Shard::resolve(None, None, &one).unwrap(),
+        Some(Shard { k: 0, n: 1 })
+    );
     // an Indexed Job sets only the index: N is --shards
     let k8s = env(&[("JOB_COMPLETION_INDEX", "2")]);
     assert_eq!(
@@ -150,6 +182,26 @@ fn the_scheduler_environment_picks_the_share() {
                 ("SLURM_ARRAY_TASK_COUNT", "2"),
             ]),
             "SLURM_ARRAY_TASK_ID",
+        ),
+        (
+            None,
+            None,
+            env(&[
+                ("SLURM_ARRAY_TASK_ID", "3"),
+                ("SLURM_ARRAY_TASK_STEP", "2"),
+                ("SLURM_ARRAY_TASK_COUNT", "4"),
+            ]),
+            "SLURM_ARRAY_TASK_ID",
+        ),
+        (
+            None,
+            None,
+            env(&[
+                ("SLURM_ARRAY_TASK_ID", "3"),
+                ("SLURM_ARRAY_TASK_STEP", "0"),
+                ("SLURM_ARRAY_TASK_COUNT", "4"),
+            ]),
+            "SLURM_ARRAY_TASK_STEP",
         ),
     ] {
         let err = Shard::resolve(spec, shards, &e).unwrap_err();
@@ -222,6 +274,7 @@ fn merge_refuses_what_is_not_one_complete_study() {
     assert!(!m.status.success());
     let err = String::from_utf8_lossy(&m.stderr).to_string();
     assert!(err.contains("1 of 3 parts missing: 1"), "{err}");
+    assert!(err.contains("run shares 1 of 3 again"), "{err}");
     ok(&sweep(&dir, &["--shard", "1/3"], &[]));
     ok(&merge(&dir));
     // a run index present twice (a row copied into another part): named

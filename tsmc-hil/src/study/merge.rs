@@ -67,6 +67,7 @@ pub fn merge(dir: &Path, stem: &str) -> Result<Merged, Error> {
     let mut shards_seen: BTreeMap<usize, PathBuf> = BTreeMap::new();
     let mut count: Vec<u32> = Vec::new();
     let mut rows: Vec<SweepRow> = Vec::new();
+    let mut unfinished: Vec<(usize, String)> = Vec::new();
     for csv in &parts {
         let side = csv.with_extension("json");
         let id: SweepId = std::fs::read_to_string(&side)
@@ -78,7 +79,7 @@ pub fn merge(dir: &Path, stem: &str) -> Result<Merged, Error> {
         if let Some(f) = &first {
             if f.hash != id.hash || f.shard.map(|s| s.n) != Some(shard.n) {
                 return Err(Error::Output(format!(
-                    "{} is a part of another study (hash {} of {} parts, against {} of {}): merge the parts of one study",
+                    "{} is a part of another study (hash {} of {} parts, against {} of {}): merge the parts of one study (a task run again without its share named runs the whole study as 1 part: remove that part and run the share with --shard K/N)",
                     csv.display(),
                     id.hash,
                     shard.n,
@@ -91,13 +92,10 @@ pub fn merge(dir: &Path, stem: &str) -> Result<Merged, Error> {
             first = Some(id.clone());
         }
         if id.state != "complete" {
-            return Err(Error::Output(format!(
-                "part {}/{} ({}) is {}: finish it with the same command and --resume",
-                shard.k,
-                shard.n,
-                csv.display(),
-                id.state
-            )));
+            // listed with the missing parts below: every share to run again at once
+            unfinished.push((shard.k, id.state.clone()));
+            shards_seen.insert(shard.k, csv.clone());
+            continue;
         }
         if let Some(other) = shards_seen.insert(shard.k, csv.clone()) {
             return Err(Error::Output(format!(
@@ -132,11 +130,26 @@ pub fn merge(dir: &Path, stem: &str) -> Result<Merged, Error> {
     };
     let n = id.shard.map_or(1, |s| s.n);
     let missing_parts: Vec<usize> = (0..n).filter(|k| !shards_seen.contains_key(k)).collect();
-    if !missing_parts.is_empty() {
+    if !missing_parts.is_empty() || !unfinished.is_empty() {
+        let mut to_run: Vec<usize> = missing_parts.clone();
+        to_run.extend(unfinished.iter().map(|(k, _)| *k));
+        to_run.sort_unstable();
+        let mut why = Vec::new();
+        if !missing_parts.is_empty() {
+            why.push(format!(
+                "{} of {n} parts missing: {}",
+                missing_parts.len(),
+                list(&missing_parts)
+            ));
+        }
+        for (k, state) in &unfinished {
+            why.push(format!("part {k}/{n} is {state}"));
+        }
         return Err(Error::Output(format!(
-            "{} of {n} parts missing: {} (run them with --shard K/{n})",
-            missing_parts.len(),
-            list(&missing_parts)
+            "the study is not complete ({}): run shares {} of {n} again, each with \
+             --shard K/{n} --resume (a part keeps the runs it finished), then merge",
+            why.join("; "),
+            list(&to_run)
         )));
     }
     let missing: Vec<usize> = (0..count.len()).filter(|&i| count[i] == 0).collect();

@@ -113,10 +113,12 @@ impl Shard {
     }
 
     /// The share of this task: `explicit` (`K/N`) if given; else with `shards = Some(N)`
-    /// K from `JOB_COMPLETION_INDEX` (a Kubernetes Indexed Job) or
-    /// `SLURM_ARRAY_TASK_ID − SLURM_ARRAY_TASK_MIN`; else, inside a Slurm array task,
-    /// K and N from `SLURM_ARRAY_TASK_ID − SLURM_ARRAY_TASK_MIN` and
-    /// `SLURM_ARRAY_TASK_COUNT`; else none. `env` reads a variable.
+    /// K from `JOB_COMPLETION_INDEX` (a Kubernetes Indexed Job) or Slurm's task index;
+    /// else, inside a Slurm array task, K = `(SLURM_ARRAY_TASK_ID −
+    /// SLURM_ARRAY_TASK_MIN) / SLURM_ARRAY_TASK_STEP` and N = `SLURM_ARRAY_TASK_COUNT`
+    /// (`--array=0-6:2`: tasks 0, 2, 4, 6 are shares 0–3 of 4); else none. An array of
+    /// one task whose id is not 0 (`sbatch --array=K`, a re-run of one task) is refused:
+    /// it needs its share named. `env` reads a variable.
     pub fn resolve(
         explicit: Option<&str>,
         shards: Option<usize>,
@@ -134,19 +136,35 @@ impl Shard {
                 })
                 .transpose()
         };
+        // task K of an array `--array=MIN-MAX:STEP` is (ID − MIN) / STEP
         let slurm_k = || -> Result<Option<usize>, ScenarioError> {
-            Ok(match num("SLURM_ARRAY_TASK_ID")? {
-                Some(id) => Some(
-                    id.checked_sub(num("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0))
-                        .ok_or_else(|| {
-                            ScenarioError::field(
-                                "SLURM_ARRAY_TASK_ID",
-                                "below SLURM_ARRAY_TASK_MIN".to_owned(),
-                            )
-                        })?,
-                ),
-                None => None,
-            })
+            let Some(id) = num("SLURM_ARRAY_TASK_ID")? else {
+                return Ok(None);
+            };
+            let min = num("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
+            let step = num("SLURM_ARRAY_TASK_STEP")?.unwrap_or(1);
+            if step == 0 {
+                return Err(ScenarioError::field(
+                    "SLURM_ARRAY_TASK_STEP",
+                    "is 0: an array's step is a whole number ≥ 1".to_owned(),
+                ));
+            }
+            let from_min = id.checked_sub(min).ok_or_else(|| {
+                ScenarioError::field(
+                    "SLURM_ARRAY_TASK_ID",
+                    format!("{id} is below SLURM_ARRAY_TASK_MIN = {min}"),
+                )
+            })?;
+            if from_min % step != 0 {
+                return Err(ScenarioError::field(
+                    "SLURM_ARRAY_TASK_ID",
+                    format!(
+                        "{id} is not MIN + a multiple of STEP ({min} + k·{step}): not a task \
+                         of the array Slurm describes"
+                    ),
+                ));
+            }
+            Ok(Some(from_min / step))
         };
         let checked = |k: usize, n: usize| {
             if n == 0 || k >= n {
@@ -172,6 +190,19 @@ impl Shard {
                 checked(k, n)
             }
             None => match (slurm_k()?, num("SLURM_ARRAY_TASK_COUNT")?) {
+                (Some(_), Some(1)) if num("SLURM_ARRAY_TASK_ID")? != Some(0) => {
+                    // `sbatch --array=K` to re-run task K: an array of one task, which
+                    // would run the whole study as one part beside the others
+                    Err(ScenarioError::field(
+                        "SLURM_ARRAY_TASK_ID",
+                        format!(
+                            "{} in an array of one task: a task of a study run again needs \
+                             its share named (--shard K/N; deploy/slurm: SHARD=K/N), else it \
+                             would run the whole study as one part",
+                            num("SLURM_ARRAY_TASK_ID")?.unwrap_or(0)
+                        ),
+                    ))
+                }
                 (Some(k), Some(n)) => checked(k, n),
                 _ => Ok(None),
             },
