@@ -15,7 +15,7 @@ start)
   mkdir -p "$state" /var/spool/slurmctld /var/spool/slurmd /var/log/slurm /run/munge
   chown munge:munge /run/munge
   test -s /etc/munge/munge.key || { echo "slurm-cluster: no /etc/munge/munge.key (the munge package makes it)" >&2; exit 1; }
-  sed "s/@HOST@/$(hostname)/g" deploy/slurm/ci/slurm.conf.in > /etc/slurm/slurm.conf
+  sed "s/@HOST@/$(hostname -s)/g" deploy/slurm/ci/slurm.conf.in > /etc/slurm/slurm.conf
   : > "$state/pids"
   runuser -u munge -- munged --pid-file=/run/munge/munged.pid
   sleep 1

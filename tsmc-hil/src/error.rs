@@ -122,6 +122,7 @@ impl ScenarioError {
         } else {
             format!(" {unit}")
         };
+        let value = crate::scenario::keys::number(value);
         Self::field(field, format!("{value}{unit} given, {rule}"))
     }
 }

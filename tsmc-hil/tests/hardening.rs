@@ -116,7 +116,7 @@ fn invalid_inputs_are_refused_naming_the_field() {
         (
             "unknown arm key",
             &["--set", "arm.mass=1"],
-            "unknown field `mass`",
+            "`arm.mass`: is not a scenario key (the nearest is `arm.m1`",
         ),
         (
             "unknown payload key",
@@ -126,12 +126,54 @@ fn invalid_inputs_are_refused_naming_the_field() {
         (
             "unknown link key",
             &["--set", "link.speed=1"],
-            "unknown field `speed`",
+            "`link.speed`: is not a scenario key",
         ),
         (
             "unknown top key",
             &["--set", "durations=1"],
-            "unknown field `durations`",
+            "`durations`: is not a scenario key (the nearest is `duration`",
+        ),
+        // a value of the wrong kind, named with its rule, never a line of a document
+        // the user did not write (the re-serialised scenario)
+        (
+            "text for a number",
+            &["--set", "duration=abc"],
+            "`duration`: the text \"abc\" given, must be > 0",
+        ),
+        (
+            "a list for a number",
+            &["--set", "duration=[1,2]"],
+            "`duration`: a list given, must be > 0",
+        ),
+        (
+            "out of f64's range",
+            &["--set", "duration=1e400"],
+            "`duration`: the text \"1e400\" given",
+        ),
+        (
+            "two equals signs",
+            &["--set", "duration=3=4"],
+            "`duration`: the text \"3=4\" given",
+        ),
+        (
+            "a non-finite entry by its index",
+            &["--set", "controller.k=[1, nan]"],
+            "`controller.k[1]`: NaN given",
+        ),
+        (
+            "a negative whole number",
+            &["--set", "link.seed=-1"],
+            "`link.seed`: -1 given, must be a whole number ≥ 0",
+        ),
+        (
+            "a fraction for a whole number",
+            &["--set", "decimate=1.5"],
+            "`decimate`: 1.5 given, must be a whole number ≥ 1",
+        ),
+        (
+            "a huge number in exponent form",
+            &["--set", "duration=1e300"],
+            "`duration`: 1e300 s given",
         ),
         // controller, named as the user wrote it
         (
@@ -232,6 +274,17 @@ fn invalid_inputs_are_refused_naming_the_field() {
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(!o.status.success(), "{name}: accepted ({args:?})");
         assert!(!err.contains("panicked"), "{name}: panic: {err}");
+        // nothing quotes the re-serialised scenario (its lines are in no file) and no
+        // Rust type name reaches the user
+        for leak in [
+            "TOML parse error",
+            "expected f64",
+            "expected u32",
+            "expected u64",
+            "expected struct",
+        ] {
+            assert!(!err.contains(leak), "{name}: `{leak}` in {err}");
+        }
         assert!(
             err.contains(want),
             "{name}: error does not name `{want}`: {err}"

@@ -7,7 +7,6 @@
 //! matplotlib conveniences, and the adapters.
 
 use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArrayLike1, PyArrayMethods};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use tsmc_hil::dynamic::StepOutput;
@@ -172,12 +171,76 @@ fn simulate<'py>(py: Python<'py>, scenario: &Scenario, link: &str) -> PyResult<B
     Ok(d)
 }
 
-/// `x` (a list, tuple or numpy array of numbers) as a slice-able array.
-type Vector<'py> = PyArrayLike1<'py, f64, AllowTypeChange>;
+/// A vector argument as the caller gave it: a list, a tuple or a numpy array of numbers
+/// of any float or integer dtype, strided views included (`X[:, k]`, as
+/// `control.input_output_response` passes them). A contiguous `float64` array is read in
+/// place; anything else is converted (numpy's cast) or copied once. What is not a 1-D
+/// array of numbers is kept as the reason, and refused by [`slice`] as an `InputError`
+/// naming the argument.
+struct Vector<'py>(Result<Values<'py>, String>);
 
+/// The numbers of a [`Vector`].
+enum Values<'py> {
+    /// A contiguous `float64` array, read in place.
+    InPlace(PyArrayLike1<'py, f64, AllowTypeChange>),
+    /// A strided view, copied.
+    Copied(Vec<f64>),
+}
+
+impl<'a, 'py> FromPyObject<'a, 'py> for Vector<'py> {
+    type Error = PyErr;
+
+    fn extract(obj: pyo3::Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        Ok(Vector(
+            match obj.extract::<PyArrayLike1<'py, f64, AllowTypeChange>>() {
+                Ok(a) if a.as_slice().is_ok() => Ok(Values::InPlace(a)),
+                Ok(a) => Ok(Values::Copied(a.as_array().to_vec())),
+                Err(_) => Err(describe(&obj)),
+            },
+        ))
+    }
+}
+
+/// What a refused vector argument was, for its error: its type, and a numpy array's
+/// shape and dtype.
+fn describe(obj: &Bound<'_, PyAny>) -> String {
+    let kind = obj
+        .get_type()
+        .name()
+        .map(|n| n.to_string())
+        .unwrap_or_else(|_| "?".into());
+    match (obj.getattr("shape"), obj.getattr("dtype")) {
+        (Ok(shape), Ok(dtype)) => format!("a {kind} of shape {shape} and dtype {dtype}"),
+        _ => format!("a {kind}"),
+    }
+}
+
+/// The numbers of argument `name`, or an `InputError` naming it.
 fn slice<'a>(name: &str, x: &'a Vector<'_>) -> PyResult<&'a [f64]> {
-    x.as_slice()
-        .map_err(|_| PyValueError::new_err(format!("`{name}`: not a contiguous vector")))
+    match &x.0 {
+        // (contiguous: checked when it was taken, and a read-only borrow keeps it so)
+        Ok(Values::InPlace(a)) => a
+            .as_slice()
+            .map_err(|_| not_a_vector(name, "a non-contiguous array")),
+        Ok(Values::Copied(v)) => Ok(v),
+        Err(what) => Err(not_a_vector(name, what)),
+    }
+}
+
+/// `InputError` for argument `name`, which was `what`.
+fn not_a_vector(name: &str, what: &str) -> PyErr {
+    Python::attach(|py| {
+        raise(
+            py,
+            Error::Input {
+                field: name.to_owned(),
+                message: format!(
+                    "`{name}`: expected a 1-D array of numbers (a list, tuple or numpy array), \
+                     got {what}"
+                ),
+            },
+        )
+    })
 }
 
 /// The step's parts as a dict of numpy arrays and numbers.
@@ -627,11 +690,6 @@ fn keys() -> Vec<(String, String, String, String, String)> {
         .collect()
 }
 
-/// Any 1-D array-like (strided views included) as a vector, copied.
-fn owned(x: &Vector<'_>) -> Vec<f64> {
-    x.as_array().iter().copied().collect()
-}
-
 /// A URDF arm's model: the controller's regressors and the plant's dynamics.
 #[pyclass(module = "tsmc._tsmc", frozen)]
 struct Model(tsmc_hil::dynamic::Model);
@@ -686,10 +744,15 @@ impl Model {
         qd_r: Vector<'py>,
         qdd_r: Vector<'py>,
     ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
-        let (q, qd, qd_r, qdd_r) = (owned(&q), owned(&qd), owned(&qd_r), owned(&qdd_r));
+        let (q, qd, qd_r, qdd_r) = (
+            slice("q", &q)?,
+            slice("qd", &qd)?,
+            slice("qd_r", &qd_r)?,
+            slice("qdd_r", &qdd_r)?,
+        );
         let y = self
             .0
-            .regressor([&q, &qd, &qd_r, &qdd_r])
+            .regressor([q, qd, qd_r, qdd_r])
             .map_err(|e| raise(py, e))?;
         matrix(py, &y)
     }
@@ -701,7 +764,7 @@ impl Model {
         qd: Vector<'py>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         self.0
-            .energy_regressor(&owned(&q), &owned(&qd))
+            .energy_regressor(slice("q", &q)?, slice("qd", &qd)?)
             .map(|h| h.into_pyarray(py))
             .map_err(|e| raise(py, e))
     }
@@ -711,7 +774,10 @@ impl Model {
         py: Python<'py>,
         q: Vector<'py>,
     ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
-        let m = self.0.mass_matrix(&owned(&q)).map_err(|e| raise(py, e))?;
+        let m = self
+            .0
+            .mass_matrix(slice("q", &q)?)
+            .map_err(|e| raise(py, e))?;
         matrix(py, &m)
     }
 
@@ -723,14 +789,14 @@ impl Model {
     ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
         let c = self
             .0
-            .coriolis(&owned(&q), &owned(&qd))
+            .coriolis(slice("q", &q)?, slice("qd", &qd)?)
             .map_err(|e| raise(py, e))?;
         matrix(py, &c)
     }
 
     fn gravity<'py>(&self, py: Python<'py>, q: Vector<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         self.0
-            .gravity(&owned(&q))
+            .gravity(slice("q", &q)?)
             .map(|g| g.into_pyarray(py))
             .map_err(|e| raise(py, e))
     }
@@ -743,7 +809,7 @@ impl Model {
         tau: Vector<'py>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         self.0
-            .forward_dynamics(&owned(&q), &owned(&qd), &owned(&tau))
+            .forward_dynamics(slice("q", &q)?, slice("qd", &qd)?, slice("tau", &tau)?)
             .map(|a| a.into_pyarray(py))
             .map_err(|e| raise(py, e))
     }

@@ -8,6 +8,8 @@
 
 use std::fmt;
 
+use crate::error::ScenarioError;
+
 /// What a number must be.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Rule {
@@ -58,14 +60,26 @@ impl fmt::Display for Rule {
             Rule::NonNegative => f.write_str("must be ≥ 0 and finite"),
             Rule::Finite => f.write_str("must be finite"),
             Rule::Magnitude(m) => write!(f, "must be finite with |x| ≤ {m:e}"),
-            Rule::Range(lo, hi) => write!(f, "must be in [{lo}, {hi}]"),
-            Rule::PositiveAtMost(m) => write!(f, "must be > 0 and ≤ {m}"),
+            Rule::Range(lo, hi) => write!(f, "must be in [{}, {}]", number(*lo), number(*hi)),
+            Rule::PositiveAtMost(m) => write!(f, "must be > 0 and ≤ {}", number(*m)),
             Rule::AtLeast(n) => write!(f, "must be a whole number ≥ {n}"),
-            Rule::Any => f.write_str("any whole number"),
+            Rule::Any => f.write_str("must be a whole number ≥ 0"),
             Rule::Choice(c) => write!(f, "one of {}", c.join(", ")),
             Rule::Text => f.write_str("a string"),
             Rule::Flag => f.write_str("true or false"),
         }
+    }
+}
+
+/// A number as a user reads it in an error or the table: plain where that is short
+/// (`-2`, `0.25`, `1000`), in exponent form where it would be long (`1e300`, not 301
+/// digits; `1e-30`, not 31 zeros).
+pub fn number(x: f64) -> String {
+    let a = x.abs();
+    if x.is_finite() && x != 0.0 && !(1e-4..1e15).contains(&a) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
     }
 }
 
@@ -750,6 +764,117 @@ pub const KEYS: &[Key] = &[
     ),
     key!("link.seed", "-", "1", Rule::Any, "fault and jitter seed"),
 ];
+
+/// An override (`--set KEY=VALUE`, Python's `with_`, `set`) checked against its row
+/// before it is applied, so that the error names the key as the user wrote it and the
+/// rule, not a line of the re-serialised scenario: an unknown key is refused with the
+/// nearest known one; a value of the wrong kind (text for a number, a number for a
+/// choice, a table for a value) with the rule; every entry of a list by its index
+/// (`controller.k[1]`), including a non-finite one. A key that names a table
+/// (`controller`, `arm.links[0]`) is taken whole, for the scenario's validation. What
+/// only the whole scenario can tell (list lengths, cross-checks) is validation's.
+pub fn check_override(key: &str, value: &toml::Value) -> Result<(), ScenarioError> {
+    let key = key.trim();
+    let Some(row) = find(key) else {
+        let plain = strip_indices(key);
+        let prefix = format!("{plain}.");
+        if KEYS.iter().any(|k| k.key.starts_with(&prefix)) {
+            return Ok(());
+        }
+        let nearest = KEYS
+            .iter()
+            .map(|k| (strsim::levenshtein(k.key, &plain), k.key))
+            .min()
+            .map(|(_, k)| k)
+            .unwrap_or("");
+        return Err(ScenarioError::field(
+            key,
+            format!("is not a scenario key (the nearest is `{nearest}`; `tsmc-hil keys` lists them all)"),
+        ));
+    };
+    check_entry(key, row.rule, row.unit, value)
+}
+
+/// One value (or, for a list, each entry by its index) against `rule`.
+fn check_entry(at: &str, rule: Rule, unit: &str, value: &toml::Value) -> Result<(), ScenarioError> {
+    use toml::Value as V;
+    let bad = |what: String| Err(ScenarioError::field(at, format!("{what} given, {rule}")));
+    match (rule, value) {
+        (_, V::Array(items)) if !matches!(rule, Rule::Text) => {
+            for (i, item) in items.iter().enumerate() {
+                check_entry(&format!("{at}[{i}]"), rule, unit, item)?;
+            }
+            Ok(())
+        }
+        (_, V::Table(_)) => bad("a table".into()),
+        (Rule::Flag, V::Boolean(_)) | (Rule::Text, V::String(_)) => Ok(()),
+        (Rule::Choice(names), V::String(s)) if names.contains(&s.as_str()) => Ok(()),
+        (Rule::Flag | Rule::Text | Rule::Choice(_), v) => bad(describe(v)),
+        (Rule::AtLeast(_) | Rule::Any, V::Integer(i)) => {
+            // (every whole-number key is unsigned)
+            if rule.allows(*i as f64) && *i >= 0 {
+                Ok(())
+            } else {
+                bad(i.to_string())
+            }
+        }
+        (Rule::AtLeast(_) | Rule::Any, v) => bad(describe(v)),
+        (_, V::Integer(i)) if rule.allows(*i as f64) => Ok(()),
+        (_, V::Float(x)) if rule.allows(*x) => Ok(()),
+        (_, V::Integer(i)) => Err(ScenarioError::value(at, *i as f64, unit, rule)),
+        (_, V::Float(x)) => Err(ScenarioError::value(at, *x, unit, rule)),
+        (_, v) => bad(describe(v)),
+    }
+}
+
+/// A deserialiser's complaint about key `key` in the user's words: the rule of its row
+/// and what was given (`invalid type: sequence, expected f64` becomes "must be > 0 and
+/// finite (a list given)"), so that no Rust type name reaches the user. Without a row
+/// (a table key) the complaint as it is.
+pub fn explain(key: &str, complaint: &str) -> String {
+    let Some(row) = find(key) else {
+        return complaint.to_owned();
+    };
+    let given = complaint
+        .strip_prefix("invalid type: ")
+        .or_else(|| complaint.strip_prefix("invalid value: "))
+        .and_then(|r| r.split(", expected").next())
+        .map(|g| {
+            let g = g.replace('`', "");
+            if g == "sequence" {
+                "a list".to_owned()
+            } else if g == "map" {
+                "a table".to_owned()
+            } else if let Some(x) = g.strip_prefix("string ") {
+                format!("the text {x}")
+            } else if let Some(x) = g
+                .strip_prefix("integer ")
+                .or_else(|| g.strip_prefix("floating point "))
+                .or_else(|| g.strip_prefix("boolean "))
+            {
+                x.to_owned()
+            } else {
+                g
+            }
+        });
+    match given {
+        Some(g) => format!("{g} given, {}", row.rule),
+        None => format!("{complaint} ({})", row.rule),
+    }
+}
+
+/// A value as the user would recognise it in an error.
+fn describe(v: &toml::Value) -> String {
+    match v {
+        toml::Value::String(s) => format!("the text \"{s}\""),
+        toml::Value::Boolean(b) => b.to_string(),
+        toml::Value::Integer(i) => i.to_string(),
+        toml::Value::Float(x) => number(*x),
+        toml::Value::Datetime(d) => format!("the date {d}"),
+        toml::Value::Array(_) => "a list".into(),
+        toml::Value::Table(_) => "a table".into(),
+    }
+}
 
 /// The row of `key` (`arm.links[2].mass` finds `arm.links.mass`).
 pub fn find(key: &str) -> Option<&'static Key> {

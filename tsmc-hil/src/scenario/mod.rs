@@ -537,6 +537,14 @@ pub struct Scenario {
 
 pub use crate::error::ScenarioError;
 
+/// Whose text a scenario is parsed from: the user's (its errors quote its lines) or
+/// this library's (a re-serialised scenario: they quote none).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Source {
+    User,
+    Ours,
+}
+
 /// Sets `path.to.field = value` in a TOML tree; `value` is parsed as TOML (a number, a
 /// string in quotes or a bare word, an array `[1, 2]`).
 pub fn set_field(root: &mut toml::Table, assignment: &str) -> Result<(), ScenarioError> {
@@ -549,6 +557,7 @@ pub fn set_field(root: &mut toml::Table, assignment: &str) -> Result<(), Scenari
         Ok(mut t) => t.remove("v").unwrap_or(toml::Value::String(raw.to_owned())),
         Err(_) => toml::Value::String(raw.to_owned()),
     };
+    keys::check_override(path, &value)?;
     set_path(root, path, value)
 }
 
@@ -640,7 +649,14 @@ impl Scenario {
 
     /// Parses TOML text, applies `key=value` overrides, and validates.
     pub fn parse(text: &str, overrides: &[String]) -> Result<Self, ScenarioError> {
-        Self::parse_in(text, overrides, None)
+        Self::parse_in(text, overrides, None, Source::User)
+    }
+
+    /// [`Scenario::parse`] of text this library wrote (a scenario re-serialised with
+    /// values set, a JSON tree as TOML): its errors quote no line, which would be of a
+    /// document the user never saw, only the key and the rule.
+    fn parse_ours(text: &str, overrides: &[String]) -> Result<Self, ScenarioError> {
+        Self::parse_in(text, overrides, None, Source::Ours)
     }
 
     /// [`Scenario::parse`] of a file's text: relative paths in it (`arm.urdf`) are
@@ -649,6 +665,7 @@ impl Scenario {
         text: &str,
         overrides: &[String],
         dir: Option<&Path>,
+        source: Source,
     ) -> Result<Self, ScenarioError> {
         let mut table: toml::Table =
             toml::from_str(text).map_err(|e| ScenarioError::new(format!("scenario: {e}")))?;
@@ -658,20 +675,42 @@ impl Scenario {
         // through text, so that toml's error shows the offending line in its table
         // (`[arm]`, `foo = 1`): a bare "unknown field `foo`" does not say where. The
         // user's own text where nothing was overridden (its line numbers are theirs).
-        let (text, whose) = if overrides.is_empty() {
-            (text.to_owned(), "scenario")
+        // Text the user did not write (overrides applied, or ours) is quoted by no line:
+        // its errors give the key and the rule only.
+        let users_lines = overrides.is_empty() && source == Source::User;
+        let text = if overrides.is_empty() {
+            text.to_owned()
         } else {
-            let merged = toml::to_string(&table)
-                .map_err(|e| ScenarioError::new(format!("scenario: {e}")))?;
-            (merged, "scenario with the overrides applied")
+            toml::to_string(&table).map_err(|e| ScenarioError::new(format!("scenario: {e}")))?
+        };
+        let said = |e: &toml::de::Error| {
+            if users_lines {
+                format!("scenario: {e}")
+            } else {
+                format!("scenario: {}", e.message())
+            }
         };
         // serde_path_to_error: a value of the wrong type names its key (`duration`,
         // `controller.k[1]`), as the validation of a value of the right type does
-        let de = toml::Deserializer::parse(&text)
-            .map_err(|e| ScenarioError::new(format!("{whose}: {e}")))?;
+        let de = toml::Deserializer::parse(&text).map_err(|e| ScenarioError::new(said(&e)))?;
         let s: Scenario = serde_path_to_error::deserialize(de).map_err(|e| {
             let path = e.path().to_string();
-            let message = format!("{whose}: {}", e.inner());
+            let message = match keys::find(&path) {
+                // a key of the table: its rule, in the user's words (and where, when
+                // the text is the user's own)
+                Some(_) => {
+                    let why = keys::explain(&path, e.inner().message());
+                    match e.inner().span().filter(|_| users_lines) {
+                        Some(span) => {
+                            let before = &text[..span.start.min(text.len())];
+                            let line = before.matches('\n').count() + 1;
+                            format!("{why} (line {line} of the scenario)")
+                        }
+                        None => why,
+                    }
+                }
+                None => said(e.inner()),
+            };
             if path.is_empty() || path == "." {
                 ScenarioError::new(message)
             } else {
@@ -703,7 +742,7 @@ impl Scenario {
     /// ```
     pub fn with<S: AsRef<str>>(&self, overrides: &[S]) -> Result<Self, ScenarioError> {
         let o: Vec<String> = overrides.iter().map(|x| x.as_ref().to_owned()).collect();
-        Self::parse(&self.to_toml()?, &o)
+        Self::parse_ours(&self.to_toml()?, &o)
     }
 
     /// A copy with each `(key, value)` set (the value as JSON: a number, a string, a
@@ -718,11 +757,12 @@ impl Scenario {
             let v = toml::Value::try_from(value).map_err(|e| {
                 ScenarioError::field(key, format!("{value} is not a TOML value ({e})"))
             })?;
+            keys::check_override(key, &v)?;
             set_path(&mut table, key.trim(), v)?;
         }
         let text =
             toml::to_string(&table).map_err(|e| ScenarioError::new(format!("scenario: {e}")))?;
-        Self::parse(&text, &[])
+        Self::parse_ours(&text, &[])
     }
 
     /// The scenario as a TOML tree (what [`Scenario::to_toml`] prints).
@@ -752,7 +792,7 @@ impl Scenario {
         })?;
         let text =
             toml::to_string(&table).map_err(|e| ScenarioError::new(format!("scenario: {e}")))?;
-        Self::parse(&text, overrides)
+        Self::parse_ours(&text, overrides)
     }
 
     /// Reads a file (or the shipped scenario when `path` is `None`).
@@ -762,7 +802,7 @@ impl Scenario {
             Some(p) => {
                 let text = std::fs::read_to_string(p)
                     .map_err(|e| ScenarioError::new(format!("{}: {e}", p.display())))?;
-                Self::parse_in(&text, overrides, p.parent())
+                Self::parse_in(&text, overrides, p.parent(), Source::User)
             }
         }
     }

@@ -69,7 +69,8 @@ pub fn fields(s: &Scenario) -> Result<(), ScenarioError> {
             "period",
             format!(
                 "{} s given, must be at most the duration ({} s)",
-                s.period, s.duration
+                keys::number(s.period),
+                keys::number(s.duration)
             ),
         ));
     }
@@ -220,7 +221,11 @@ fn arm(c: &Checker, a: &ArmSpec) -> Result<(), ScenarioError> {
                 if lc > l {
                     return Err(ScenarioError::field(
                         f,
-                        format!("{lc} m given, must be at most {lf} ({l} m): the centre of mass lies on the link"),
+                        format!(
+                            "{} m given, must be at most {lf} ({} m): the centre of mass lies on the link",
+                            keys::number(lc),
+                            keys::number(l)
+                        ),
                     ));
                 }
             }
@@ -249,7 +254,8 @@ fn arm(c: &Checker, a: &ArmSpec) -> Result<(), ScenarioError> {
                         &f("com"),
                         format!(
                             "{} m given, must be at most the link's length ({} m)",
-                            b.com, b.length
+                            keys::number(b.com),
+                            keys::number(b.length)
                         ),
                     ));
                 }
@@ -295,7 +301,7 @@ fn limits(s: &Scenario) -> Result<(), ScenarioError> {
             "plant.max_substep",
             format!(
                 "{} s given: {per_period:.0} substeps a period, at most {MAX_SUBSTEPS_PER_PERIOD:e} supported",
-                s.plant.max_substep
+                keys::number(s.plant.max_substep)
             ),
         ));
     }
@@ -306,7 +312,7 @@ fn limits(s: &Scenario) -> Result<(), ScenarioError> {
             "duration",
             format!(
                 "{} s given: the run would need {total:.3e} integration substeps, at most {MAX_SUBSTEPS:e} supported (shorten the run or lengthen plant.max_substep)",
-                s.duration
+                keys::number(s.duration)
             ),
         ));
     }
