@@ -851,5 +851,8 @@ fn _tsmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(keys, m)?)?;
     m.add("SECTION4_TOML", tsmc_hil::scenario::SECTION4)?;
+    // where the steady-state metrics (RMS, near-zero share) start (s): one number, the
+    // library's
+    m.add("STEADY_FROM", tsmc_hil::run::metrics::STEADY_FROM)?;
     Ok(())
 }

@@ -10,7 +10,11 @@ import tsmc.adapters
 import tsmc.study
 
 
-def test_docstring_examples():
+def test_docstring_examples(monkeypatch):
+    from conftest import ROOT
+
+    # the examples' paths (robots/panda.urdf) are the repository's, as the README's
+    monkeypatch.chdir(ROOT)
     for module in (tsmc, tsmc.adapters, tsmc.study):
         result = doctest.testmod(module, extraglobs={"tsmc": tsmc}, optionflags=doctest.ELLIPSIS)
         assert result.failed == 0, module.__name__

@@ -57,7 +57,7 @@ def test_errors_name_the_field_as_written():
     assert e.value.field == "controller.k[1]", e.value  # the user's name, not the core's `gains.k`
     with pytest.raises(tsmc.ScenarioError, match="arm.m1.*-2 kg given, must be > 0"):
         s.with_(**{"arm.m1": -2})
-    with pytest.raises(tsmc.ScenarioError, match="unknown field"):
+    with pytest.raises(tsmc.ScenarioError, match="is not a scenario key"):
         s.with_(arm__mass=1.0)
 
 

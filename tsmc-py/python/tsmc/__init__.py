@@ -64,6 +64,7 @@ __all__ = [
     "RunFailed",
     "UrdfError",
     "study",
+    "adapters",
     "tune",
 ]
 
@@ -88,12 +89,41 @@ def _apply(inner: "_tsmc.Scenario", overrides: Mapping[str, Any]) -> "_tsmc.Scen
     for key, value in overrides.items():
         if isinstance(value, np.generic):
             value = value.item()
-        if isinstance(value, float) and not math.isfinite(value):
-            spelled = "nan" if math.isnan(value) else ("inf" if value > 0 else "-inf")
+        if isinstance(value, np.ndarray):
+            value = value.tolist()
+        spelled = _toml_if_not_finite(value)
+        if spelled is not None:
             inner = inner.with_overrides([f"{key}={spelled}"])
             continue
         pairs.append((key, _json(key, value)))
     return inner.with_json_values(pairs) if pairs else inner
+
+
+def _toml_if_not_finite(value: Any) -> Optional[str]:
+    """A number, or a (nested) list of numbers, with a non-finite entry as TOML text
+    (``nan``, ``[1.0, inf]``), which JSON cannot carry: the library's own rule then names
+    the entry (``controller.k[1]``). ``None`` for anything else."""
+
+    def spell(v: Any) -> Optional[str]:
+        if isinstance(v, np.generic):
+            v = v.item()
+        if isinstance(v, bool) or not isinstance(v, (int, float, list, tuple)):
+            return None
+        if isinstance(v, (list, tuple)):
+            parts = [spell(x) for x in v]
+            return None if any(p is None for p in parts) else "[" + ", ".join(parts) + "]"
+        if isinstance(v, float) and math.isnan(v):
+            return "nan"
+        if isinstance(v, float) and math.isinf(v):
+            return "inf" if v > 0 else "-inf"
+        return repr(v)
+
+    def has_non_finite(v: Any) -> bool:
+        if isinstance(v, (list, tuple)):
+            return any(has_non_finite(x) for x in v)
+        return isinstance(v, (float, np.floating)) and not math.isfinite(float(v))
+
+    return spell(value) if has_non_finite(value) else None
 
 
 def _default(o: Any) -> Any:
@@ -670,3 +700,8 @@ class Model:
 
     def __repr__(self) -> str:
         return f"Model(n={self.n}, joints={self.joint_names!r})"
+
+
+# imported with the package, so that ``tsmc.adapters.as_nlsys`` works after ``import
+# tsmc`` (python-control and the Robotics Toolbox are imported only when used)
+from . import adapters  # noqa: E402

@@ -108,6 +108,28 @@ def _run_batch(study_json: str, indices: List[int]) -> List[List[str]]:
     return _tsmc.Study.from_json(study_json).rows(list(indices), False)
 
 
+def _warn_if_short(study_json: str) -> None:
+    """Warns, naming the columns, when the study's runs end before the steady-state
+    window (``t ≥ STEADY_FROM``, 5 s): their ``rms_e*`` columns are then NaN, "not
+    available", for every run, not a failure of the runs. (A varied ``duration`` is
+    judged by the base scenario's.)"""
+    import json
+    import warnings
+
+    try:
+        base = Scenario.from_toml(json.loads(study_json)["scenario"]).to_dict()
+    except Exception:  # the study was validated when it was made; nothing to judge here
+        return
+    end = float(base.get("start_time", 0.0)) + float(base["duration"])
+    if end <= _tsmc.STEADY_FROM:
+        warnings.warn(
+            f"the study's runs end at {end:g} s, before the steady-state window (t ≥ "
+            f"{_tsmc.STEADY_FROM:g} s): its rms_e* columns are NaN (not available) for every "
+            "run; lengthen `duration` beyond it for them",
+            stacklevel=3,
+        )
+
+
 def _is_dask_client(x: Any) -> bool:
     return all(hasattr(x, a) for a in ("map", "gather", "scheduler_info"))
 
@@ -139,6 +161,7 @@ def run(
         raise InputError(f"`batch_size`: {batch_size!r} given, must be a whole number ≥ 1", "batch_size")
     batches = [list(range(i, min(i + batch_size, n))) for i in range(0, n, batch_size)]
     js = study.to_json()
+    _warn_if_short(js)
     if executor is None:
         rows = study._s.rows(list(range(n)), True)
     else:

@@ -33,7 +33,7 @@ from typing import Any, Callable, Dict, Mapping, Optional, Sequence, Tuple
 import numpy as np
 
 from . import Scenario
-from .errors import InputError
+from .errors import InputError, ScenarioError
 from .study import Study, run
 
 __all__ = ["tune", "score", "OBJECTIVES"]
@@ -95,6 +95,55 @@ def _suggest(trial: Any, key: str, spec: Any) -> Any:
     raise InputError(f"`space[{key!r}]`: {spec!r}: kind must be 'log', 'float', 'int' or 'choice'", f"space.{key}")
 
 
+def _check_space(scenario: Scenario, space: Mapping[str, Tuple[Any, ...]]) -> None:
+    """Every entry of ``space`` checked before the first trial, naming it: a known kind,
+    finite bounds in order (a log range above 0), and the key set to each bound accepted
+    by the scenario (an unknown key, a bound its rule refuses)."""
+    for key, spec in space.items():
+        at = f"space.{key}"
+        if not isinstance(spec, (tuple, list)) or not spec:
+            raise InputError(f"`space[{key!r}]`: {spec!r}: expected (kind, ...)", at)
+        kind = spec[0]
+        if kind == "choice":
+            if len(spec) != 2 or not list(spec[1]):
+                raise InputError(f"`space[{key!r}]`: {spec!r}: expected ('choice', [values, ...])", at)
+            bounds = list(spec[1])
+        elif kind in ("log", "float", "int"):
+            if len(spec) != 3:
+                raise InputError(f"`space[{key!r}]`: {spec!r}: expected ({kind!r}, low, high)", at)
+            lo, hi = spec[1], spec[2]
+            if not all(isinstance(x, (int, float)) and math.isfinite(x) for x in (lo, hi)) or not lo < hi:
+                raise InputError(f"`space[{key!r}]`: {spec!r}: low and high must be finite with low < high", at)
+            if kind == "log" and lo <= 0:
+                raise InputError(f"`space[{key!r}]`: {spec!r}: a log range must start above 0 ({lo} given)", at)
+            if kind == "int" and not (float(lo).is_integer() and float(hi).is_integer()):
+                raise InputError(f"`space[{key!r}]`: {spec!r}: an int range takes whole numbers", at)
+            bounds = [lo, hi]
+        else:
+            raise InputError(f"`space[{key!r}]`: {spec!r}: kind must be 'log', 'float', 'int' or 'choice'", at)
+        for b in bounds:
+            try:
+                scenario.with_(**{key: b})
+            except ScenarioError as e:
+                raise InputError(f"`space[{key!r}]`: the value {b!r} is refused: {e}", at) from None
+
+
+def _check_window(scenario: Scenario, objectives: Sequence[str]) -> None:
+    """An objective the runs cannot reach is refused before the first trial: ``"rms"``
+    is the RMS over ``t ≥ STEADY_FROM`` (5 s), which a shorter run does not have (every
+    trial would score inf)."""
+    from . import _tsmc
+
+    d = scenario.to_dict()
+    end = float(d.get("start_time", 0.0)) + float(d["duration"])
+    if "rms" in objectives and end <= _tsmc.STEADY_FROM:
+        raise InputError(
+            f"`objectives`: 'rms' is the RMS error over t ≥ {_tsmc.STEADY_FROM:g} s, and the "
+            f"scenario's runs end at {end:g} s: lengthen `duration` or tune 'max' instead",
+            "duration",
+        )
+
+
 def tune(
     scenario: Scenario,
     space: Mapping[str, Tuple[Any, ...]],
@@ -126,6 +175,8 @@ def tune(
             raise InputError(f"`objectives`: {o!r} given, must be among {OBJECTIVES}", "objectives")
     if not space:
         raise InputError("`space`: empty", "space")
+    _check_space(scenario, space)
+    _check_window(scenario, objectives)
     # the same plants for every trial: checked once here (a bad key fails before a trial)
     Study.monte_carlo(scenario, sample=robust["sample"], n=robust["n"], seed=robust.get("seed", 1), link=link)
 
