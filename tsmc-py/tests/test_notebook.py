@@ -23,3 +23,13 @@ def test_the_notebook_runs_and_its_loop_matches_simulate():
     assert "ScenarioError · controller.k[1]" in printed
     errors = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs if o.output_type == "error"]
     assert not errors
+    # the figures are drawn into the notebook (the kernel's inline backend), as Jupyter
+    # shows them: not forced into a headless backend that shows nothing
+    images = [
+        o
+        for c in nb.cells
+        if c.cell_type == "code"
+        for o in c.outputs
+        if "image/png" in o.get("data", {})
+    ]
+    assert images, "the notebook shows no figure"

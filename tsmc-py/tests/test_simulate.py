@@ -134,6 +134,12 @@ def test_plot_draws_the_paper_figures():
     r = tsmc.simulate(tsmc.Scenario.section4().with_(duration=0.5))
     figs = r.plot()
     assert [f._suptitle.get_text()[:6] for f in figs] == ["Fig. 2", "Fig. 3", "Fig. 4"]
+    # Figure 2 as the CLI's: the errors, then |e| on a log scale (one curve a joint)
+    lin, log = figs[0].axes
+    assert (lin.get_yscale(), log.get_yscale()) == ("linear", "log")
+    assert len(log.get_lines()) == r.e.shape[1]
+    a = np.abs(r.e[:, 0])
+    np.testing.assert_array_equal(log.get_lines()[0].get_ydata(), np.where(a > 0, a, np.nan))
 
 
 @pytest.mark.parametrize("precision", ["f64", "f32"])

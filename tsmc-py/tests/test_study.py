@@ -111,11 +111,19 @@ def test_dask_gives_the_same_rows_even_with_a_worker_killed(reference, scratch):
 def test_ray_gives_the_same_rows(reference, scratch):
     import ray
 
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    import shutil
+    import tempfile
+
+    # Ray's sockets live under its temp folder, and a Unix socket's path is at most 107
+    # bytes: pytest's own temp paths (deep, with the test's name) can pass that, so Ray
+    # gets a short folder of its own, whatever pytest's basetemp is
+    short = tempfile.mkdtemp(prefix="ray-", dir="/tmp")
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, _temp_dir=short)
     try:
         df = run(study(), executor="ray", batch_size=100)
     finally:
         ray.shutdown()
+        shutil.rmtree(short, ignore_errors=True)
     pd.testing.assert_frame_equal(df, pd.read_csv(reference))
 
 

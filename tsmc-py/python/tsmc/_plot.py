@@ -24,7 +24,22 @@ def figures(r: Any, what: Sequence[str]) -> List[Any]:
 
     for name in what:
         if name == "errors":
-            fig = per_joint(r.e, "e{} (rad)", "Fig. 2: tracking errors")
+            # as the CLI's fig2.png: the errors, and |e| on a log scale under them (the
+            # panel that shows whether an error reaches numerical zero); an exact zero
+            # has no logarithm and is left out of its curve
+            import numpy as np
+
+            fig, (lin, log) = plt.subplots(2, 1, sharex=True)
+            for j in range(joints):
+                lin.plot(r.t, r.e[:, j], label=f"e{j + 1}")
+                a = np.abs(r.e[:, j])
+                log.semilogy(r.t, np.where(a > 0, a, np.nan), label=f"|e{j + 1}|")
+            lin.set_ylabel("e (rad)")
+            lin.legend(fontsize="small")
+            log.set_ylabel("|e| (rad)")
+            log.set_title("tracking errors, log scale", fontsize="small")
+            log.set_xlabel("t (s)")
+            fig.suptitle("Fig. 2: tracking errors")
         elif name == "torques":
             fig = per_joint(r.tau, "tau{} (N m)", "Fig. 3: control torques")
         elif name == "parameters":

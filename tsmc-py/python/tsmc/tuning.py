@@ -176,9 +176,9 @@ def tune(
     if not space:
         raise InputError("`space`: empty", "space")
     _check_space(scenario, space)
-    _check_window(scenario, objectives)
     # the same plants for every trial: checked once here (a bad key fails before a trial)
     Study.monte_carlo(scenario, sample=robust["sample"], n=robust["n"], seed=robust.get("seed", 1), link=link)
+    _check_window(scenario, objectives)
 
     # the constraint (≤ 0 feasible): the plants on which tracking did not hold. Optuna ≥ 5
     # takes it from the trial (Trial.set_constraint); older ones from constraints_func
