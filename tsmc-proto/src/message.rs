@@ -244,6 +244,20 @@ impl<const N: usize> Trajectory<N> {
         }
     }
 
+    /// Whether the reference stays within `limit` in position, velocity and
+    /// acceleration for all time, by the triangle inequality: `|c| + |A0| + |A1|`,
+    /// `|A0 ω0| + |A1 ω1|` and `|A0 ω0²| + |A1 ω1²|` at most `limit` for every joint (in
+    /// `f32`: a sum that overflows is `inf`, beyond any limit; a NaN is never within).
+    pub fn bounded_by(&self, limit: f32) -> bool {
+        let within = |a: f32, b: f32, c: f32| a.abs() + b.abs() + c.abs() <= limit;
+        (0..N).all(|i| {
+            let at = |v: &[f32; N]| v.get(i).copied().unwrap_or(f32::NAN);
+            within(at(&self.offset), at(&self.a0), at(&self.a1))
+                && within(0.0, at(&self.aw0), at(&self.aw1))
+                && within(0.0, at(&self.aww0), at(&self.aww1))
+        })
+    }
+
     /// The trajectory the node evaluates; `None` if a coefficient is not finite.
     pub fn sines(&self) -> Option<tsmc_core::PhasedSines<N, 2>> {
         let mut gains = [[[0.0f32; 3]; 2]; N];

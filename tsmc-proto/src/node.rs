@@ -866,7 +866,14 @@ where
     /// A reference over the wire: accepted after a handshake, with finite coefficients
     /// (HelloAck), else refused (HelloReject, [`RejectReason::Trajectory`]).
     fn on_trajectory(&mut self, seq: u32, t: &Trajectory<N>, out: &mut Outbox) {
-        match (self.hello, t.sines()) {
+        // bounded at the frame that brings it: a reference beyond the controller's input
+        // limit would be accepted here and then refuse every measurement (Fault 3)
+        let limit = self
+            .controller
+            .as_ref()
+            .map(|c| c.config().options.input_limit.to_f64() as f32);
+        let bounded = limit.is_some_and(|l| t.bounded_by(l));
+        match (self.hello, t.sines().filter(|_| bounded)) {
             (Some(_), Some(p)) => {
                 self.trajectory = Some(p);
                 self.setup_pending.1 = false;

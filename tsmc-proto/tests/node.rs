@@ -470,3 +470,64 @@ fn a_trajectory_over_the_wire_is_checked_followed_and_forgotten_at_a_hello() {
     let again = command(&exchange(&mut n, &bytes(7, &meas(1)))).unwrap().1;
     assert_eq!(again.torque, other.torque);
 }
+
+/// A trajectory the controller could not follow is refused at its own frame, never
+/// acknowledged and then refusing every measurement (a 3e38 amplitude used to be
+/// acknowledged, and every measurement after it REJECTED until Fault 3): the bound is
+/// the controller's input limit (1e6) on `|c| + |A0| + |A1|`, `|A0ω0| + |A1ω1|` and
+/// `|A0ω0²| + |A1ω1²|`, each term refused alone and in sum; at the limit it is taken,
+/// and the node then controls.
+#[test]
+fn a_trajectory_beyond_the_input_limit_is_refused_at_its_frame() {
+    let wire = Trajectory::of(
+        &tsmc_core::PhasedSines::from_sines(&SumOfSines::<f64, 2, 2>::section4()).unwrap(),
+    );
+    let limit = 1e6f32;
+    type Field = fn(&mut Trajectory<2>) -> &mut [f32; 2];
+    let fields: [(&str, Field); 7] = [
+        ("offset", |t| &mut t.offset),
+        ("a0", |t| &mut t.a0),
+        ("a1", |t| &mut t.a1),
+        ("aw0", |t| &mut t.aw0),
+        ("aw1", |t| &mut t.aw1),
+        ("aww0", |t| &mut t.aww0),
+        ("aww1", |t| &mut t.aww1),
+    ];
+    for (name, field) in fields {
+        for joint in 0..2 {
+            for value in [3e38f32, -3e38, 2.0 * limit, f32::MAX] {
+                let mut n = node();
+                exchange(&mut n, &bytes(1, &hello(5)));
+                let mut t = wire;
+                field(&mut t)[joint] = value;
+                assert_eq!(
+                    reject(&exchange(&mut n, &bytes(2, &M::Trajectory(t)))),
+                    Some(RejectReason::Trajectory),
+                    "{name}[{joint}] = {value}"
+                );
+                // the session goes on with the built-in reference: controlled
+                let (_, c) = command(&exchange(&mut n, &bytes(3, &meas(1)))).unwrap();
+                assert_eq!(c.status & (status::REJECTED | status::FAULT), 0, "{name}");
+            }
+        }
+    }
+    // two terms each within the limit whose sum is beyond it: refused
+    let mut n = node();
+    exchange(&mut n, &bytes(1, &hello(5)));
+    let mut t = wire;
+    (t.a0[0], t.a1[0], t.offset[0]) = (0.6 * limit, 0.6 * limit, 0.0);
+    assert_eq!(
+        reject(&exchange(&mut n, &bytes(2, &M::Trajectory(t)))),
+        Some(RejectReason::Trajectory)
+    );
+    // at the limit: taken, and followed without a refusal
+    let mut t = wire;
+    (t.a0[0], t.a1[0], t.offset[0]) = (0.5 * limit, 0.25 * limit, 0.25 * limit);
+    assert!(t.bounded_by(limit));
+    assert_eq!(
+        exchange(&mut n, &bytes(3, &M::Trajectory(t))),
+        [(3, M::HelloAck)]
+    );
+    let (_, c) = command(&exchange(&mut n, &bytes(4, &meas(1)))).unwrap();
+    assert_eq!(c.status & status::REJECTED, 0);
+}
