@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use tsmc_hil::link::qemu::Board;
 use tsmc_hil::report::figures::{compare_figures, paper_figures};
@@ -16,7 +16,7 @@ use tsmc_hil::study::compare::{compare, table as compare_table};
 /// two-link arm (the paper's Section 4 by default) and writes the trace, a summary and
 /// the paper's Figures 2–4.
 #[derive(Parser, Debug)]
-#[command(version, about)]
+#[command(version, about, allow_negative_numbers = true)]
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
@@ -207,12 +207,6 @@ enum Command {
     /// ∫WWᵀ and the prediction-error term's time constants; writes excitation.json
     /// (with the eigenvalues' growth over the run) and excitation.png.
     Excitation,
-    /// Choose the coefficients of a Fourier-series reference that excites every
-    /// parameter of the scenario's model within the scenario's [limits]: CMA-ES
-    /// maximising λ_min of M = (1/T)∫YᵀY dt over a period (the slowest adaptation
-    /// direction), position, speed, acceleration and torque kept within the limits.
-    /// Writes OUT/scenario.toml (the scenario with the optimised reference, its initial
-    /// state on the reference) and OUT/design.json.
     /// Replay a recording (`--record FILE.mcap`): feed the frames the node received,
     /// in order, into a node — the host's (default) or the firmware under QEMU
     /// (`--controller qemu [--board f405]`) — and compare every command it sends with
@@ -235,6 +229,12 @@ enum Command {
         #[arg(value_name = "SCENARIO")]
         scenarios: Vec<PathBuf>,
     },
+    /// Choose the coefficients of a Fourier-series reference that excites every
+    /// parameter of the scenario's model within the scenario's [limits]: CMA-ES
+    /// maximising λ_min of M = (1/T)∫YᵀY dt over a period (the slowest adaptation
+    /// direction), position, speed, acceleration and torque kept within the limits.
+    /// Writes OUT/scenario.toml (the scenario with the optimised reference, its initial
+    /// state on the reference) and OUT/design.json.
     OptimiseReference {
         /// The series' period T (s).
         #[arg(long, default_value_t = 10.0)]
@@ -551,16 +551,19 @@ fn warnings(c: &Common, command: &Command) -> Vec<String> {
     w
 }
 
-/// The two-link arm of a scenario, for the paths whose far end is the firmware (built
-/// for the model (28)).
+/// The two-link arm of a scenario, for `tsmc-hil node` (it serves the model (28)).
 fn two_link(scenario: &Scenario) -> Result<tsmc_plant::TwoLinkArm, String> {
     match &scenario.arm {
         tsmc_hil::scenario::ArmSpec::TwoLink(a) => Ok(*a),
-        _ => Err(
-            "the firmware and `tsmc-hil node` run the two-link model of Section 4; \
-                  run other arms with --link ideal or --link uart"
-                .into(),
-        ),
+        other => Err(format!(
+            "`tsmc-hil node` serves the two-link model of Section 4 only, and this \
+             scenario's arm is {}: a planar chain runs on the firmware (--controller qemu), \
+             any arm on the host (--link ideal or --link uart)",
+            match other {
+                tsmc_hil::scenario::ArmSpec::Urdf(_) => "a URDF arm",
+                _ => "a planar chain",
+            }
+        )),
     }
 }
 
@@ -867,7 +870,7 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
                     tsmc_hil::link::serial::serve(&mut master, scenario.reference::<2>()?, g, idle)?
                 }
             };
-            eprintln!("node: {stats:?}");
+            eprintln!("node: {}", tsmc_hil::link::serial::node_summary(&stats));
         }
         Command::Sweep {
             merge: Some(SweepCommand::Merge { dir, stem }),
@@ -1065,6 +1068,9 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
                             r.status.to_uppercase()
                         } else if r.tracked {
                             "held".into()
+                        } else if r.max_error.iter().all(Option::is_none) {
+                            // a run that ends before the tracking window opens (1 s)
+                            "n/a (ends before 1 s)".into()
                         } else {
                             "LOST".into()
                         }
@@ -1124,7 +1130,15 @@ fn main() -> ExitCode {
     // Ctrl-C and SIGTERM ask every run and sweep to stop at its next check; what has
     // finished is written, marked `interrupted`
     let _ = ctrlc::set_handler(tsmc_hil::run::status::request_interrupt);
-    let cli = Cli::parse();
+    // a negative number is a value (`--duration -5` is refused by its rule, naming
+    // the key), never taken for a flag, in every subcommand as at the top
+    let matches = Cli::command()
+        .mut_subcommands(|sub| sub.allow_negative_numbers(true))
+        .get_matches();
+    let cli = match Cli::from_arg_matches(&matches) {
+        Ok(cli) => cli,
+        Err(e) => e.exit(),
+    };
     let out = cli.common.out.clone();
     match main_inner(cli) {
         Ok(code) => code,

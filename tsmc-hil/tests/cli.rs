@@ -131,3 +131,80 @@ fn help_documents_overrides() {
         assert!(text.contains(flag), "--help lacks {flag}");
     }
 }
+
+/// What a user reads: no Rust names, no clap misreading, no label the run does not
+/// earn. A negative number is a value in every subcommand (refused by its rule, naming
+/// the key); `--help` gives each subcommand its own text; the node's counters at exit
+/// are words, not `NodeStats { … }`; a sweep run that ends before the tracking window
+/// is "n/a", not LOST, and its missing RMS "n/a", not NaN; `node` on a planar scenario
+/// says where a planar chain runs.
+#[test]
+fn messages_are_for_the_user() {
+    for args in [
+        &["--duration", "-5"][..],
+        &[
+            "sweep",
+            "--vary",
+            "controller.rho=0.1,0.2",
+            "--duration",
+            "-5",
+        ][..],
+    ] {
+        let o = bin()
+            .args(args)
+            .args(["--quiet", "--no-plots", "--out", "/nonexistent/x"])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains("`duration`: -5 s given, must be > 0"),
+            "{args:?}: {err}"
+        );
+    }
+    let help = String::from_utf8_lossy(&bin().arg("--help").output().unwrap().stdout).to_string();
+    let line = |name: &str| {
+        help.lines()
+            .find(|l| l.trim_start().starts_with(name))
+            .unwrap_or_else(|| panic!("{name} not in --help"))
+            .to_owned()
+    };
+    assert!(line("replay").contains("Replay a recording"), "{help}");
+    assert!(!line("replay").contains("Fourier"), "{help}");
+    assert!(
+        line("optimise-reference").contains("Fourier-series reference"),
+        "{help}"
+    );
+    // the node over a pty of its own, idle for 0.2 s: its counters in words
+    let o = bin().args(["node", "--max-idle", "0.2"]).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("node: 0 frames, 0 steps"), "{err}");
+    assert!(!err.contains("NodeStats"), "{err}");
+    // a planar scenario on the node
+    let root =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/three_link.toml");
+    let o = bin()
+        .arg("--scenario")
+        .arg(&root)
+        .args(["node", "--max-idle", "0.2"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(
+        err.contains("a planar chain runs on the firmware (--controller qemu)"),
+        "{err}"
+    );
+    // a 1 s sweep: the tracking window (1 s) not reached
+    let dir = tempfile::tempdir().unwrap();
+    let o = bin()
+        .args(["sweep", "--duration", "1", "--link", "ideal", "--no-plots"])
+        .args(["--vary", "controller.rho=0.1,0.2", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{text}");
+    assert!(text.contains("n/a (ends before 1 s)"), "{text}");
+    assert!(!text.contains("LOST") && !text.contains("NaN"), "{text}");
+}

@@ -492,6 +492,42 @@ impl<P: Port, const N: usize, const Q: usize> Link<N, Q> for SerialLink<P, N, Q>
     }
 }
 
+/// The node's counters as a user reads them at the end of a session: frames and steps,
+/// then only the counters that are not zero, by name
+/// (`3015 frames, 2965 steps; 5 watchdog trips, 12 frames with a bad CRC`).
+pub fn node_summary(s: &tsmc_proto::NodeStats) -> String {
+    let mut out = format!("{} frames, {} steps", s.frames_ok, s.steps);
+    let others = [
+        (s.watchdog_trips, "watchdog trips"),
+        (s.hello_rejected, "handshakes refused"),
+        (s.rejected, "measurements the controller refused"),
+        (s.duplicates, "duplicate measurements"),
+        (s.out_of_order, "measurements out of order"),
+        (s.gaps, "measurements missing in sequence"),
+        (s.crc, "frames with a bad CRC"),
+        (s.cobs, "frames with bad COBS"),
+        (s.overlong, "frames too long"),
+        (s.too_short, "frames too short"),
+        (s.version, "frames of another protocol version"),
+        (s.unknown_kind, "frames of an unknown kind"),
+        (s.body, "frames with a bad body"),
+        (s.unexpected, "frames the node does not take"),
+        (s.tx_overflow, "answers that did not fit the outbox"),
+        (s.stale_ticks, "ticks without a new measurement"),
+        (s.overwritten, "measurements overwritten before their tick"),
+    ];
+    let said: Vec<String> = others
+        .iter()
+        .filter(|(n, _)| *n > 0)
+        .map(|(n, what)| format!("{n} {what}"))
+        .collect();
+    if !said.is_empty() {
+        out.push_str("; ");
+        out.push_str(&said.join(", "));
+    }
+    out
+}
+
 /// How long the node server waits for the port to take its answer.
 const WRITE_WAIT: Duration = Duration::from_secs(1);
 

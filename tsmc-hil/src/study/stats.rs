@@ -153,12 +153,16 @@ impl StudyStats {
         o += &line("chattering Σ|Δτ|", &self.chattering);
         for w in &self.worst {
             let v: Vec<String> = w.values.iter().map(|x| super::sweep::short(*x)).collect();
+            let rms = if w.rms_error.is_finite() {
+                format!("{:.3e}", w.rms_error)
+            } else {
+                "n/a".to_owned()
+            };
             o += &format!(
-                "  worst: run {} ({}) {} rms {:.3e}\n",
+                "  worst: run {} ({}) {} rms {rms}\n",
                 w.index,
                 v.join(", "),
                 w.status,
-                w.rms_error
             );
         }
         o
