@@ -387,3 +387,70 @@ fn bad_study_files_and_flags_are_refused_by_name() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("nowhere"));
 }
+
+/// The Kubernetes Indexed Job's semantics, by the variables Kubernetes sets (no cluster
+/// runs here): the manifest's own container args (`deploy/k8s/sweep-job.yaml`, with 4
+/// shards of 32 runs instead of 16 of 1,000, and a temporary folder for the volume), run
+/// once a pod with `JOB_COMPLETION_INDEX` = 0…3; the pod of index 2 run again, as
+/// `backoffLimitPerIndex` retries a failed pod (its part kept, byte for byte, by
+/// `--resume`); then the merge: equal to the unsharded study.
+#[test]
+fn the_indexed_job_runs_as_kubernetes_runs_it() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .unwrap()
+        .to_owned();
+    let yaml = std::fs::read_to_string(root.join("deploy/k8s/sweep-job.yaml")).unwrap();
+    let args: Vec<String> = yaml
+        .lines()
+        .skip_while(|l| l.trim() != "args:")
+        .skip(1)
+        .take_while(|l| l.trim_start().starts_with("- "))
+        .map(|l| l.trim_start().trim_start_matches("- ").to_owned())
+        .collect();
+    assert_eq!(args.first().map(String::as_str), Some("sweep"), "{args:?}");
+    assert!(args.iter().any(|a| a == "--shards=16"), "{args:?}");
+    let tmp = tempfile::tempdir().unwrap();
+    let (out, full) = (tmp.path().join("study"), tmp.path().join("full"));
+    let pod_args: Vec<String> = args
+        .iter()
+        .map(|a| match a.as_str() {
+            "--shards=16" => "--shards=4".to_owned(),
+            "--runs=1000" => "--runs=32".to_owned(),
+            "--out=/study" => format!("--out={}", out.display()),
+            other => other.to_owned(),
+        })
+        .collect();
+    let pod = |k: usize| {
+        let mut c = Command::new(BIN);
+        c.args(&pod_args);
+        for v in [
+            "SLURM_ARRAY_TASK_ID",
+            "SLURM_ARRAY_TASK_MIN",
+            "SLURM_ARRAY_TASK_STEP",
+            "SLURM_ARRAY_TASK_COUNT",
+        ] {
+            c.env_remove(v);
+        }
+        c.env("JOB_COMPLETION_INDEX", k.to_string());
+        c.output().unwrap()
+    };
+    for k in 0..4 {
+        ok(&pod(k));
+    }
+    let before = std::fs::read(part(&out, 2, 4)).unwrap();
+    ok(&pod(2));
+    assert_eq!(std::fs::read(part(&out, 2, 4)).unwrap(), before);
+    ok(&merge(&out));
+    let unsharded: Vec<String> = pod_args
+        .iter()
+        .filter(|a| !a.starts_with("--shards=") && !a.starts_with("--out="))
+        .cloned()
+        .chain([format!("--out={}", full.display())])
+        .collect();
+    ok(&Command::new(BIN).args(&unsharded).output().unwrap());
+    assert_eq!(
+        std::fs::read(out.join("sweep.csv")).unwrap(),
+        std::fs::read(full.join("sweep.csv")).unwrap()
+    );
+}
