@@ -5,10 +5,16 @@
   its state is the controller's own (kept inside, updated once at each sample
   instant ``k·Ts``, however often python-control evaluates the output there), so the
   ``nlsys`` state is empty. Zero-order hold: the torque holds between samples.
-- :func:`torque_callback`: a ``torque(robot, t, q, qd)`` callback for Robotics Toolbox
-  for Python's ``robot.fdyn(T, q0, torque_callback)``: the controller steps only at
-  ``t = k·Ts`` (the first call at or after each sample instant) and the torque is held
-  in between, as a real drive's zero-order hold does, however often the integrator calls.
+- :func:`fdyn`: the controller in closed loop with a Robotics Toolbox for Python robot,
+  sampled as a drive samples: once a period it steps on the state at ``k·Ts`` and the
+  robot's own ``fdyn`` integrates the period under that torque held (one ``fdyn`` call a
+  period, so the adaptive integrator never straddles a sample).
+- :func:`torque_callback`: a ``torque(robot, t, q, qd)`` callback for one
+  ``robot.fdyn(T, q0, torque_callback)`` over the whole run: the controller steps at the
+  first call at or after each ``t = k·Ts`` and the torque is held in between. An adaptive
+  integrator (RK45, the default) may make that first call on a trial state it then
+  rejects, so the controller can step on a state the arm never had: use :func:`fdyn`
+  for a faithful sampled loop, this callback where the integrator's steps are fixed.
 """
 
 from __future__ import annotations
@@ -66,3 +72,29 @@ def torque_callback(controller: Controller, dt: float) -> Callable[..., np.ndarr
         return state["tau"]
 
     return torque
+
+
+def fdyn(robot: Any, controller: Controller, T: float, q0: Any, qd0: Any = None, dt: float = 1e-3) -> Any:
+    """Runs ``controller`` on a Robotics Toolbox robot for ``T`` s, sampled every ``dt``:
+    at ``t = k·dt`` the controller steps on the robot's state, then ``robot.fdyn(dt, q, Q,
+    qd0=qd)`` integrates one period under that torque held. Returns ``(t, q, qd, tau)``:
+    the sample times (``K + 1`` of them, ``0 … K·dt``), the states at them and the torque
+    applied from each (NaN after the last)."""
+    steps = int(round(T / dt))
+    if not (math.isfinite(T) and T > 0 and math.isfinite(dt) and dt > 0 and steps >= 1):
+        raise ValueError(f"fdyn: T = {T!r} and dt = {dt!r} must be finite, > 0, T ≥ dt")
+    n = robot.n
+    q = np.array(q0, dtype=float).reshape(n)
+    qd = np.zeros(n) if qd0 is None else np.array(qd0, dtype=float).reshape(n)
+    ts = np.arange(steps + 1) * dt
+    qs, qds, taus = [q.copy()], [qd.copy()], []
+    for k in range(steps):
+        tau = np.asarray(controller.step(q, qd, t=k * dt, dt=dt), dtype=float)
+        held = tau.copy()
+        r = robot.fdyn(dt, q, Q=lambda robot, t, q, qd: held, qd0=qd)
+        q, qd = np.array(r.q[-1], dtype=float), np.array(r.qd[-1], dtype=float)
+        qs.append(q.copy())
+        qds.append(qd.copy())
+        taus.append(tau)
+    taus.append(np.full(n, np.nan))
+    return ts, np.array(qs), np.array(qds), np.array(taus)
