@@ -171,6 +171,11 @@ fn invalid_inputs_are_refused_naming_the_field() {
             "`decimate`: 1.5 given, must be a whole number ≥ 1",
         ),
         (
+            "a pair with an extra entry (was truncated silently)",
+            &["--set", "controller.p=[13, 15, 17]"],
+            "`controller.p`: 2 entries expected (an odd ratio z1/z2), 3 given",
+        ),
+        (
             "a huge number in exponent form",
             &["--set", "duration=1e300"],
             "`duration`: 1e300 s given",

@@ -781,6 +781,15 @@ pub fn check_override(key: &str, value: &toml::Value) -> Result<(), ScenarioErro
         if KEYS.iter().any(|k| k.key.starts_with(&prefix)) {
             return Ok(());
         }
+        // an entry of a key whose value is itself a table (`arm.locked.<joint>`): the
+        // scenario's validation knows its entries
+        let mut up = plain.as_str();
+        while let Some((parent, _)) = up.rsplit_once('.') {
+            if find(parent).is_some() {
+                return Ok(());
+            }
+            up = parent;
+        }
         let nearest = KEYS
             .iter()
             .map(|k| (strsim::levenshtein(k.key, &plain), k.key))
@@ -800,7 +809,7 @@ fn check_entry(at: &str, rule: Rule, unit: &str, value: &toml::Value) -> Result<
     use toml::Value as V;
     let bad = |what: String| Err(ScenarioError::field(at, format!("{what} given, {rule}")));
     match (rule, value) {
-        (_, V::Array(items)) if !matches!(rule, Rule::Text) => {
+        (_, V::Array(items)) => {
             for (i, item) in items.iter().enumerate() {
                 check_entry(&format!("{at}[{i}]"), rule, unit, item)?;
             }

@@ -196,8 +196,10 @@ pub struct ControllerSpec {
     /// `λf`.
     pub lambda_f: f64,
     /// `p` as `[z1, z2]`.
+    #[serde(deserialize_with = "exactly_two")]
     pub p: [u32; 2],
     /// `r` as `[z1, z2]`.
+    #[serde(deserialize_with = "exactly_two")]
     pub r: [u32; 2],
     /// `Â(0)`, one a parameter (empty with `a_hat0_scale`).
     #[serde(default)]
@@ -358,6 +360,19 @@ pub struct PlantSpec {
     /// Actuator torque limits.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub torque_limit: Option<Each>,
+}
+
+/// A pair `[z1, z2]` of exactly two whole numbers: serde's fixed-size array takes the
+/// first two of a longer list and drops the rest silently (`[13, 15, 17]` ran as
+/// `[13, 15]`), so the list is read whole and its length checked.
+fn exactly_two<'de, D: serde::Deserializer<'de>>(d: D) -> Result<[u32; 2], D::Error> {
+    let v: Vec<u32> = Vec::deserialize(d)?;
+    <[u32; 2]>::try_from(v.as_slice()).map_err(|_| {
+        serde::de::Error::custom(format!(
+            "2 entries expected (an odd ratio z1/z2), {} given",
+            v.len()
+        ))
+    })
 }
 
 fn default_coulomb_velocity() -> f64 {
