@@ -34,6 +34,38 @@
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
 
+/// Maps a spatial chain's joint count, known at run time, to the const generics of the
+/// spatial model: evaluates `$body` with `$N` the count (1 to
+/// [`dynamic::MAX_SPATIAL_JOINTS`]) and `$Q` its parameter count (`12N` with friction,
+/// `10N` without) as `const`s, in `Some`; `None` for any other count. The one place that
+/// lists the sizes (the controller's model and the scenario's arm both dispatch here).
+macro_rules! with_spatial_size {
+    ($n:expr, $friction:expr, |$N:ident, $Q:ident| $body:expr) => {{
+        macro_rules! arm {
+            ($k:literal) => {{
+                const $N: usize = $k;
+                if $friction {
+                    const $Q: usize = 12 * $k;
+                    Some($body)
+                } else {
+                    const $Q: usize = 10 * $k;
+                    Some($body)
+                }
+            }};
+        }
+        match $n {
+            1 => arm!(1),
+            2 => arm!(2),
+            3 => arm!(3),
+            4 => arm!(4),
+            5 => arm!(5),
+            6 => arm!(6),
+            7 => arm!(7),
+            _ => None,
+        }
+    }};
+}
+
 pub mod dynamic;
 pub mod error;
 pub mod link;

@@ -172,32 +172,13 @@ impl Model {
             });
         }
         let g = Vector3::from(gravity);
-        macro_rules! sized {
-            ($n:literal) => {
-                if friction {
-                    sized::<$n, { 12 * $n }>(&chain, g)
-                } else {
-                    sized::<$n, { 10 * $n }>(&chain, g)
-                }
-            };
-        }
-        let inner = match chain.joints.len() {
-            1 => sized!(1),
-            2 => sized!(2),
-            3 => sized!(3),
-            4 => sized!(4),
-            5 => sized!(5),
-            6 => sized!(6),
-            7 => sized!(7),
-            n => {
-                return Err(Error::Input {
-                    field: "joints".into(),
-                    message: format!(
-                        "{n} controlled joints, at most {MAX_SPATIAL_JOINTS} supported"
-                    ),
-                })
-            }
-        }?;
+        let n = chain.joints.len();
+        let inner = with_spatial_size!(n, friction, |N, Q| sized::<N, Q>(&chain, g)).ok_or_else(
+            || Error::Input {
+                field: "joints".into(),
+                message: format!("{n} controlled joints, at most {MAX_SPATIAL_JOINTS} supported"),
+            },
+        )??;
         Ok(Model {
             inner,
             chain,

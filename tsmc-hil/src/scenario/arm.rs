@@ -124,27 +124,10 @@ fn visit_urdf<V: Visit>(
     v: V,
 ) -> Result<V::Out, ScenarioError> {
     let chain = u.chain()?;
-    macro_rules! sized {
-        ($n:literal) => {
-            u.arm::<$n>(&chain).map(|a| {
-                if u.friction {
-                    v.visit::<_, $n, { 12 * $n }>(s, a)
-                } else {
-                    v.visit::<_, $n, { 10 * $n }>(s, a)
-                }
-            })
-        };
-    }
-    match chain.joints.len() {
-        1 => sized!(1),
-        2 => sized!(2),
-        3 => sized!(3),
-        4 => sized!(4),
-        5 => sized!(5),
-        6 => sized!(6),
-        7 => sized!(7),
-        _ => None,
-    }
+    with_spatial_size!(chain.joints.len(), u.friction, |N, Q| u
+        .arm::<N>(&chain)
+        .map(|a| v.visit::<_, N, Q>(s, a)))
+    .flatten()
     .ok_or_else(|| {
         ScenarioError::field(
             "arm.joints",
