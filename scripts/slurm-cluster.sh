@@ -18,7 +18,7 @@ start)
   sed "s/@HOST@/$(hostname -s)/g" deploy/slurm/ci/slurm.conf.in > /etc/slurm/slurm.conf
   : > "$state/pids"
   runuser -u munge -- munged --pid-file=/run/munge/munged.pid
-  sleep 1
+  for _ in $(seq 50); do test -s /run/munge/munged.pid && break; sleep 0.1; done
   cat /run/munge/munged.pid >> "$state/pids"
   slurmctld
   for _ in $(seq 50); do test -s /run/slurmctld.pid && break; sleep 0.2; done
