@@ -31,6 +31,13 @@ fn sweep(out: &Path, extra: &[&str], env: &[(&str, &str)]) -> std::process::Outp
         .arg(out)
         .args(STUDY)
         .args(extra);
+    outside_a_scheduler(&mut c);
+    c.envs(env.iter().copied());
+    c.output().expect("tsmc-hil runs")
+}
+
+/// `c` without the variables a scheduler sets (this test may itself run in a Slurm job).
+fn outside_a_scheduler(c: &mut Command) {
     for k in [
         "SLURM_ARRAY_TASK_ID",
         "SLURM_ARRAY_TASK_MIN",
@@ -40,8 +47,6 @@ fn sweep(out: &Path, extra: &[&str], env: &[(&str, &str)]) -> std::process::Outp
     ] {
         c.env_remove(k);
     }
-    c.envs(env.iter().copied());
-    c.output().expect("tsmc-hil runs")
 }
 
 fn ok(o: &std::process::Output) {
@@ -424,14 +429,7 @@ fn the_indexed_job_runs_as_kubernetes_runs_it() {
     let pod = |k: usize| {
         let mut c = Command::new(BIN);
         c.args(&pod_args);
-        for v in [
-            "SLURM_ARRAY_TASK_ID",
-            "SLURM_ARRAY_TASK_MIN",
-            "SLURM_ARRAY_TASK_STEP",
-            "SLURM_ARRAY_TASK_COUNT",
-        ] {
-            c.env_remove(v);
-        }
+        outside_a_scheduler(&mut c);
         c.env("JOB_COMPLETION_INDEX", k.to_string());
         c.output().unwrap()
     };
@@ -448,7 +446,10 @@ fn the_indexed_job_runs_as_kubernetes_runs_it() {
         .cloned()
         .chain([format!("--out={}", full.display())])
         .collect();
-    ok(&Command::new(BIN).args(&unsharded).output().unwrap());
+    let mut c = Command::new(BIN);
+    c.args(&unsharded);
+    outside_a_scheduler(&mut c);
+    ok(&c.output().unwrap());
     assert_eq!(
         std::fs::read(out.join("sweep.csv")).unwrap(),
         std::fs::read(full.join("sweep.csv")).unwrap()

@@ -824,7 +824,7 @@ fn check_entry(at: &str, rule: Rule, unit: &str, value: &toml::Value) -> Result<
             if rule.allows(*i as f64) && *i >= 0 {
                 Ok(())
             } else {
-                bad(i.to_string())
+                Err(ScenarioError::value(at, *i as f64, unit, rule))
             }
         }
         (Rule::AtLeast(_) | Rule::Any, v) => bad(describe(v)),

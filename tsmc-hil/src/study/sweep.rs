@@ -189,21 +189,24 @@ impl Shard {
                 };
                 checked(k, n)
             }
-            None => match (slurm_k()?, num("SLURM_ARRAY_TASK_COUNT")?) {
-                (Some(_), Some(1)) if num("SLURM_ARRAY_TASK_ID")? != Some(0) => {
+            None => match (
+                num("SLURM_ARRAY_TASK_ID")?,
+                slurm_k()?,
+                num("SLURM_ARRAY_TASK_COUNT")?,
+            ) {
+                (Some(id), Some(_), Some(1)) if id != 0 => {
                     // `sbatch --array=K` to re-run task K: an array of one task, which
                     // would run the whole study as one part beside the others
                     Err(ScenarioError::field(
                         "SLURM_ARRAY_TASK_ID",
                         format!(
-                            "{} in an array of one task: a task of a study run again needs \
+                            "{id} in an array of one task: a task of a study run again needs \
                              its share named (--shard K/N; deploy/slurm: SHARD=K/N), else it \
-                             would run the whole study as one part",
-                            num("SLURM_ARRAY_TASK_ID")?.unwrap_or(0)
+                             would run the whole study as one part"
                         ),
                     ))
                 }
-                (Some(k), Some(n)) => checked(k, n),
+                (_, Some(k), Some(n)) => checked(k, n),
                 _ => Ok(None),
             },
         }
