@@ -90,8 +90,8 @@ def fdyn(robot: Any, controller: Controller, T: float, q0: Any, qd0: Any = None,
     qs, qds, taus = [q.copy()], [qd.copy()], []
     for k in range(steps):
         tau = np.asarray(controller.step(q, qd, t=k * dt, dt=dt), dtype=float)
-        held = tau.copy()
-        r = robot.fdyn(dt, q, Q=lambda robot, t, q, qd: held, qd0=qd)
+        # held through the period, whatever state the integrator evaluates
+        r = robot.fdyn(dt, q, Q=lambda robot, t, q_, qd_: tau, qd0=qd)
         q, qd = np.array(r.q[-1], dtype=float), np.array(r.qd[-1], dtype=float)
         qs.append(q.copy())
         qds.append(qd.copy())

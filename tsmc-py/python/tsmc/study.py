@@ -108,6 +108,14 @@ def _run_batch(study_json: str, indices: List[int]) -> List[List[str]]:
     return _tsmc.Study.from_json(study_json).rows(list(indices), False)
 
 
+def _runs_end(scenario: Scenario) -> float:
+    """The session time at which the scenario's runs end (``start_time + duration``, s):
+    what decides whether they reach the steady-state window ``t ≥ _tsmc.STEADY_FROM``
+    of the RMS metrics."""
+    d = scenario.to_dict()
+    return float(d.get("start_time", 0.0)) + float(d["duration"])
+
+
 def _warn_if_short(study_json: str) -> None:
     """Warns, naming the columns, when the study's runs end before the steady-state
     window (``t ≥ STEADY_FROM``, 5 s): their ``rms_e*`` columns are then NaN, "not
@@ -117,10 +125,9 @@ def _warn_if_short(study_json: str) -> None:
     import warnings
 
     try:
-        base = Scenario.from_toml(json.loads(study_json)["scenario"]).to_dict()
+        end = _runs_end(Scenario.from_toml(json.loads(study_json)["scenario"]))
     except Exception:  # the study was validated when it was made; nothing to judge here
         return
-    end = float(base.get("start_time", 0.0)) + float(base["duration"])
     if end <= _tsmc.STEADY_FROM:
         warnings.warn(
             f"the study's runs end at {end:g} s, before the steady-state window (t ≥ "

@@ -34,7 +34,7 @@ import numpy as np
 
 from . import Scenario
 from .errors import InputError, ScenarioError
-from .study import Study, run
+from .study import Study, run, _runs_end
 
 __all__ = ["tune", "score", "OBJECTIVES"]
 
@@ -134,8 +134,7 @@ def _check_window(scenario: Scenario, objectives: Sequence[str]) -> None:
     trial would score inf)."""
     from . import _tsmc
 
-    d = scenario.to_dict()
-    end = float(d.get("start_time", 0.0)) + float(d["duration"])
+    end = _runs_end(scenario)
     if "rms" in objectives and end <= _tsmc.STEADY_FROM:
         raise InputError(
             f"`objectives`: 'rms' is the RMS error over t ≥ {_tsmc.STEADY_FROM:g} s, and the "
