@@ -51,3 +51,31 @@ def test_the_controller_tracks_on_the_toolbox_fdyn():
     assert np.all(np.isfinite(q)) and np.all(np.isnan(tau[-1]))
     # the first torque is the controller's on the initial state
     np.testing.assert_array_equal(tau[0], ref.step(q[0], qd[0], t=0.0, dt=d["period"]))
+
+
+def test_fdyn_refuses_bad_arguments_by_name():
+    """Before any step: each bad argument an InputError naming it (the controller is
+    not stepped, so a later good call starts from its first step)."""
+    import pytest
+
+    robot = _ur5()
+    s = tsmc.Scenario.load(ROOT / "scenarios" / "ur5.toml")
+    q0 = s.to_dict()["initial"]["q"]
+    ctl = tsmc.Controller(s)
+    cases = [
+        (dict(T=0.0), "T"),
+        (dict(T=float("nan")), "T"),
+        (dict(T=1e-4), "T"),
+        (dict(dt=-1e-3), "dt"),
+        (dict(dt=True), "dt"),
+        (dict(q0=[0.0] * 5), "q0"),
+        (dict(q0="abc"), "q0"),
+        (dict(q0=[0.0, 0.0, float("inf"), 0.0, 0.0, 0.0]), "q0[2]"),
+        (dict(qd0=[[0.0] * 6]), "qd0"),
+    ]
+    for change, field in cases:
+        args = dict(T=0.01, q0=q0, qd0=None, dt=1e-3) | change
+        with pytest.raises(tsmc.InputError) as e:
+            tsmc.adapters.fdyn(robot, ctl, **args)
+        assert e.value.field == field, (change, str(e.value))
+    assert ctl.last is None  # nothing stepped

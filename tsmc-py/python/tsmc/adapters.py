@@ -80,12 +80,30 @@ def fdyn(robot: Any, controller: Controller, T: float, q0: Any, qd0: Any = None,
     qd0=qd)`` integrates one period under that torque held. Returns ``(t, q, qd, tau)``:
     the sample times (``K + 1`` of them, ``0 … K·dt``), the states at them and the torque
     applied from each (NaN after the last)."""
+    from .errors import InputError
+
+    for name, x in (("dt", dt), ("T", T)):
+        if isinstance(x, bool) or not isinstance(x, (int, float)) or not (math.isfinite(x) and x > 0):
+            raise InputError(f"`{name}`: {x!r} given, must be > 0 and finite", name)
     steps = int(round(T / dt))
-    if not (math.isfinite(T) and T > 0 and math.isfinite(dt) and dt > 0 and steps >= 1):
-        raise ValueError(f"fdyn: T = {T!r} and dt = {dt!r} must be finite, > 0, T ≥ dt")
+    if steps < 1:
+        raise InputError(f"`T`: {T!r} given, must be at least one period dt = {dt!r}", "T")
     n = robot.n
-    q = np.array(q0, dtype=float).reshape(n)
-    qd = np.zeros(n) if qd0 is None else np.array(qd0, dtype=float).reshape(n)
+
+    def state(name: str, x: Any) -> np.ndarray:
+        try:
+            v = np.array(x, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(f"`{name}`: {x!r} given, must be {n} numbers", name) from None
+        if v.shape != (n,):
+            raise InputError(f"`{name}`: shape {v.shape} given, must be ({n},): the robot's joints", name)
+        bad = np.flatnonzero(~np.isfinite(v))
+        if bad.size:
+            raise InputError(f"`{name}[{bad[0]}]`: {v[bad[0]]} given, must be finite", f"{name}[{bad[0]}]")
+        return v
+
+    q = state("q0", q0)
+    qd = np.zeros(n) if qd0 is None else state("qd0", qd0)
     ts = np.arange(steps + 1) * dt
     qs, qds, taus = [q.copy()], [qd.copy()], []
     for k in range(steps):
