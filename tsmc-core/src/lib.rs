@@ -25,7 +25,8 @@
 //!
 //! Arms: [`TwoLink`] is the paper's model (28); [`Planar`] is any planar chain of `N`
 //! revolute joints, `Q = 3N` parameters, by one algorithm ([`planar`]); another arm
-//! implements [`ArmModel`] and is checked with [`identities`] (the repository's
+//! implements [`ArmModel`] and is checked with [`identities`]; [`base::BaseModel`] runs
+//! any of them on its base parameters (the repository's
 //! `docs/BRING_YOUR_OWN_ARM.md` walks through it).
 //!
 //! ```
@@ -72,6 +73,7 @@
 )]
 
 mod adaptation;
+pub mod base;
 mod bounds;
 mod config;
 mod controller;

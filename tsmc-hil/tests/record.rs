@@ -210,3 +210,75 @@ fn cli_record_and_replay() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("--record has no effect"));
     assert!(!dir.path().join("x.mcap").exists());
 }
+
+/// A URDF arm's recording carries its motion for Foxglove: `/joint_states` every
+/// period with the trace's positions, `/tf` at 100 Hz with one transform a controlled
+/// joint named by the URDF's links (root link first), `/robot_description` once with
+/// the URDF's text, also attached as `robot.urdf`; and it still replays bit for bit.
+#[test]
+fn a_urdf_arms_recording_carries_its_joint_states_frames_and_urdf() {
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/panda.toml");
+    // f32: the node replays as the firmware computes
+    let s = Scenario::load(
+        Some(&file),
+        &["duration = 0.1".into(), "precision = \"f32\"".into()],
+    )
+    .unwrap();
+    let (_d, path) = temp("panda.mcap");
+    let run = record(&s, LinkKind::Ideal, &path).unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    let (mut states, mut tf, mut descriptions) = (Vec::new(), Vec::new(), Vec::new());
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+        match m.channel.topic.as_str() {
+            "/joint_states" => states.push(v),
+            "/tf" => tf.push(v),
+            "/robot_description" => descriptions.push(v),
+            _ => {}
+        }
+    }
+    let urdf =
+        std::fs::read_to_string(file.parent().unwrap().join("../robots/panda.urdf")).unwrap();
+    assert_eq!(descriptions.len(), 1);
+    assert_eq!(descriptions[0]["data"].as_str(), Some(urdf.as_str()));
+    let tr = run.trace();
+    assert_eq!(states.len(), 100, "one a period");
+    for (k, st) in states.iter().enumerate() {
+        assert_eq!(st["name"][0], "panda_joint1");
+        for j in 0..7 {
+            // the trace's row k is the plant at the start of period k, as recorded
+            assert_eq!(st["position"][j].as_f64(), Some(tr.q[k * 7 + j]), "row {k}");
+        }
+    }
+    // 100 Hz of a 1 kHz loop over 0.1 s: periods 0, 10, …, 90
+    assert_eq!(tf.len(), 10);
+    let t0 = tf[0]["transforms"].as_array().unwrap();
+    assert_eq!(t0.len(), 7);
+    assert_eq!(t0[0]["parent_frame_id"], "panda_link0");
+    assert_eq!(t0[0]["child_frame_id"], "panda_link1");
+    assert_eq!(t0[6]["parent_frame_id"], "panda_link6");
+    for x in t0 {
+        let r = &x["rotation"];
+        let norm: f64 = ["x", "y", "z", "w"]
+            .iter()
+            .map(|k| r[k].as_f64().unwrap().powi(2))
+            .sum();
+        // a unit quaternion from an orthonormal matrix: 1 to rounding
+        assert!((norm - 1.0).abs() < 1e-12, "{norm}");
+    }
+    let a = std::fs::read(&path).unwrap();
+    let summary = mcap::Summary::read(&a).unwrap().unwrap();
+    let names: Vec<_> = summary
+        .attachment_indexes
+        .iter()
+        .map(|a| a.name.clone())
+        .collect();
+    assert!(names.contains(&"robot.urdf".to_string()), "{names:?}");
+    let rec = Recording::read(&path).unwrap();
+    let report = against_host(&rec, &|_| {}).unwrap();
+    assert!(
+        report.passed() && report.recorded_commands == 100,
+        "{report:?}"
+    );
+}

@@ -337,3 +337,136 @@ fn bad_urdf_scenarios_are_refused_by_key() {
     let e = refuse("controller.a_hat0 = [1.0]");
     assert_eq!(e.field.as_deref(), Some("controller.a_hat0_scale"), "{e}");
 }
+
+/// The base set of each shipped arm has the count the identification literature gives
+/// (Panda and iiwa 43 rigid-body parameters, UR5 36; friction adds two a joint, all
+/// independent), and a scenario on it estimates that many, named in URDF terms.
+#[test]
+fn base_set_scenarios_estimate_the_base_parameters() {
+    use tsmc_hil::Scenario;
+    for (name, q, b) in [("panda", 70, 43), ("ur5", 60, 36), ("iiwa", 84, 43 + 14)] {
+        let file = scenarios().join(format!("{name}.toml"));
+        let s = Scenario::load(
+            Some(&file),
+            &["duration = 2".into(), "arm.parameter_set = \"base\"".into()],
+        )
+        .unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(s.arm.parameters(), b, "{name}: base count (full {q})");
+        let names = s.parameter_names();
+        assert_eq!(names.len(), b, "{name}");
+        // a combination is marked, a parameter that stands alone is not
+        assert!(
+            names.iter().any(|n| n.starts_with("base:")),
+            "{name}: {names:?}"
+        );
+        assert!(
+            names.iter().any(|n| !n.starts_with("base:")),
+            "{name}: {names:?}"
+        );
+    }
+}
+
+/// The base set changes the parameterisation, not the controller: with the estimates
+/// frozen (`no-adaptation`), the base-set controller at `Â_b = A_ind + β A_dep` of the
+/// full one's `Â` gives the same torque at every state. Both are stepped on the same
+/// measurements (the states of the full set's closed loop on the ideal link, 1 s of
+/// each arm, with and without the friction columns): the torque and the filtered
+/// prediction error `e_f` agree, whose regressor `W` takes the selection too (the
+/// potential-energy constant a dependent parameter carries is cancelled by the `W`
+/// filter's start at `−H(0)`; were it not, `e_f` would differ by that constant's
+/// filtered share from the first steps). Fed the same states, not run in two closed
+/// loops: the singularity guard and a Coulomb column switch where an error or a
+/// velocity crosses a threshold, and two loops 1e-12 apart cross it a step apart
+/// (seen on the iiwa at 55 ms). Tolerance: `β` comes from a least-squares solve, exact
+/// to ~1e-13 relative; seen on the Panda: 2e-14 N m, 2e-13 J. 1e-10 (N m, J) is far
+/// above that and far below what a wrong column (a parameter of 1e-3 or more) changes.
+#[test]
+fn base_set_and_full_set_are_the_same_controller() {
+    use tsmc_hil::dynamic::Controller;
+    use tsmc_hil::{simulate, LinkKind, Scenario, Status};
+    for (name, friction) in [
+        ("panda", false),
+        ("ur5", false),
+        ("ur5", true),
+        ("iiwa", false),
+        ("iiwa", true),
+    ] {
+        let file = scenarios().join(format!("{name}.toml"));
+        let load = |set: &str| {
+            let over: Vec<String> = vec![
+                "duration = 1".into(),
+                format!("arm.friction = {friction}"),
+                "controller.law = \"no-adaptation\"".into(),
+                format!("arm.parameter_set = \"{set}\""),
+            ];
+            Scenario::load(Some(&file), &over).unwrap_or_else(|e| panic!("{name}: {e}"))
+        };
+        let (sf, sb) = (load("full"), load("base"));
+        let run = simulate(&sf, LinkKind::Ideal).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(run.summary.outcome.status, Status::Ok, "{name}");
+        let tr = run.trace();
+        let n = tr.joints;
+        let (mut full, mut base) = (Controller::new(&sf).unwrap(), Controller::new(&sb).unwrap());
+        assert!(base.parameters() < full.parameters(), "{name}");
+        let (mut dtau, mut def, mut biggest_ef) = (0.0f64, 0.0f64, 0.0f64);
+        for k in 0..tr.rows {
+            let (q, qd) = (&tr.q[k * n..(k + 1) * n], &tr.qd[k * n..(k + 1) * n]);
+            let dt = if k == 0 {
+                sf.period
+            } else {
+                tr.t[k] - tr.t[k - 1]
+            };
+            let a = full.step(q, qd, tr.t[k], dt).unwrap();
+            let b = base.step(q, qd, tr.t[k], dt).unwrap();
+            for (x, y) in a.torque.iter().zip(&b.torque) {
+                dtau = dtau.max((x - y).abs());
+            }
+            def = def.max((a.e_f - b.e_f).abs());
+            biggest_ef = biggest_ef.max(a.e_f.abs());
+        }
+        assert!(
+            dtau < 1e-10 && def < 1e-10,
+            "{name} ({friction}): {dtau:e} N m, {def:e} J"
+        );
+        // and e_f is not trivially zero: the torque does work on the arm
+        assert!(biggest_ef > 1e-4, "{name}: {biggest_ef:e}");
+    }
+}
+
+/// A base-set scenario refuses a per-parameter list of the full set's length, naming
+/// the key and the count it needs.
+#[test]
+fn base_set_lists_have_the_base_count() {
+    use tsmc_hil::Scenario;
+    let file = scenarios().join("ur5.toml");
+    let err = Scenario::load(
+        Some(&file),
+        &[
+            "arm.parameter_set = \"base\"".into(),
+            format!("controller.adaptation = [{}]", vec!["0.1"; 60].join(", ")),
+        ],
+    )
+    .expect_err("60 gains for 36 parameters");
+    assert_eq!(err.field.as_deref(), Some("controller.adaptation"), "{err}");
+    assert!(err.message.contains("36 entries expected"), "{err}");
+    let ok = Scenario::load(
+        Some(&file),
+        &[
+            "arm.parameter_set = \"base\"".into(),
+            format!("controller.adaptation = [{}]", vec!["0.1"; 36].join(", ")),
+        ],
+    );
+    assert!(ok.is_ok(), "{:?}", ok.err());
+}
+
+/// An exciting reference for a URDF arm is optimised on its base set: on the full set
+/// `λ_min(∫YᵀY)` is 0 for every reference, and the optimiser says so by key.
+#[test]
+fn optimise_reference_on_a_urdf_arm_needs_the_base_set() {
+    use tsmc_hil::scenario::exciting::{optimise, DesignOptions};
+    use tsmc_hil::Scenario;
+    let s = Scenario::load(Some(&scenarios().join("ur5.toml")), &[]).unwrap();
+    let e = optimise(&s, &DesignOptions::default()).expect_err("full set");
+    assert_eq!(e.field.as_deref(), Some("arm.parameter_set"), "{e}");
+    assert!(e.message.contains("base"), "{e}");
+}

@@ -100,6 +100,13 @@ impl<T: Real, const N: usize> WireModel<N> for Planar<T, N> {
 /// spatial Geometry frame is future work, with the spatial firmware builds).
 impl<T: Real, const N: usize> WireModel<N> for tsmc_core::Spatial<T, N> {}
 
+/// A model on its base parameters sends what its full model sends: none yet for the
+/// spatial chains it is used with.
+impl<M, const N: usize, const QF: usize, const QB: usize> WireModel<N>
+    for tsmc_core::base::BaseModel<M, QF, QB>
+{
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

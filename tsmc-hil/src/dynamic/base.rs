@@ -113,6 +113,26 @@ impl BaseSet {
             .collect()
     }
 
+    /// Each base parameter's short name: its independent parameter's name where it is
+    /// that parameter alone (`panda_link7.mcx`), `base:` and the name where dependent
+    /// ones are folded into it (`base:panda_link2.Izz`; [`BaseSet::combinations`] gives
+    /// the whole combination).
+    pub fn short_names(&self) -> Vec<String> {
+        self.independent
+            .iter()
+            .enumerate()
+            .map(|(i, &k)| {
+                let alone = self.beta.row(i).iter().all(|b| *b == 0.0);
+                let name = &self.names[k];
+                if alone {
+                    name.clone()
+                } else {
+                    format!("base:{name}")
+                }
+            })
+            .collect()
+    }
+
     /// The dependent parameters that enter no base parameter: no motion identifies them
     /// and they change nothing in the dynamics.
     pub fn without_effect(&self) -> Vec<&str> {
@@ -169,6 +189,7 @@ mod tests {
         assert!((b.beta[(0, 0)] - 2.0).abs() < 1e-12 && (b.beta[(1, 0)] - 1.0).abs() < 1e-12);
         assert_eq!(b.without_effect(), ["d"]);
         assert_eq!(b.combinations(), ["a + 2·c", "b + c"]);
+        assert_eq!(b.short_names(), ["base:a", "base:b"]);
         assert_eq!(b.values(&[1.0, 1.0, 1.0, 5.0]), [3.0, 2.0]);
     }
 }

@@ -49,6 +49,8 @@ trait Erased: Send + Sync {
 struct Sized<T: Real, M, const N: usize, const Q: usize> {
     controller: tsmc_core::Controller<T, M, N, Q>,
     reference: SineReference<N, 2>,
+    /// Slots that carry a parameter (a base-set build's inert ones are left out).
+    used: usize,
 }
 
 fn to_f<T: Real, const N: usize>(v: &SVector<T, N>) -> Vec<f64> {
@@ -121,7 +123,9 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone + Send + Sync, const N: usize, const 
     }
 
     fn a_hat(&self) -> Vec<f64> {
-        to_f(&self.controller.a_hat())
+        let mut a = to_f(&self.controller.a_hat());
+        a.truncate(self.used);
+        a
     }
 
     fn reset(&mut self) {
@@ -138,7 +142,7 @@ impl<T: Real, M: ArmModel<T, N, Q> + Clone + Send + Sync, const N: usize, const 
             .controller
             .model()
             .torque_regressor(&v[0], &v[1], &v[2], &v[3]);
-        Ok(DMatrix::from_fn(N, Q, |i, j| y[(i, j)].to_f64()))
+        Ok(DMatrix::from_fn(N, self.used, |i, j| y[(i, j)].to_f64()))
     }
 }
 
@@ -197,6 +201,7 @@ impl Controller {
                     Ok(Box::new(Sized {
                         controller,
                         reference: SineReference::new(s.reference::<N>()?),
+                        used: arm.used_parameters(),
                     }))
                 }
                 match s.precision {

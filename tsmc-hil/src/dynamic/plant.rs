@@ -143,7 +143,8 @@ impl Plant {
                 s: &Scenario,
                 arm: A,
             ) -> Self::Out {
-                let parameters = arm.parameters().iter().copied().collect();
+                let used = arm.used_parameters();
+                let parameters = arm.parameters().iter().take(used).copied().collect();
                 let plant = tsmc_plant::Plant::new(s.plant_config(arm)?);
                 Ok(Box::new(Sized::<A, N, Q> { plant, parameters }))
             }

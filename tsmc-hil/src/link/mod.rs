@@ -12,6 +12,7 @@ pub mod port;
 pub mod qemu;
 pub mod realtime;
 pub mod record;
+pub mod scene;
 pub mod serial;
 pub mod stats;
 pub mod time;

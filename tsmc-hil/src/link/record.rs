@@ -21,7 +21,10 @@
 //!   says which);
 //! - metadata `tsmc`: `clock`, `link`, `scenario`, `joints`, `parameters`,
 //!   `protocol_version`; attachment `scenario.toml`: the scenario as run, so a replay
-//!   can rebuild the node.
+//!   can rebuild the node;
+//! - the arm's motion for Foxglove's panels: `/joint_states` every period, and for a
+//!   URDF arm `/tf` (`foxglove.FrameTransforms`) and `/robot_description` with the
+//!   URDF, attached as `robot.urdf` too ([`super::scene`]).
 
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -34,6 +37,7 @@ use base64::Engine;
 use serde_json::{json, Value};
 use tsmc_proto::Decoder;
 
+use super::scene::{self, Frames};
 use crate::Error;
 
 /// The JSON schema of every recorded frame (schema name `tsmc.Frame`).
@@ -103,6 +107,17 @@ struct State {
     sequence: u32,
     frames: [u64; 3],
     error: Option<String>,
+    arm: ArmChannels,
+}
+
+/// The arm's channels ([`super::scene`]).
+struct ArmChannels {
+    joint_states: u16,
+    names: Vec<String>,
+    /// `/tf` and the arm's frames, for a URDF arm.
+    tf: Option<(u16, Frames)>,
+    /// The time from which the next `/tf` is due.
+    next_tf: f64,
 }
 
 /// An MCAP recording being written; shared by the run and its link (`Arc`), written
@@ -133,6 +148,12 @@ pub struct Recorded {
     pub to_host: u64,
     /// Ticks on `/tsmc/node_tick`.
     pub ticks: u64,
+}
+
+fn wall_ns() -> u64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as u64)
 }
 
 fn err(path: &Path, e: impl std::fmt::Display) -> Error {
@@ -196,6 +217,72 @@ impl Recorder {
                 .add_channel(schema, d.topic(), "json", &BTreeMap::new())
                 .map_err(|e| err(path, e))?;
         }
+        let json_schema = |w: &mut mcap::Writer<BufWriter<File>>, name: &str, text: &str| {
+            w.add_schema(name, "jsonschema", text.as_bytes())
+                .map_err(|e| err(path, e))
+        };
+        let states = json_schema(&mut w, "tsmc.JointState", scene::JOINT_STATE_SCHEMA)?;
+        let joint_states = w
+            .add_channel(states, "/joint_states", "json", &BTreeMap::new())
+            .map_err(|e| err(path, e))?;
+        let urdf = match &scenario.arm {
+            crate::scenario::ArmSpec::Urdf(u) => Some((u, u.chain().map_err(Error::Scenario)?)),
+            _ => None,
+        };
+        let names = match &urdf {
+            Some((_, c)) => c.joint_names.clone(),
+            None => (1..=N).map(|i| format!("joint{i}")).collect(),
+        };
+        let mut tf = None;
+        if let Some((u, c)) = &urdf {
+            let text = std::fs::read_to_string(&u.urdf).map_err(|e| err(&u.urdf, e))?;
+            let schema = json_schema(
+                &mut w,
+                "foxglove.FrameTransforms",
+                scene::FRAME_TRANSFORMS_SCHEMA,
+            )?;
+            let tf_channel = w
+                .add_channel(schema, "/tf", "json", &BTreeMap::new())
+                .map_err(|e| err(path, e))?;
+            let schema = json_schema(
+                &mut w,
+                "tsmc.RobotDescription",
+                scene::ROBOT_DESCRIPTION_SCHEMA,
+            )?;
+            let description = w
+                .add_channel(schema, "/robot_description", "json", &BTreeMap::new())
+                .map_err(|e| err(path, e))?;
+            let log_time = match clock {
+                Clock::Virtual => 0,
+                Clock::Wall => wall_ns(),
+            };
+            let header = mcap::records::MessageHeader {
+                channel_id: description,
+                sequence: 0,
+                log_time,
+                publish_time: log_time,
+            };
+            w.write_to_known_channel(&header, json!({ "data": text }).to_string().as_bytes())
+                .map_err(|e| err(path, e))?;
+            w.attach(&mcap::Attachment {
+                log_time: 0,
+                create_time: 0,
+                name: "robot.urdf".into(),
+                media_type: "application/xml".into(),
+                data: std::borrow::Cow::Owned(text.into_bytes()),
+            })
+            .map_err(|e| err(path, e))?;
+            let frames = Frames {
+                root: c.root_link.clone(),
+                links: c
+                    .links
+                    .iter()
+                    .map(|l| l.first().cloned().unwrap_or_default())
+                    .collect(),
+                joints: c.joints.clone(),
+            };
+            tf = Some((tf_channel, frames));
+        }
         let metadata = BTreeMap::from([
             ("clock".to_owned(), clock.name().to_owned()),
             ("link".to_owned(), link.to_owned()),
@@ -228,6 +315,12 @@ impl Recorder {
                 sequence: 0,
                 frames: [0; 3],
                 error: None,
+                arm: ArmChannels {
+                    joint_states,
+                    names,
+                    tf,
+                    next_tf: f64::NEG_INFINITY,
+                },
             }),
             decode: decode_frame::<N, Q>,
             clock,
@@ -255,12 +348,7 @@ impl Recorder {
                 json!(base64::engine::general_purpose::STANDARD.encode(bytes)),
             );
         }
-        let log_time = match self.clock {
-            Clock::Virtual => (t.max(0.0) * 1e9).round() as u64,
-            Clock::Wall => SystemTime::now()
-                .duration_since(UNIX_EPOCH)
-                .map_or(0, |d| d.as_nanos() as u64),
-        };
+        let log_time = self.log_time(t);
         let data = v.to_string();
         let Ok(mut s) = self.state.lock() else {
             return;
@@ -283,6 +371,55 @@ impl Recorder {
         };
         if let Err(e) = result {
             s.error = Some(e.to_string());
+        }
+    }
+
+    fn log_time(&self, t: f64) -> u64 {
+        match self.clock {
+            Clock::Virtual => (t.max(0.0) * 1e9).round() as u64,
+            Clock::Wall => wall_ns(),
+        }
+    }
+
+    /// Records the arm at the plant's time `t` (s): its joint states on
+    /// `/joint_states`, and for a URDF arm its frames on `/tf` (at most
+    /// [`scene::TF_RATE_HZ`] a second); `tau` is the torque applied over the period.
+    pub fn arm(&self, t: f64, q: &[f64], qd: &[f64], tau: &[f64]) {
+        let log_time = self.log_time(t);
+        let Ok(mut s) = self.state.lock() else {
+            return;
+        };
+        if s.error.is_some() {
+            return;
+        }
+        let mut messages = vec![(
+            s.arm.joint_states,
+            scene::joint_state(t, &s.arm.names, q, qd, tau),
+        )];
+        if let Some((channel, frames)) = &s.arm.tf {
+            if t >= s.arm.next_tf {
+                messages.push((*channel, frames.transforms(t, q)));
+            }
+        }
+        if messages.len() > 1 {
+            s.arm.next_tf = t + 1.0 / scene::TF_RATE_HZ - 1e-9;
+        }
+        for (channel_id, v) in messages {
+            let header = mcap::records::MessageHeader {
+                channel_id,
+                sequence: s.sequence,
+                log_time,
+                publish_time: log_time,
+            };
+            s.sequence = s.sequence.wrapping_add(1);
+            let result = match s.writer.as_mut() {
+                Some(w) => w.write_to_known_channel(&header, v.to_string().as_bytes()),
+                None => return,
+            };
+            if let Err(e) = result {
+                s.error = Some(e.to_string());
+                return;
+            }
         }
     }
 

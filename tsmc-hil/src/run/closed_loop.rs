@@ -49,6 +49,8 @@ pub fn run_watched<A: Arm<N, Q>, const N: usize, const Q: usize>(
     let start_time = scenario.start_time;
     let reference = scenario.reference::<N>()?;
     let a_true = arm.parameters();
+    // a base-set build's inert slots are left out of the trace and the reports
+    let used = arm.used_parameters();
     let mut plant: Plant<A, N> = Plant::new(scenario.plant_config(arm)?);
     let rho = scenario.controller.rho.vector::<N>("controller.rho")?;
     let mut metrics = Metrics::<N, Q>::new(period, rho).with_snapshots(steps);
@@ -171,6 +173,14 @@ pub fn run_watched<A: Arm<N, Q>, const N: usize, const Q: usize>(
         a_max = a_max.sup(&a_hat);
         // the torque this sample's reply sets (the held one if none arrived)
         let tau = replies.last().map_or(plant.torque(), |r| r.torque);
+        if let Some(r) = &recorder {
+            r.arm(
+                t_run,
+                truth.q.as_slice(),
+                truth.qd.as_slice(),
+                tau.as_slice(),
+            );
+        }
         metrics.observe(t_run, &e, &tau, diagnostics.as_ref(), required.as_ref());
         if k % scenario.decimate as usize == 0 {
             let mut values = Vec::with_capacity(2 + 7 * N + Q);
@@ -179,7 +189,7 @@ pub fn run_watched<A: Arm<N, Q>, const N: usize, const Q: usize>(
                 values.extend(v.iter());
             }
             values.push(ef);
-            values.extend(a_hat.iter());
+            values.extend(a_hat.iter().take(used));
             let row = Row { joints: N, values };
             if let Some(sink) = watch.trace {
                 sink.row(&row).map_err(Error::Output)?;
@@ -254,7 +264,7 @@ pub fn run_watched<A: Arm<N, Q>, const N: usize, const Q: usize>(
     let steps = ran;
     progress.set_position(steps as u64);
     let wall = start.elapsed().as_secs_f64();
-    let as_vec = |v: &SVector<f64, Q>| v.iter().copied().collect::<Vec<f64>>();
+    let as_vec = |v: &SVector<f64, Q>| v.iter().take(used).copied().collect::<Vec<f64>>();
     // a URDF arm's names come from its file: read once for the report and the summary
     let parameter_names = scenario.parameter_names();
     let summary = Summary {
@@ -278,7 +288,7 @@ pub fn run_watched<A: Arm<N, Q>, const N: usize, const Q: usize>(
         parameter_error_final: parameter_error(&a_hat, &a_true),
         joints: metrics.joints(),
         excitation: {
-            let mut x = metrics.excitation(&config.gains.adaptation, config.gains.gamma);
+            let mut x = metrics.excitation(&config.gains.adaptation, config.gains.gamma, used);
             x.rename(&parameter_names);
             x
         },

@@ -278,12 +278,19 @@ impl<const N: usize, const Q: usize> Metrics<N, Q> {
     /// The excitation report ([`Excitation::analyse`]) for adaptation gains
     /// `adaptation` (`Γ`'s diagonal) and `gamma`; empty where the link carried no
     /// regressors.
-    pub fn excitation(&self, adaptation: &SVector<f64, Q>, gamma: f64) -> Excitation {
+    ///
+    /// Only the first `used` parameters are analysed: a base-set build's inert slots
+    /// (zero regressor columns, `tsmc_core::base`) would only add zero eigenvalues.
+    pub fn excitation(&self, adaptation: &SVector<f64, Q>, gamma: f64, used: usize) -> Excitation {
+        let u = used.min(Q);
+        let block = |m: &nalgebra::SMatrix<f64, Q, Q>| {
+            m.view((0, 0), (u, u)).iter().copied().collect::<Vec<f64>>()
+        };
         let mut x = Excitation::analyse(
-            self.ww.as_slice(),
-            self.yy.as_slice(),
+            &block(&self.ww),
+            &block(&self.yy),
             self.regressor_samples as f64 * self.period,
-            adaptation.as_slice(),
+            adaptation.as_slice().get(..u).unwrap_or(&[]),
             gamma,
         );
         if x.yy_rank.is_some() {

@@ -6,7 +6,12 @@ use nalgebra::SVector;
 use tsmc_core::{ArmModel, Planar, Real, Spatial, TwoLink, TwoLinkParams};
 use tsmc_plant::{Dynamics, PlanarArm, SpatialArm, TwoLinkArm};
 
-use crate::scenario::{ArmSpec, Scenario, ScenarioError};
+use std::sync::Arc;
+
+use tsmc_core::base::BaseModel;
+
+use crate::dynamic::BaseSet;
+use crate::scenario::{ArmSpec, ParameterSet, Scenario, ScenarioError};
 
 /// What a model sends over a wire of its constants (the [`Arm::Model`] bound): for a
 /// model of one's own arm, whose constants are compiled in, `impl WireModel<N> for
@@ -22,6 +27,12 @@ pub trait Arm<const N: usize, const Q: usize>: Dynamics<N> + Clone + Send + Sync
     fn model<T: Real>(&self) -> Self::Model<T>;
     /// The true parameter vector `A`, from the physical parameters.
     fn parameters(&self) -> SVector<f64, Q>;
+    /// How many of the `Q` slots carry a parameter: `Q`, but for a base-set arm whose
+    /// build has more slots than its base parameters (the rest are inert,
+    /// `tsmc_core::base`), which reports leave out.
+    fn used_parameters(&self) -> usize {
+        Q
+    }
 }
 
 impl Arm<2, 7> for TwoLinkArm {
@@ -70,6 +81,90 @@ impl<const N: usize, const Q: usize> Arm<N, Q> for SpatialArm<N> {
 
     fn parameters(&self) -> SVector<f64, Q> {
         SpatialArm::parameters::<Q>(self)
+    }
+}
+
+/// A URDF arm whose controller estimates its base parameters: the plant is the
+/// [`SpatialArm`]; the model is [`BaseModel`] on the spatial model's `QF` columns, in
+/// `Q` slots (at least the base count: [`base_slots`]).
+#[derive(Debug, Clone)]
+pub struct BaseArm<const N: usize, const QF: usize> {
+    /// The plant.
+    pub arm: SpatialArm<N>,
+    /// The base set of the arm's full parameters.
+    pub base: Arc<BaseSet>,
+}
+
+/// The slots a base-set build of `n` joints has: `7n` (`9n` with friction). A
+/// revolute joint's body leaves at most seven base parameters after its mass and two
+/// inertia terms are regrouped into the body before it (Mayeda, Yoshida & Osuka, IEEE
+/// T-RA 6(3), 1990), a prismatic one fewer, and the friction columns are all
+/// independent: every chain fits, and one build takes every arm of its size.
+pub const fn base_slots(n: usize, friction: bool) -> usize {
+    if friction {
+        9 * n
+    } else {
+        7 * n
+    }
+}
+
+impl<const N: usize, const QF: usize> Dynamics<N> for BaseArm<N, QF> {
+    fn mass_matrix(&self, q: &SVector<f64, N>) -> nalgebra::SMatrix<f64, N, N> {
+        self.arm.mass_matrix(q)
+    }
+    fn coriolis(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> nalgebra::SMatrix<f64, N, N> {
+        self.arm.coriolis(q, qd)
+    }
+    fn gravity(&self, q: &SVector<f64, N>) -> SVector<f64, N> {
+        self.arm.gravity(q)
+    }
+    fn friction(&self, qd: &SVector<f64, N>) -> SVector<f64, N> {
+        self.arm.friction(qd)
+    }
+    fn potential(&self, q: &SVector<f64, N>) -> f64 {
+        self.arm.potential(q)
+    }
+    fn remove_bias(
+        &self,
+        tau: &SVector<f64, N>,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+    ) -> SVector<f64, N> {
+        self.arm.remove_bias(tau, q, qd)
+    }
+    fn kinetic(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> f64 {
+        self.arm.kinetic(q, qd)
+    }
+    fn terms(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> tsmc_plant::Terms<N> {
+        self.arm.terms(q, qd)
+    }
+    fn with_tip_payload(&self, mass: f64) -> Self {
+        // the base set depends on the kinematics only: a payload changes the values
+        BaseArm {
+            arm: self.arm.with_tip_payload(mass),
+            base: self.base.clone(),
+        }
+    }
+}
+
+impl<const N: usize, const QF: usize, const Q: usize> Arm<N, Q> for BaseArm<N, QF> {
+    type Model<T: Real> = BaseModel<Spatial<T, N>, QF, Q>;
+
+    fn model<T: Real>(&self) -> Self::Model<T> {
+        // the base set has at most `Q` entries, in increasing order, below `QF`, by
+        // construction (`visit_urdf` checks the count against the slots)
+        BaseModel::new(self.arm.chain::<T>(), &self.base.independent)
+            .unwrap_or_else(|_| unreachable!("base set checked against the build's slots"))
+    }
+
+    fn parameters(&self) -> SVector<f64, Q> {
+        let full: SVector<f64, QF> = self.arm.parameters::<QF>();
+        let values = self.base.values(full.as_slice());
+        SVector::from_fn(|i, _| values.get(i).copied().unwrap_or(0.0))
+    }
+
+    fn used_parameters(&self) -> usize {
+        self.base.independent.len()
     }
 }
 
@@ -124,18 +219,50 @@ fn visit_urdf<V: Visit>(
     v: V,
 ) -> Result<V::Out, ScenarioError> {
     let chain = u.chain()?;
+    if u.parameter_set == ParameterSet::Base {
+        let base = Arc::new(u.base_set(&chain)?);
+        let (n, count) = (chain.joints.len(), base.independent.len());
+        let slots = base_slots(n, u.friction);
+        if count > slots {
+            return Err(ScenarioError::field(
+                "arm.parameter_set",
+                format!(
+                    "\"base\": the arm has {count} base parameters, a {n}-joint build has {slots} slots (7 a joint, 9 with friction); use \"full\""
+                ),
+            ));
+        }
+        if let Some(out) = with_spatial_size!(n, u.friction, |N, QF| {
+            const B: usize = QF - 3 * N;
+            u.arm::<N>(&chain).map(|arm| {
+                v.visit::<_, N, B>(
+                    s,
+                    BaseArm::<N, QF> {
+                        arm,
+                        base: base.clone(),
+                    },
+                )
+            })
+        })
+        .flatten()
+        {
+            return Ok(out);
+        }
+        return Err(too_many_joints(&chain));
+    }
     with_spatial_size!(chain.joints.len(), u.friction, |N, Q| u
         .arm::<N>(&chain)
         .map(|a| v.visit::<_, N, Q>(s, a)))
     .flatten()
-    .ok_or_else(|| {
-        ScenarioError::field(
-            "arm.joints",
-            format!(
-                "1 to {MAX_SPATIAL_JOINTS} controlled joints supported, {} given ({})",
-                chain.joints.len(),
-                chain.joint_names.join(", ")
-            ),
-        )
-    })
+    .ok_or_else(|| too_many_joints(&chain))
+}
+
+fn too_many_joints(chain: &crate::scenario::urdf::UrdfChain) -> ScenarioError {
+    ScenarioError::field(
+        "arm.joints",
+        format!(
+            "1 to {MAX_SPATIAL_JOINTS} controlled joints supported, {} given ({})",
+            chain.joints.len(),
+            chain.joint_names.join(", ")
+        ),
+    )
 }

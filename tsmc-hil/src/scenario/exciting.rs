@@ -221,6 +221,8 @@ struct Problem<M, const N: usize, const Q: usize> {
     t0: f64,
     duration: f64,
     own: SumOfSines<f64, N, 2>,
+    /// Parameters among the `Q` slots (a base-set build's inert ones carry none).
+    used: usize,
 }
 
 /// Coefficients a joint in the search vector: offset, then sine and cosine of each
@@ -233,6 +235,16 @@ impl<M: ArmModel<f64, N, Q>, const N: usize, const Q: usize> Problem<M, N, Q> {
         arm: &A,
         o: &DesignOptions,
     ) -> Result<Self, ScenarioError> {
+        if let crate::scenario::ArmSpec::Urdf(u) = &s.arm {
+            if u.parameter_set == crate::scenario::ParameterSet::Full {
+                return Err(ScenarioError::field(
+                    "arm.parameter_set",
+                    "\"full\": ten parameters a body include combinations no motion \
+                     identifies, so λ_min(∫YᵀY) is 0 for every reference; optimise on \
+                     the base set (arm.parameter_set = \"base\")",
+                ));
+            }
+        }
         let limits = s.limits::<N>()?.ok_or_else(|| {
             ScenarioError::field(
                 "limits",
@@ -297,6 +309,7 @@ impl<M: ArmModel<f64, N, Q>, const N: usize, const Q: usize> Problem<M, N, Q> {
             t0: s.start_time,
             duration: s.duration,
             own: s.reference::<N>()?,
+            used: arm.used_parameters(),
         })
     }
 
@@ -354,7 +367,10 @@ impl<M: ArmModel<f64, N, Q>, const N: usize, const Q: usize> Problem<M, N, Q> {
         if violation > 0.0 {
             return violation;
         }
-        let lambda = sorted_eigenvalues(m).first().copied().unwrap_or(f64::NAN);
+        let lambda = sorted_eigenvalues(m, self.used)
+            .first()
+            .copied()
+            .unwrap_or(f64::NAN);
         if lambda.is_finite() {
             -lambda
         } else {
@@ -446,7 +462,7 @@ impl<M: ArmModel<f64, N, Q>, const N: usize, const Q: usize> Problem<M, N, Q> {
                 ),
             ));
         }
-        let e = sorted_eigenvalues(m);
+        let e = sorted_eigenvalues(m, self.used);
         // the scenario's own reference over its run (it need not be periodic), on the
         // same grid spacing
         let points = ((self.duration / t) * fine as f64).ceil().max(2.0) as usize;
@@ -459,7 +475,7 @@ impl<M: ArmModel<f64, N, Q>, const N: usize, const Q: usize> Problem<M, N, Q> {
             points,
             false,
         );
-        let own = sorted_eigenvalues(own);
+        let own = sorted_eigenvalues(own, self.used);
         let lo = |e: &[f64]| e.first().copied().unwrap_or(0.0);
         let hi = |e: &[f64]| e.last().copied().unwrap_or(0.0);
         let start = r.evaluate(self.t0);
@@ -496,8 +512,11 @@ impl<M: ArmModel<f64, N, Q>, const N: usize, const Q: usize> Problem<M, N, Q> {
     }
 }
 
-fn sorted_eigenvalues<const Q: usize>(m: SMatrix<f64, Q, Q>) -> Vec<f64> {
-    let d = DMatrix::from_column_slice(Q, Q, m.as_slice());
+/// The eigenvalues of `m`'s leading `used × used` block (the parameters; a base-set
+/// build's inert slots would add zeros), ascending.
+fn sorted_eigenvalues<const Q: usize>(m: SMatrix<f64, Q, Q>, used: usize) -> Vec<f64> {
+    let u = used.min(Q);
+    let d = DMatrix::from_fn(u, u, |i, j| m[(i, j)]);
     let mut e: Vec<f64> = SymmetricEigen::new(d).eigenvalues.iter().copied().collect();
     e.sort_by(f64::total_cmp);
     e

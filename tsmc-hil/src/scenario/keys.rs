@@ -121,6 +121,7 @@ pub const MAX_TRACE_BYTES: f64 = 4.0 * 1024.0 * 1024.0 * 1024.0;
 const LAWS: &[&str] = &["paper", "linear", "tracking-only", "no-adaptation"];
 const PRECISIONS: &[&str] = &["f32", "f64"];
 const MODELS: &[&str] = &["two-link", "planar", "urdf"];
+const PARAMETER_SETS: &[&str] = &["full", "base"];
 const POLICIES: &[&str] = &["drop", "apply"];
 const NODE_STEPS: &[&str] = &["event", "timer"];
 const REFERENCE_KINDS: &[&str] = &["sines", "fourier"];
@@ -333,6 +334,13 @@ pub const KEYS: &[Key] = &[
         "false",
         Rule::Flag,
         "urdf: the controller's model estimates viscous and Coulomb friction a joint (12 parameters a joint, else 10)"
+    ),
+    key!(
+        "arm.parameter_set",
+        "-",
+        "full",
+        Rule::Choice(PARAMETER_SETS),
+        "urdf: the parameters the controller estimates: every body's ten (full) or the base set, the combinations motion identifies (fewer; Gautier 1990)"
     ),
     key!(
         "arm.m1",

@@ -69,6 +69,33 @@ impl Each {
         }
     }
 
+    /// The values as `Q` slots of which the first `used` are parameters (a base-set
+    /// build's: `tsmc_core::base`): one number fills those, a list has `used` entries,
+    /// and the inert slots after them take `pad`.
+    pub fn slots<const Q: usize>(
+        &self,
+        field: &str,
+        used: usize,
+        pad: f64,
+    ) -> Result<SVector<f64, Q>, ScenarioError> {
+        match self {
+            Each::All(x) if used < Q => {
+                Ok(SVector::from_fn(|i, _| if i < used { *x } else { pad }))
+            }
+            Each::List(v) if used < Q && v.len() == used => {
+                Ok(SVector::from_fn(|i, _| v.get(i).copied().unwrap_or(pad)))
+            }
+            Each::List(v) if used < Q => Err(ScenarioError::field(
+                field,
+                format!(
+                    "{used} entries expected (one a parameter), {} given",
+                    v.len()
+                ),
+            )),
+            _ => self.vector::<Q>(field),
+        }
+    }
+
     /// The first value (for reports).
     pub fn first(&self) -> f64 {
         match self {
@@ -427,6 +454,28 @@ pub struct UrdfSpec {
     /// friction (`12N` parameters) or none (`10N`).
     #[serde(default)]
     pub friction: bool,
+    /// Which parameters the controller estimates: the full set (ten a body) or the
+    /// base set (the combinations motion identifies: fewer, `tsmc_core::base`).
+    #[serde(default, skip_serializing_if = "ParameterSet::is_full")]
+    pub parameter_set: ParameterSet,
+}
+
+/// The parameters a URDF arm's controller estimates (`arm.parameter_set`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ParameterSet {
+    /// Ten a body (and two a joint with friction), Pinocchio's order.
+    #[default]
+    Full,
+    /// The base set (Gautier 1990): `Y_b = Y_ind`, `A_b = A_ind + β A_dep`, computed
+    /// when the scenario loads ([`crate::dynamic::BaseSet`]).
+    Base,
+}
+
+impl ParameterSet {
+    fn is_full(&self) -> bool {
+        *self == ParameterSet::Full
+    }
 }
 
 impl UrdfSpec {
@@ -466,6 +515,31 @@ impl UrdfSpec {
     ) -> Option<tsmc_plant::SpatialArm<N>> {
         chain.spatial_arm::<N>(nalgebra::Vector3::from(self.gravity))
     }
+
+    /// The base parameter set of `chain` with this scenario's friction choice and
+    /// gravity (the same set every call: the random states are seeded).
+    pub fn base_set(
+        &self,
+        chain: &crate::scenario::urdf::UrdfChain,
+    ) -> Result<crate::dynamic::BaseSet, ScenarioError> {
+        crate::dynamic::Model::from_chain(chain.clone(), self.friction, self.gravity)
+            .map(|m| m.base_parameters())
+            .map_err(|e| ScenarioError::field("arm.parameter_set", e.to_string()))
+    }
+
+    /// The number of parameters the controller estimates: `10N` (`12N` with
+    /// friction), or the base set's count (0 when the URDF cannot be read, which
+    /// validation reports).
+    pub fn parameter_count(&self) -> usize {
+        let full = self.joint_count() * if self.friction { 12 } else { 10 };
+        match self.parameter_set {
+            ParameterSet::Full => full,
+            ParameterSet::Base => self
+                .chain()
+                .and_then(|c| self.base_set(&c))
+                .map_or(0, |b| b.independent.len()),
+        }
+    }
 }
 
 impl PlanarSpec {
@@ -491,7 +565,7 @@ impl ArmSpec {
         match self {
             ArmSpec::TwoLink(_) => 7,
             ArmSpec::Planar(p) => 3 * p.links.len(),
-            ArmSpec::Urdf(u) => u.joint_count() * if u.friction { 12 } else { 10 },
+            ArmSpec::Urdf(u) => u.parameter_count(),
         }
     }
 
@@ -649,9 +723,11 @@ impl Scenario {
     /// [`crate::scenario::urdf::UrdfChain::parameter_names`]); empty for the others.
     pub fn parameter_names(&self) -> Vec<String> {
         match &self.arm {
-            ArmSpec::Urdf(u) => u
-                .chain()
-                .map_or(Vec::new(), |c| c.parameter_names(u.friction)),
+            ArmSpec::Urdf(u) => u.chain().map_or(Vec::new(), |c| match u.parameter_set {
+                ParameterSet::Full => c.parameter_names(u.friction),
+                // each base parameter by the independent one that stands for it
+                ParameterSet::Base => u.base_set(&c).map_or(Vec::new(), |b| b.short_names()),
+            }),
             _ => Vec::new(),
         }
     }
@@ -870,7 +946,10 @@ impl Scenario {
     ) -> Result<Config<T, N, Q>, ScenarioError> {
         let c = &self.controller;
         let vn = |e: &Each, f: &str| e.vector::<N>(f).map(|v| v.map(T::of));
-        let vq = |e: &Each, f: &str| e.vector::<Q>(f).map(|v| v.map(T::of));
+        // a base-set arm's build may have more slots than parameters: the inert ones
+        // take 0 (estimate, gain, projection box), which keeps them at 0
+        let used = self.arm.parameters().min(Q);
+        let vq = |e: &Each, f: &str| e.slots::<Q>(f, used, 0.0).map(|v| v.map(T::of));
         let ratio = |z: [u32; 2]| OddRatio::new(z[0], z[1]);
         // An invalid ratio is reported by validate() through check_ratios.
         let (mut p, mut r) = (
@@ -902,7 +981,8 @@ impl Scenario {
                         _: &Scenario,
                         arm: A,
                     ) -> Vec<f64> {
-                        arm.parameters().iter().copied().collect()
+                        let used = arm.used_parameters();
+                        arm.parameters().iter().take(used).copied().collect()
                     }
                 }
                 let a = crate::scenario::arm::visit(self, TrueA)?;

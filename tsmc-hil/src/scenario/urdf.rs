@@ -102,6 +102,8 @@ pub struct UrdfChain {
     pub tip: Vector3<f64>,
     /// That link's name.
     pub tip_link: String,
+    /// The root link's name: the base frame's.
+    pub root_link: String,
 }
 
 impl UrdfChain {
@@ -724,6 +726,7 @@ impl Urdf {
                 .collect::<Vec<_>>()
         };
         Ok(UrdfChain {
+            root_link: self.links[self.root].name.clone(),
             robot: self.robot.clone(),
             joint_names: controlled
                 .iter()
