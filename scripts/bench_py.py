@@ -2,7 +2,8 @@
 installed: pip install ./tsmc-py). Prints Markdown table rows.
 
 - tsmc.simulate of the 60 s paper run (full trace, ideal link), median of 15;
-- Controller.step from Python, median over 20 batches of 10,000 calls;
+- Controller.step from Python, median over 20 batches of 10,000 calls; reading
+  `ctl.last` and `ctl.last.s` likewise;
 - two threads each running simulate against one thread: throughput ratio (the GIL is
   released, so on 2 cores it approaches 2).
 """
@@ -44,6 +45,20 @@ def main() -> None:
             k += 1
         per.append((time.perf_counter() - t0) / batch)
     print(f"| tsmc.Controller.step from Python (f32, lists in, numpy out; median of 20 × 10,000) | {statistics.median(per) * 1e6:.2f} µs |")
+
+    # reading the last step's parts: one small object, its arrays made when read
+    per_last, per_s = [], []
+    for _ in range(20):
+        t0 = time.perf_counter()
+        for _ in range(batch):
+            c.last
+        t1 = time.perf_counter()
+        for _ in range(batch):
+            c.last.s
+        t2 = time.perf_counter()
+        per_last.append((t1 - t0) / batch)
+        per_s.append((t2 - t1) / batch)
+    print(f"| `ctl.last` / `ctl.last.s` from Python (median of 20 × 10,000) | {statistics.median(per_last) * 1e6:.2f} µs / {statistics.median(per_s) * 1e6:.2f} µs |")
 
     short = s.with_(duration=20.0, decimate=1000)
     runs = 6

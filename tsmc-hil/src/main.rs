@@ -916,6 +916,7 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
             if axes.len() > 2 {
                 return Err("a sweep has one or two axes".into());
             }
+            Design::check_axes(&axes)?;
             let shard = Shard::resolve(shard.as_deref(), shards, &|k| std::env::var(k).ok())?;
             if let Some(s) = shard {
                 eprintln!(

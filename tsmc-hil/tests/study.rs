@@ -455,3 +455,50 @@ fn the_indexed_job_runs_as_kubernetes_runs_it() {
         std::fs::read(full.join("sweep.csv")).unwrap()
     );
 }
+
+/// A key varied twice would have its first axis (or sample) overwritten in every run,
+/// so the study's column would lie: refused, naming the key, from the CLI, a study
+/// value and a Monte-Carlo sample.
+#[test]
+fn a_key_varied_twice_is_refused_by_name() {
+    use tsmc_hil::study::design::Design;
+    use tsmc_hil::study::spec::Study;
+    use tsmc_hil::study::sweep::Axis;
+    use tsmc_hil::{LinkKind, Scenario};
+    let axes = vec![
+        Axis::parse("link.drop=0,0.1").unwrap(),
+        Axis::parse("link.drop=0.2,0.3").unwrap(),
+    ];
+    let e = Study::grid(&Scenario::section4(), axes, LinkKind::Uart).unwrap_err();
+    assert!(
+        e.to_string().contains("link.drop") && e.to_string().contains("twice"),
+        "{e}"
+    );
+    let table = toml::from_str::<toml::Table>(tsmc_hil::scenario::SECTION4).unwrap();
+    let specs = [
+        "arm.m2=normal:1:0.1".to_string(),
+        "arm.m2=uniform:1:2".to_string(),
+    ];
+    let e = Design::monte_carlo(&specs, 10, 1, &table).unwrap_err();
+    assert_eq!(e.field.as_deref(), Some("arm.m2"), "{e}");
+    assert!(e.message.contains("twice"), "{e}");
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_tsmc-hil"))
+        .args([
+            "sweep",
+            "--vary",
+            "controller.k=1,2",
+            "--vary",
+            "controller.k=3,4",
+            "--out",
+        ])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("controller.k") && err.contains("twice"),
+        "{err}"
+    );
+}

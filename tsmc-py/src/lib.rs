@@ -74,8 +74,9 @@ impl Scenario {
 
     /// Parses JSON text of the same tree.
     #[staticmethod]
-    fn from_json(py: Python<'_>, text: &str) -> PyResult<Scenario> {
-        tsmc_hil::Scenario::from_json(text, &[])
+    #[pyo3(signature = (text, overrides = Vec::new()))]
+    fn from_json(py: Python<'_>, text: &str, overrides: Vec<String>) -> PyResult<Scenario> {
+        tsmc_hil::Scenario::from_json(text, &overrides)
             .map(Scenario)
             .map_err(|e| raise_scenario(py, e))
     }
@@ -243,26 +244,75 @@ fn not_a_vector(name: &str, what: &str) -> PyErr {
     })
 }
 
-/// The step's parts as a dict of numpy arrays and numbers.
-fn step_dict<'py>(py: Python<'py>, o: &StepOutput) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    let arr = |v: &Vec<f64>| PyArray1::from_slice(py, v);
-    d.set_item("torque", arr(&o.torque))?;
-    d.set_item("equivalent", arr(&o.equivalent))?;
-    d.set_item("sliding", arr(&o.sliding))?;
-    d.set_item("switching", arr(&o.switching))?;
-    d.set_item("error", arr(&o.error))?;
-    d.set_item("s", arr(&o.s))?;
-    d.set_item("qdd_r", arr(&o.qdd_r))?;
-    d.set_item("e_f", o.e_f)?;
-    d.set_item("y", o.y)?;
-    let f = PyDict::new(py);
-    f.set_item("first", o.flags.first)?;
-    f.set_item("guarded", o.flags.guarded)?;
-    f.set_item("saturated", o.flags.saturated)?;
-    f.set_item("projected", o.flags.projected)?;
-    d.set_item("flags", f)?;
-    Ok(d)
+/// The parts of one controller step (`tsmc_core::Output`): each array is made when it
+/// is read, so that taking `ctl.last` costs one small object, not nine arrays.
+#[pyclass(module = "tsmc._tsmc", name = "StepOutput", frozen)]
+struct PyStepOutput(StepOutput);
+
+#[pymethods]
+impl PyStepOutput {
+    /// The torque to apply, `T` of (5) (N m).
+    #[getter]
+    fn torque<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.0.torque)
+    }
+    /// `T̂ = Y Â`, the equivalent (model) torque.
+    #[getter]
+    fn equivalent<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.0.equivalent)
+    }
+    /// `−K S^r`.
+    #[getter]
+    fn sliding<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.0.sliding)
+    }
+    /// `−P sgn(S)` (or `−P sat(S/φ)`).
+    #[getter]
+    fn switching<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.0.switching)
+    }
+    /// The tracking error `E = Θ − Θd`.
+    #[getter]
+    fn error<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.0.error)
+    }
+    /// The sliding variable `S`.
+    #[getter]
+    fn s<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.0.s)
+    }
+    /// The reference acceleration `Θ̈r` (after the guard).
+    #[getter]
+    fn qdd_r<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.0.qdd_r)
+    }
+    /// The filtered prediction error `e_f`.
+    #[getter]
+    fn e_f(&self) -> f64 {
+        self.0.e_f
+    }
+    /// The filtered power `y`.
+    #[getter]
+    fn y(&self) -> f64 {
+        self.0.y
+    }
+    /// The step's flags: `first`, `guarded`, `saturated`, `projected`.
+    #[getter]
+    fn flags<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let f = PyDict::new(py);
+        let o = &self.0.flags;
+        f.set_item("first", o.first)?;
+        f.set_item("guarded", o.guarded)?;
+        f.set_item("saturated", o.saturated)?;
+        f.set_item("projected", o.projected)?;
+        Ok(f)
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "StepOutput(torque={:?}, e_f={:e}, flags={:?})",
+            self.0.torque, self.0.e_f, self.0.flags
+        )
+    }
 }
 
 /// The scenario's controller, stepped from Python.
@@ -331,8 +381,8 @@ impl Controller {
 
     /// The parts of the last step that succeeded (None before the first).
     #[getter]
-    fn last<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
-        self.last.as_ref().map(|o| step_dict(py, o)).transpose()
+    fn last(&self) -> Option<PyStepOutput> {
+        self.last.clone().map(PyStepOutput)
     }
 
     /// `Θd`, `Θ̇d`, `Θ̈d` of the scenario's reference at `t`.
@@ -845,6 +895,7 @@ impl Model {
 fn _tsmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Scenario>()?;
     m.add_class::<Controller>()?;
+    m.add_class::<PyStepOutput>()?;
     m.add_class::<Plant>()?;
     m.add_class::<Study>()?;
     m.add_class::<Model>()?;

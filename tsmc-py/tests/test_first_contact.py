@@ -2,10 +2,14 @@
 python-control bridge run by python-control itself, errors that name the key as
 written."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 import tsmc
+
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _views(x):
@@ -115,6 +119,51 @@ def test_errors_name_the_key_as_written():
         t.set("arm.mass2", 1)
     assert e.value.field == "arm.mass2"
     assert t == tsmc.Scenario.section4()  # unchanged
+
+
+def test_from_dict_names_the_key_as_written():
+    def with_(path, value):
+        d = tsmc.Scenario.section4().to_dict()
+        *up, last = path
+        node = d
+        for k in up:
+            node = node[k]
+        node[last] = value
+        return d
+
+    three = tsmc.Scenario.load(str(ROOT / "scenarios" / "three_link.toml")).to_dict()
+    three["arm"]["links"][1]["mas"] = 1.0
+    cases = [
+        (with_(["arm", "mass2"], 1.0), "arm.mass2", "nearest is `arm.m2`"),
+        (with_(["arm", "m2"], "heavy"), "arm.m2", "the text \"heavy\" given"),
+        (with_(["controller", "k"], [1.0, float("nan")]), "controller.k[1]", "NaN given"),
+        (with_(["controller", "k"], np.array([np.inf, 1.0])), "controller.k[0]", "inf given"),
+        (with_(["duration"], [1, 2]), "duration", "a list given"),
+        (with_(["controler"], {"k": 1.0}), "controler.k", "is not a scenario key"),
+        (three, "arm.links[1].mas", "nearest is `arm.links.mass`"),
+    ]
+    for d, field, said in cases:
+        with pytest.raises(tsmc.ScenarioError) as e:
+            tsmc.Scenario.from_dict(d)
+        assert e.value.field == field, (field, str(e.value))
+        assert said in str(e.value), str(e.value)
+        assert "expected f64" not in str(e.value) and "line" not in str(e.value), str(e.value)
+    # and a good tree round-trips
+    s = tsmc.Scenario.section4()
+    assert tsmc.Scenario.from_dict(s.to_dict()) == s
+
+
+def test_the_last_step_is_cheap_to_take_and_reads_as_before():
+    c = tsmc.Controller(tsmc.Scenario.section4(), precision="f64")
+    tau = c.step([0.2, 0.9], [0.1, 0.0], t=0.0, dt=1e-3)
+    o = c.last
+    assert isinstance(o, tsmc.StepOutput)
+    np.testing.assert_array_equal(o.torque, tau)
+    assert o.s.shape == (2,) and isinstance(o.e_f, float) and o.flags["first"] is True
+    # each read is a fresh array: changing one changes nothing in the controller
+    o.s[:] = 99.0
+    assert np.all(c.last.s != 99.0)
+    assert "StepOutput(" in repr(o)
 
 
 def test_tuning_refuses_what_no_trial_could_score_before_the_first_trial():

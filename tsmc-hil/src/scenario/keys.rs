@@ -812,6 +812,40 @@ pub fn check_override(key: &str, value: &toml::Value) -> Result<(), ScenarioErro
     check_entry(key, row.rule, row.unit, value)
 }
 
+/// A whole scenario tree (a dict from Python, JSON) checked key by key as
+/// [`check_override`] checks one: an unknown key named where it is, with the nearest
+/// known one, a value of the wrong kind with its key's rule, a list entry by its index;
+/// a list of tables (`arm.links`) by entry (`arm.links[1].mass`). What only the whole
+/// scenario can tell is validation's.
+pub fn check_tree(table: &toml::Table) -> Result<(), ScenarioError> {
+    fn walk(prefix: &str, table: &toml::Table) -> Result<(), ScenarioError> {
+        for (k, v) in table {
+            let path = if prefix.is_empty() {
+                k.clone()
+            } else {
+                format!("{prefix}.{k}")
+            };
+            match v {
+                toml::Value::Table(t) if find(&path).is_none() => walk(&path, t)?,
+                toml::Value::Array(items)
+                    if find(&path).is_none()
+                        && !items.is_empty()
+                        && items.iter().all(|x| x.is_table()) =>
+                {
+                    for (i, item) in items.iter().enumerate() {
+                        if let toml::Value::Table(t) = item {
+                            walk(&format!("{path}[{i}]"), t)?;
+                        }
+                    }
+                }
+                _ => check_override(&path, v)?,
+            }
+        }
+        Ok(())
+    }
+    walk("", table)
+}
+
 /// One value (or, for a list, each entry by its index) against `rule`.
 fn check_entry(at: &str, rule: Rule, unit: &str, value: &toml::Value) -> Result<(), ScenarioError> {
     use toml::Value as V;
@@ -947,6 +981,26 @@ pub fn table() -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A whole tree is checked key by key: the shipped scenarios pass; an unknown key,
+    /// a wrong kind and a bad entry of a list of tables are named where they are.
+    #[test]
+    fn a_tree_is_checked_key_by_key() {
+        for text in [crate::scenario::SECTION4] {
+            check_tree(&toml::from_str(text).unwrap()).unwrap();
+        }
+        let three: toml::Table =
+            toml::from_str(include_str!("../../../scenarios/three_link.toml")).unwrap();
+        check_tree(&three).unwrap();
+        let refused = |text: &str| check_tree(&toml::from_str(text).unwrap()).unwrap_err();
+        let e = refused("[arm]\nmass2 = 1.0");
+        assert_eq!(e.field.as_deref(), Some("arm.mass2"), "{e}");
+        assert!(e.message.contains("nearest is `arm.m2`"), "{e}");
+        let e = refused("duration = \"60\"");
+        assert_eq!(e.field.as_deref(), Some("duration"), "{e}");
+        let e = refused("[[arm.links]]\nmass = 1.0\n[[arm.links]]\nmass = -1.0");
+        assert_eq!(e.field.as_deref(), Some("arm.links[1].mass"), "{e}");
+    }
 
     #[test]
     fn lookup_strips_indices() {

@@ -881,6 +881,8 @@ impl Scenario {
                 "scenario (JSON): not a table of TOML values (null is not one): {e}"
             ))
         })?;
+        // every key named as the caller wrote it, before the re-serialised text is parsed
+        crate::scenario::keys::check_tree(&table)?;
         let text =
             toml::to_string(&table).map_err(|e| ScenarioError::new(format!("scenario: {e}")))?;
         Self::parse_ours(&text, overrides)

@@ -180,7 +180,14 @@ impl Design {
         if sample.is_empty() {
             return Err(ScenarioError::new("a Monte-Carlo study needs a --sample"));
         }
+        once_each(sample.iter().map(|s| s.key.as_str()), "--sample")?;
         Ok(Design::MonteCarlo { sample, runs, seed })
+    }
+
+    /// `axes` vary each key at most once (a second axis on a key would replace the
+    /// first's values in every run: refused, naming the key).
+    pub fn check_axes(axes: &[Axis]) -> Result<(), ScenarioError> {
+        once_each(axes.iter().map(|a| a.key.as_str()), "--vary")
     }
 
     /// The varied keys, in column order.
@@ -336,4 +343,19 @@ mod tests {
         }
         assert!(Design::monte_carlo(&["x=uniform:0:1".into()], 0, 1, &t).is_err());
     }
+}
+
+/// Each key varied once: a second axis (or sample) on a key would overwrite the first's
+/// value in every run, so the study's column would lie.
+fn once_each<'a>(keys: impl Iterator<Item = &'a str>, what: &str) -> Result<(), ScenarioError> {
+    let mut seen = std::collections::BTreeSet::new();
+    for k in keys {
+        if !seen.insert(k) {
+            return Err(ScenarioError::field(
+                k,
+                format!("{what} names this key twice: give its values in one axis"),
+            ));
+        }
+    }
+    Ok(())
 }

@@ -87,6 +87,7 @@ impl Study {
             )
             .into());
         }
+        Design::check_axes(&axes)?;
         Self::make(scenario, Vec::new(), Design::grid(axes), link)
     }
 

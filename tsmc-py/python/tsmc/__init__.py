@@ -99,6 +99,32 @@ def _apply(inner: "_tsmc.Scenario", overrides: Mapping[str, Any]) -> "_tsmc.Scen
     return inner.with_json_values(pairs) if pairs else inner
 
 
+def _split_non_finite(d: Mapping[str, Any], prefix: str) -> Tuple[Dict[str, Any], List[str]]:
+    """``d`` without the leaves that hold a non-finite number (which JSON cannot carry),
+    and those leaves as ``key=TOML`` overrides, so that the library's own rule names
+    them (``controller.k[1]``) when they are applied."""
+    plain: Dict[str, Any] = {}
+    spelled: List[str] = []
+    for k, v in d.items():
+        path = f"{prefix}.{k}" if prefix else str(k)
+        if isinstance(v, Mapping):
+            plain[k], more = _split_non_finite(v, path)
+            spelled += more
+        elif isinstance(v, (list, tuple)) and v and all(isinstance(x, Mapping) for x in v):
+            plain[k] = []
+            for i, x in enumerate(v):
+                p, more = _split_non_finite(x, f"{path}[{i}]")
+                plain[k].append(p)
+                spelled += more
+        else:
+            text = _toml_if_not_finite(v.tolist() if isinstance(v, np.ndarray) else v)
+            if text is None:
+                plain[k] = v
+            else:
+                spelled.append(f"{path}={text}")
+    return plain, spelled
+
+
 def _toml_if_not_finite(value: Any) -> Optional[str]:
     """A number, or a (nested) list of numbers, with a non-finite entry as TOML text
     (``nan``, ``[1.0, inf]``), which JSON cannot carry: the library's own rule then names
@@ -184,8 +210,11 @@ class Scenario:
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> "Scenario":
-        """A scenario from the same tree as its TOML, as a dict (what :meth:`to_dict` gives)."""
-        return cls(_tsmc.Scenario.from_json(json.dumps(d, default=_default)))
+        """A scenario from the same tree as its TOML, as a dict (what :meth:`to_dict` gives).
+        An unknown key, a value of the wrong kind or a non-finite entry raises
+        :class:`ScenarioError` naming it as written (``arm.mass2``, ``controller.k[1]``)."""
+        plain, spelled = _split_non_finite(d, "")
+        return cls(_tsmc.Scenario.from_json(json.dumps(plain, default=_default), spelled))
 
     def to_toml(self) -> str:
         """The scenario as TOML text (``from_toml`` of it gives an equal scenario)."""
@@ -353,20 +382,11 @@ def simulate(
     return Result(summary=summary, **d)
 
 
-@dataclass(frozen=True)
-class StepOutput:
-    """The parts of one controller step (``tsmc_core::Output``)."""
-
-    torque: np.ndarray
-    equivalent: np.ndarray
-    sliding: np.ndarray
-    switching: np.ndarray
-    error: np.ndarray
-    s: np.ndarray
-    qdd_r: np.ndarray
-    e_f: float
-    y: float
-    flags: Dict[str, bool]
+#: The parts of one controller step (``tsmc_core::Output``): ``torque``, ``equivalent``,
+#: ``sliding``, ``switching``, ``error``, ``s``, ``qdd_r`` (arrays, made when read),
+#: ``e_f``, ``y`` (floats) and ``flags`` (a dict: ``first``, ``guarded``, ``saturated``,
+#: ``projected``).
+StepOutput = _tsmc.StepOutput
 
 
 _GAIN_DEFAULTS: Dict[str, Any] = {
@@ -451,8 +471,7 @@ class Controller:
     @property
     def last(self) -> Optional[StepOutput]:
         """The parts of the last successful step (``None`` before the first)."""
-        d = self._c.last
-        return None if d is None else StepOutput(**d)
+        return self._c.last
 
     def reference(self, t: float) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The scenario's ``Θd``, ``Θ̇d``, ``Θ̈d`` at ``t`` (as :meth:`step` uses it)."""
