@@ -986,9 +986,7 @@ mod tests {
     /// a wrong kind and a bad entry of a list of tables are named where they are.
     #[test]
     fn a_tree_is_checked_key_by_key() {
-        for text in [crate::scenario::SECTION4] {
-            check_tree(&toml::from_str(text).unwrap()).unwrap();
-        }
+        check_tree(&toml::from_str(crate::scenario::SECTION4).unwrap()).unwrap();
         let three: toml::Table =
             toml::from_str(include_str!("../../../scenarios/three_link.toml")).unwrap();
         check_tree(&three).unwrap();

@@ -281,6 +281,21 @@ fn lookup(table: &toml::Table, key: &str) -> Option<f64> {
     v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
 }
 
+/// Each key varied once: a second axis (or sample) on a key would overwrite the first's
+/// value in every run, so the study's column would lie.
+fn once_each<'a>(keys: impl Iterator<Item = &'a str>, what: &str) -> Result<(), ScenarioError> {
+    let mut seen = std::collections::BTreeSet::new();
+    for k in keys {
+        if !seen.insert(k) {
+            return Err(ScenarioError::field(
+                k,
+                format!("{what} names this key twice: give its values in one axis"),
+            ));
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -343,19 +358,4 @@ mod tests {
         }
         assert!(Design::monte_carlo(&["x=uniform:0:1".into()], 0, 1, &t).is_err());
     }
-}
-
-/// Each key varied once: a second axis (or sample) on a key would overwrite the first's
-/// value in every run, so the study's column would lie.
-fn once_each<'a>(keys: impl Iterator<Item = &'a str>, what: &str) -> Result<(), ScenarioError> {
-    let mut seen = std::collections::BTreeSet::new();
-    for k in keys {
-        if !seen.insert(k) {
-            return Err(ScenarioError::field(
-                k,
-                format!("{what} names this key twice: give its values in one axis"),
-            ));
-        }
-    }
-    Ok(())
 }
