@@ -450,7 +450,7 @@ fn sweep_and_compare_take_any_number_of_joints() {
     write_csv(&dir.path().join("sweep.csv"), &axes, &rows).unwrap();
     let csv = std::fs::read_to_string(dir.path().join("sweep.csv")).unwrap();
     assert!(
-        csv.starts_with("index,controller.rho,status,rms_e1,max_e1,chattering1,deadline_misses"),
+        csv.starts_with("index,controller.rho,status,rms_e1_after_5s,max_e1_after_1s,chattering1,deadline_misses"),
         "{csv}"
     );
     let s = Scenario::parse(&chain_scenario(3), &["duration=1".into()]).unwrap();

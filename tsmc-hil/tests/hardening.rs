@@ -795,3 +795,44 @@ fn a_timer_node_needs_a_node() {
         "{e}"
     );
 }
+
+/// Every shipped scenario, and the scenario as the library writes it back, passes the
+/// key-by-key check of a whole tree (which runs on a file before its overrides and on a
+/// Python dict): no key the library writes is missing from the table.
+#[test]
+fn every_shipped_scenario_and_its_serialisation_pass_the_tree_check() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios");
+    let mut seen = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "toml") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).unwrap();
+        tsmc_hil::scenario::keys::check_tree(&toml::from_str(&text).unwrap())
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let s = Scenario::load(Some(&path), &["duration = 1".into()])
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let back: toml::Table = toml::from_str(&toml::to_string(&s).unwrap()).unwrap();
+        tsmc_hil::scenario::keys::check_tree(&back)
+            .unwrap_or_else(|e| panic!("{} written back: {e}", path.display()));
+        seen += 1;
+    }
+    assert!(seen >= 10, "{seen} scenarios");
+}
+
+/// A bad value in the file is refused even when an override replaces it.
+#[test]
+fn a_files_bad_value_is_refused_under_an_override() {
+    let file = tempfile::NamedTempFile::new().unwrap();
+    let text = tsmc_hil::scenario::SECTION4.replace("duration = 60.0", "duration = \"60\"");
+    assert_ne!(
+        text,
+        tsmc_hil::scenario::SECTION4,
+        "the shipped text spells duration so"
+    );
+    std::fs::write(file.path(), text).unwrap();
+    let e = Scenario::load(Some(file.path()), &["duration = 2".into()]).unwrap_err();
+    assert_eq!(e.field.as_deref(), Some("duration"), "{e}");
+    assert!(e.message.contains("in the scenario file"), "{e}");
+}

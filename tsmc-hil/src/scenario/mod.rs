@@ -760,6 +760,15 @@ impl Scenario {
     ) -> Result<Self, ScenarioError> {
         let mut table: toml::Table =
             toml::from_str(text).map_err(|e| ScenarioError::new(format!("scenario: {e}")))?;
+        if !overrides.is_empty() {
+            // the file's own values are checked before an override can hide a bad one
+            // (`duration = "60"` under `--duration 2`); without overrides the
+            // deserialiser below reports them with the file's line numbers
+            keys::check_tree(&table).map_err(|mut e| {
+                e.message = format!("{} (in the scenario file, before the overrides)", e.message);
+                e
+            })?;
+        }
         for o in overrides {
             set_field(&mut table, o)?;
         }

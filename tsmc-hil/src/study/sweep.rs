@@ -600,14 +600,29 @@ const COUNTS: [&str; 6] = [
     "watchdog_trips",
 ];
 
+/// The per-joint metric columns, each named with its window: `rms_e{i}_after_5s` (RMS
+/// error over `t ≥ STEADY_FROM`), `max_e{i}_after_1s` (`t ≥ PEAK_FROM`), `chattering{i}`
+/// (the whole run), joints from 1.
+pub const JOINT_METRICS: [&str; 3] = ["rms_e", "max_e", "chattering"];
+
+/// The column of metric `name` (one of [`JOINT_METRICS`]) for joint `i` (from 1).
+pub fn metric_column(name: &str, i: usize) -> String {
+    use crate::run::metrics::{PEAK_FROM, STEADY_FROM};
+    match name {
+        "rms_e" => format!("rms_e{i}_after_{STEADY_FROM}s"),
+        "max_e" => format!("max_e{i}_after_{PEAK_FROM}s"),
+        _ => format!("{name}{i}"),
+    }
+}
+
 /// The columns of `sweep.csv`: `index`, the varied keys, `status`, the per-joint
-/// metrics, the link counts, `non_finite`, `tracked`, `error`.
+/// metrics ([`metric_column`]), the link counts, `non_finite`, `tracked`, `error`.
 pub fn header(keys: &[String], joints: usize) -> Vec<String> {
     let mut header = vec!["index".to_owned()];
     header.extend(keys.iter().cloned());
     header.push("status".into());
-    for name in ["rms_e", "max_e", "chattering"] {
-        header.extend((1..=joints).map(|i| format!("{name}{i}")));
+    for name in JOINT_METRICS {
+        header.extend((1..=joints).map(|i| metric_column(name, i)));
     }
     header.extend(COUNTS.iter().map(|s| (*s).to_owned()));
     for h in ["non_finite", "tracked", "error"] {
@@ -704,7 +719,7 @@ pub fn read_keyed(path: &Path, keys: &[String]) -> Result<Vec<SweepRow>, Error> 
                 .unwrap_or("")
         };
         let opt = |name: String| col(&name).parse::<f64>().ok();
-        let per = |p: &str| (1..=joints).map(|i| opt(format!("{p}{i}"))).collect();
+        let per = |p: &str| (1..=joints).map(|i| opt(metric_column(p, i))).collect();
         let n = |name: &str| col(name).parse::<u64>().unwrap_or(0);
         let Ok(index) = col("index").parse::<usize>() else {
             continue;

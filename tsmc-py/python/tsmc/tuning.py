@@ -83,6 +83,8 @@ def score(
 
 
 def _suggest(trial: Any, key: str, spec: Any) -> Any:
+    """The trial's value for ``key`` (``spec``'s kind was checked by :func:`_check_space`
+    before the first trial: one of log, float, int, choice)."""
     kind = spec[0]
     if kind == "log":
         return trial.suggest_float(key, spec[1], spec[2], log=True)
@@ -90,9 +92,7 @@ def _suggest(trial: Any, key: str, spec: Any) -> Any:
         return trial.suggest_float(key, spec[1], spec[2])
     if kind == "int":
         return trial.suggest_int(key, spec[1], spec[2])
-    if kind == "choice":
-        return trial.suggest_categorical(key, list(spec[1]))
-    raise InputError(f"`space[{key!r}]`: {spec!r}: kind must be 'log', 'float', 'int' or 'choice'", f"space.{key}")
+    return trial.suggest_categorical(key, list(spec[1]))
 
 
 def _check_space(scenario: Scenario, space: Mapping[str, Tuple[Any, ...]]) -> None:
