@@ -44,18 +44,29 @@ pub trait WireModel<const N: usize>: Sized {
     }
 
     /// The model of this shape with the constants of `g`, or `None` if they break its
-    /// rules (gravity finite and non-negative; planar lengths finite and positive; the
-    /// two-link model's lengths zero, as it has none) or it takes none.
+    /// rules (gravity finite, non-negative and at most [`MAX_GRAVITY`]; planar lengths
+    /// finite, positive and at most [`MAX_LENGTH`]; the two-link model's lengths zero,
+    /// as it has none) or it takes none.
     fn with_geometry(&self, g: &Geometry<N>) -> Option<Self> {
         let _ = g;
         None
     }
 }
 
-/// Gravity the node accepts: finite and non-negative (`0` for an arm in a horizontal
-/// plane).
+/// The largest gravity a Geometry may carry (m/s²): a hundred times the Earth's,
+/// beyond any arm's, and the scenario key `arm.g`'s bound. Bounded so that a finite but
+/// absurd value is refused at its frame, not accepted and then every step refused.
+pub const MAX_GRAVITY: f32 = 1e3;
+
+/// The longest planar link a Geometry may carry (m); the scenario key
+/// `arm.links.length`'s bound. With it and the input limit (10⁶) the regressor's
+/// entries stay far inside `f32`'s range.
+pub const MAX_LENGTH: f32 = 1e3;
+
+/// Gravity the node accepts: finite, non-negative (`0` for an arm in a horizontal
+/// plane) and at most [`MAX_GRAVITY`].
 fn gravity_ok(g: f32) -> bool {
-    g.is_finite() && g >= 0.0
+    g.is_finite() && (0.0..=MAX_GRAVITY).contains(&g)
 }
 
 /// `x` in the wire's `f32` (the host's side; on an `f32` node this is the identity).
@@ -87,7 +98,7 @@ impl<T: Real, const N: usize> WireModel<N> for Planar<T, N> {
     }
 
     fn with_geometry(&self, g: &Geometry<N>) -> Option<Self> {
-        let length_ok = |l: f32| l.is_finite() && l > 0.0;
+        let length_ok = |l: f32| l.is_finite() && l > 0.0 && l <= MAX_LENGTH;
         (gravity_ok(g.g) && g.lengths.iter().all(|&l| length_ok(l))).then(|| Planar {
             lengths: g.lengths.map(|l| T::of(f64::from(l))),
             g: T::of(f64::from(g.g)),
@@ -146,14 +157,35 @@ mod tests {
             g: 9.81,
         };
         let ok = base.geometry().unwrap();
-        for bad_len in [0.0, -1.0, f32::NAN, f32::INFINITY, -0.0] {
+        // the bounds themselves are accepted, the next f32 above them is not
+        let mut edge = ok;
+        edge.g = MAX_GRAVITY;
+        edge.lengths = [MAX_LENGTH; 2];
+        assert!(base.with_geometry(&edge).is_some());
+        let above = |x: f32| f32::from_bits(x.to_bits() + 1);
+        for bad_len in [
+            0.0,
+            -1.0,
+            f32::NAN,
+            f32::INFINITY,
+            -0.0,
+            above(MAX_LENGTH),
+            3e38,
+        ] {
             for i in 0..2 {
                 let mut g = ok;
                 g.lengths[i] = bad_len;
                 assert_eq!(base.with_geometry(&g), None, "length {bad_len} at {i}");
             }
         }
-        for bad_g in [-9.81, f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+        for bad_g in [
+            -9.81,
+            f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            above(MAX_GRAVITY),
+            3e38,
+        ] {
             let mut g = ok;
             g.g = bad_g;
             assert_eq!(base.with_geometry(&g), None, "g {bad_g}");

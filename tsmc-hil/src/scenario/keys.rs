@@ -416,7 +416,7 @@ pub const KEYS: &[Key] = &[
         "arm.g",
         "m/s²",
         "required",
-        Rule::Range(0.0, 1000.0),
+        Rule::Range(0.0, tsmc_proto::geometry::MAX_GRAVITY as f64),
         "gravity, along −y"
     ),
     key!(
@@ -430,7 +430,7 @@ pub const KEYS: &[Key] = &[
         "arm.links.length",
         "m",
         "required",
-        Rule::Positive,
+        Rule::PositiveAtMost(tsmc_proto::geometry::MAX_LENGTH as f64),
         "planar: length of the link"
     ),
     key!(
