@@ -959,10 +959,12 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
             };
             std::fs::create_dir_all(&c.out).map_err(|e| format!("{}: {e}", c.out.display()))?;
             let named = !laws.is_empty();
-            let laws = if named {
-                laws
+            // without --laws the study's own law (its scenario's, or the CLI scenario's),
+            // as a study run from Python has it: no law is imposed
+            let laws: Vec<Option<tsmc_hil::Law>> = if named {
+                laws.into_iter().map(Some).collect()
             } else {
-                vec![scenario.controller.law]
+                vec![None]
             };
             let start = std::time::Instant::now();
             let mut all_complete = true;
@@ -972,7 +974,13 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
                     .as_ref()
                     .map_or(Vec::new(), |f| f.overrides.clone());
                 o.extend(c.overrides());
-                o.push(format!("controller.law=\"{}\"", law.name()));
+                if let Some(law) = law {
+                    o.push(format!("controller.law=\"{}\"", law.name()));
+                }
+                let law = match law {
+                    Some(l) => *l,
+                    None => Scenario::parse(&text, &o)?.controller.law,
+                };
                 bar.set_message(format!("sweep ({law})"));
                 let suffix = if named {
                     format!("_{}", law.name())

@@ -502,3 +502,46 @@ fn a_key_varied_twice_is_refused_by_name() {
         "{err}"
     );
 }
+
+/// A study file keeps its own law: `sweep --study FILE` without `--laws` runs the law
+/// of the study's scenario (as the Python path and `Study` do), not the CLI's default,
+/// so the same file gives one answer: equal, byte for byte, to naming that law, and
+/// unlike another law.
+#[test]
+fn a_study_file_runs_its_own_law() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("study.toml");
+    let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/section4.toml");
+    std::fs::write(
+        &file,
+        format!(
+            "scenario = {:?}\nlink = \"ideal\"\nset = [\"duration = 1.5\", \"controller.law = \\\"linear\\\"\"]\n\n[[vary]]\nkey = \"controller.rho\"\nvalues = [0.1, 0.2]\n",
+            scenario.display().to_string()
+        ),
+    )
+    .unwrap();
+    let run = |out: &str, laws: &[&str]| {
+        let out = dir.path().join(out);
+        let mut c = Command::new(BIN);
+        c.args(["sweep", "--quiet", "--no-plots", "--study"])
+            .arg(&file)
+            .arg("--out")
+            .arg(&out)
+            .args(laws);
+        outside_a_scheduler(&mut c);
+        let o = c.output().unwrap();
+        ok(&o);
+        out
+    };
+    let own = std::fs::read(run("own", &[]).join("sweep.csv")).unwrap();
+    let linear =
+        std::fs::read(run("linear", &["--laws", "linear"]).join("sweep_linear.csv")).unwrap();
+    let paper = std::fs::read(run("paper", &["--laws", "paper"]).join("sweep_paper.csv")).unwrap();
+    assert_eq!(
+        String::from_utf8_lossy(&own).lines().count(),
+        3,
+        "a header and two runs"
+    );
+    assert_eq!(own, linear, "the study's own law is linear");
+    assert_ne!(own, paper);
+}
