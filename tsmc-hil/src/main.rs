@@ -584,6 +584,14 @@ fn main_inner(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
     }
     // the scenario, resolved and validated once, with every override
     let scenario = Scenario::load(c.scenario.as_deref(), &c.overrides())?;
+    if matches!(
+        command,
+        Command::Run | Command::Compare | Command::Node { .. }
+    ) {
+        for w in scenario.warnings() {
+            eprintln!("warning: {w}");
+        }
+    }
     let bar = c.progress();
     let mut code = ExitCode::SUCCESS;
     match command {

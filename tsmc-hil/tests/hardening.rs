@@ -836,3 +836,48 @@ fn a_files_bad_value_is_refused_under_an_override() {
     assert_eq!(e.field.as_deref(), Some("duration"), "{e}");
     assert!(e.message.contains("in the scenario file"), "{e}");
 }
+
+/// A torque limit below what the reference needs is allowed (a robustness study may
+/// mean it) but said: the scenario's warnings name the key, the entry and the torque
+/// needed, and the run's summary carries them; the shipped scenarios have none (the
+/// URDF arms' limits are their efforts, above what their references need).
+#[test]
+fn a_torque_limit_the_reference_cannot_live_with_is_warned_of() {
+    let s = Scenario::section4();
+    assert!(s.warnings().is_empty(), "{:?}", s.warnings());
+    let low = Scenario::parse(
+        tsmc_hil::scenario::SECTION4,
+        &[
+            "controller.torque_limit = [1e-3, 100.0]".into(),
+            "duration = 2".into(),
+        ],
+    )
+    .unwrap();
+    let w = low.warnings();
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(
+        w[0].starts_with("controller.torque_limit[0] = 0.001 N m is below the"),
+        "{w:?}"
+    );
+    assert!(w[0].contains("joint 1"), "{w:?}");
+    let run = tsmc_hil::simulate(&low, LinkKind::Ideal).unwrap();
+    assert_eq!(run.summary.warnings, w);
+    let plant = Scenario::parse(
+        tsmc_hil::scenario::SECTION4,
+        &["plant.torque_limit = 0.5".into()],
+    )
+    .unwrap();
+    assert!(
+        plant
+            .warnings()
+            .iter()
+            .any(|x| x.starts_with("plant.torque_limit = 0.5")),
+        "{:?}",
+        plant.warnings()
+    );
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios");
+    for name in ["panda", "ur5", "iiwa", "section4", "three_link", "six_link"] {
+        let s = Scenario::load(Some(&dir.join(format!("{name}.toml"))), &[]).unwrap();
+        assert!(s.warnings().is_empty(), "{name}: {:?}", s.warnings());
+    }
+}

@@ -208,3 +208,10 @@ def test_a_study_shorter_than_the_rms_window_warns_naming_the_columns():
         warnings.simplefilter("error")
         df = run(long)
     assert df.filter(like="rms_e").notna().all().all()
+
+
+def test_a_torque_limit_below_the_references_need_warns_naming_the_key():
+    s = tsmc.Scenario.section4().with_(duration=1.0, controller__torque_limit=[1e-3, 100.0])
+    with pytest.warns(UserWarning, match=r"controller\.torque_limit\[0\] = 0\.001 N m is below"):
+        r = tsmc.simulate(s, link="ideal")
+    assert r.summary["warnings"] and r.status == "ok"

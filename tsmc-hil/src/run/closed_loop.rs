@@ -309,6 +309,7 @@ pub fn run_watched<A: Arm<N, Q>, const N: usize, const Q: usize>(
             }
             _ => None,
         },
+        warnings: scenario.warnings(),
         wall_time_s: wall,
         realtime_factor: steps as f64 * period / wall.max(1e-9),
     };

@@ -179,6 +179,10 @@ pub struct Summary {
     /// The MCAP recording (`--record`): its file and frame counts.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub recording: Option<Recording>,
+    /// What the scenario allows but will not do as likely meant
+    /// ([`crate::Scenario::warnings`]: a torque limit below what the reference needs).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
     /// Wall time of the loop (s).
     pub wall_time_s: f64,
     /// Simulated seconds per wall second.

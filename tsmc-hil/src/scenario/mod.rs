@@ -945,6 +945,12 @@ impl Scenario {
         crate::scenario::arm::visit(self, Check)?
     }
 
+    /// What is allowed but will not do what the user likely means, each naming its key
+    /// ([`crate::scenario::validate::warnings`]).
+    pub fn warnings(&self) -> Vec<String> {
+        crate::scenario::validate::warnings(self)
+    }
+
     /// Number of control periods.
     pub fn steps(&self) -> usize {
         (self.duration / self.period).round() as usize

@@ -363,3 +363,49 @@ pub fn trace_fits(s: &Scenario) -> Result<(), ScenarioError> {
     }
     Ok(())
 }
+
+/// Points of the reference sampled for [`warnings`]: enough for the peak of any smooth
+/// reference a scenario holds to well under a percent, cheap for a 7-joint arm.
+const WARNING_POINTS: usize = 4000;
+
+/// What is allowed but will not do what the user likely means, each naming the key,
+/// the value and why: today, a torque limit (the controller's or the plant's) below
+/// the torque the reference itself needs (inverse dynamics with the true parameters
+/// along `θd`), with which the arm cannot follow the reference however the controller
+/// is tuned (a `torque_limit` of 1e-3 N m ran to the end, status ok, 3 rad off). A run
+/// goes ahead; the CLI prints these and the run's summary carries them.
+pub fn warnings(s: &Scenario) -> Vec<String> {
+    let Ok(peaks) = crate::scenario::exciting::reference_peaks(s, WARNING_POINTS) else {
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    let limits = [
+        (
+            "controller.torque_limit",
+            s.controller.torque_limit.as_ref(),
+        ),
+        ("plant.torque_limit", s.plant.torque_limit.as_ref()),
+    ];
+    for (key, limit) in limits {
+        let Some(limit) = limit else { continue };
+        for (i, need) in peaks.torque.iter().enumerate() {
+            let l = match limit {
+                Each::All(x) => *x,
+                Each::List(v) => v.get(i).copied().unwrap_or(f64::INFINITY),
+            };
+            if l < *need {
+                let at = match limit {
+                    Each::All(_) => key.to_owned(),
+                    Each::List(_) => format!("{key}[{i}]"),
+                };
+                out.push(format!(
+                    "{at} = {} N m is below the {} N m that joint {} needs to follow the reference (inverse dynamics with the true parameters): the arm cannot track it",
+                    keys::number(l),
+                    keys::number((need * 1e3).round() / 1e3),
+                    i + 1
+                ));
+            }
+        }
+    }
+    out
+}

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import json
 import math
+import warnings
 from dataclasses import dataclass, field
 from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple
 
@@ -379,6 +380,8 @@ def simulate(
     s = scenario.with_(**over) if over else scenario
     d = _tsmc.simulate(s._inner, link)
     summary = json.loads(d.pop("summary_json"))
+    for w in summary.get("warnings", []):
+        warnings.warn(w, UserWarning, stacklevel=2)
     return Result(summary=summary, **d)
 
 
