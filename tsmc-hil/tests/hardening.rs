@@ -881,3 +881,27 @@ fn a_torque_limit_the_reference_cannot_live_with_is_warned_of() {
         assert!(s.warnings().is_empty(), "{name}: {:?}", s.warnings());
     }
 }
+
+/// A sensor noise that could carry a measurement beyond the controller's input limit is
+/// refused at its key (it used to run with every such measurement refused by the node,
+/// "the node answered REJECTED" naming nothing); the bound itself runs.
+#[test]
+fn a_sensor_noise_the_node_would_refuse_is_refused_at_its_key() {
+    let bound = tsmc_hil::scenario::keys::MAX_NOISE;
+    for key in ["sensor.position_noise", "sensor.velocity_noise"] {
+        let e = Scenario::parse(
+            tsmc_hil::scenario::SECTION4,
+            &[format!("{key} = {}", bound * 10.0)],
+        )
+        .unwrap_err();
+        assert_eq!(e.field.as_deref(), Some(key), "{e}");
+        assert!(
+            Scenario::parse(
+                tsmc_hil::scenario::SECTION4,
+                &[format!("{key} = {bound:e}")]
+            )
+            .is_ok(),
+            "{key} at its bound"
+        );
+    }
+}

@@ -140,9 +140,7 @@ pub fn run_watched<A: Arm<N, Q>, const N: usize, const Q: usize>(
             if reply.status & tsmc_proto::status::REJECTED != 0 {
                 refused += 1;
                 if first_refusal.is_none() {
-                    let why = link
-                        .refusal()
-                        .unwrap_or_else(|| "the node answered REJECTED".to_owned());
+                    let why = link.refusal().unwrap_or_else(|| refused_because(&sample));
                     first_refusal = Some((t, why));
                 }
             }
@@ -314,4 +312,51 @@ pub fn run_watched<A: Arm<N, Q>, const N: usize, const Q: usize>(
         realtime_factor: steps as f64 * period / wall.max(1e-9),
     };
     Ok(RunResult { rows, summary })
+}
+
+/// Why a node refused `sample`, from what was sent: the first entry that is not finite
+/// or beyond the controller's input limit (the node's REJECTED carries no reason).
+fn refused_because<const N: usize>(sample: &Sample<N>) -> String {
+    let limit = crate::scenario::keys::INPUT_LIMIT;
+    let bad = |x: &f64| !x.is_finite() || x.abs() > limit;
+    for (name, v) in [("q", &sample.q), ("qd", &sample.qd)] {
+        if let Some((i, x)) = v.iter().enumerate().find(|(_, x)| bad(x)) {
+            return format!(
+                "the node answered REJECTED: the measurement's {name}[{i}] = {} is beyond the controller's input limit {} (the plant's state, or the sensor's noise or quantisation)",
+                crate::scenario::keys::number(*x),
+                crate::scenario::keys::number(limit)
+            );
+        }
+    }
+    "the node answered REJECTED (every entry of the measurement was within the input limit)"
+        .to_owned()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_refusal_names_the_entry_that_caused_it() {
+        let s = Sample::<2> {
+            seq: 0,
+            t: 0.0,
+            q: SVector::from([0.1, 2e6]),
+            qd: SVector::from([f64::NAN, 0.0]),
+        };
+        let why = refused_because(&s);
+        assert!(
+            why.contains("q[1] = 2000000 is beyond the controller's input limit 1000000"),
+            "{why}"
+        );
+        let s = Sample::<2> {
+            q: SVector::from([0.1, 0.2]),
+            ..s
+        };
+        assert!(
+            refused_because(&s).contains("qd[0] = NaN"),
+            "{}",
+            refused_because(&s)
+        );
+    }
 }

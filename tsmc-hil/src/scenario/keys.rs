@@ -102,6 +102,12 @@ pub struct Key {
 /// controller's input limit (`tsmc_core::Options::input_limit` of the paper preset).
 pub const INPUT_LIMIT: f64 = 1e6;
 
+/// The largest sensor noise (standard deviation): a hundredth of [`INPUT_LIMIT`], so
+/// that no draw (a Gaussian sample in `f64` stays within about 40 σ) can carry a
+/// measurement beyond the controller's input limit — a noise that could would have
+/// every such measurement refused by the node, far from the key that caused it.
+pub const MAX_NOISE: f64 = INPUT_LIMIT / 100.0;
+
 /// The longest control period: the controller refuses steps longer than 1 s
 /// (`tsmc_core::Options::max_dt`), so every step of a longer period would be refused.
 pub const MAX_PERIOD: f64 = 1.0;
@@ -640,14 +646,14 @@ pub const KEYS: &[Key] = &[
         "sensor.position_noise",
         "rad",
         "0",
-        Rule::NonNegative,
+        Rule::Range(0.0, MAX_NOISE),
         "standard deviation of position noise"
     ),
     key!(
         "sensor.velocity_noise",
         "rad/s",
         "0",
-        Rule::NonNegative,
+        Rule::Range(0.0, MAX_NOISE),
         "standard deviation of velocity noise"
     ),
     key!("sensor.seed", "-", "0", Rule::Any, "noise seed"),
