@@ -545,3 +545,29 @@ fn a_study_file_runs_its_own_law() {
     assert_eq!(own, linear, "the study's own law is linear");
     assert_ne!(own, paper);
 }
+
+/// A grid's bad value is refused when the study is made, naming the key and the entry
+/// (it used to be accepted and fail each of its runs).
+#[test]
+fn a_bad_axis_value_is_refused_before_any_run() {
+    use tsmc_hil::study::spec::Study;
+    use tsmc_hil::study::sweep::Axis;
+    use tsmc_hil::{LinkKind, Scenario};
+    for bad in ["nan", "-1", "inf"] {
+        let axis = Axis {
+            key: "controller.rho".into(),
+            values: vec![0.1, bad.parse().unwrap()],
+        };
+        let e = Study::grid(&Scenario::section4(), vec![axis], LinkKind::Ideal).unwrap_err();
+        let text = e.to_string();
+        assert!(
+            text.contains("controller.rho") && text.contains("value 1"),
+            "{bad}: {text}"
+        );
+    }
+    let fine = Axis {
+        key: "link.seed".into(),
+        values: vec![1.0, 2.0],
+    };
+    assert!(Study::grid(&Scenario::section4(), vec![fine], LinkKind::Ideal).is_ok());
+}

@@ -215,3 +215,16 @@ def test_a_torque_limit_below_the_references_need_warns_naming_the_key():
     with pytest.warns(UserWarning, match=r"controller\.torque_limit\[0\] = 0\.001 N m is below"):
         r = tsmc.simulate(s, link="ideal")
     assert r.summary["warnings"] and r.status == "ok"
+
+
+def test_a_study_axis_names_its_bad_entry():
+    from tsmc.study import Study
+
+    s = tsmc.Scenario.section4()
+    with pytest.raises(tsmc.InputError) as e:
+        Study.grid(s, vary={"controller.rho": [0.1, "x"]})
+    assert e.value.field == "vary.controller.rho[1]"
+    for bad in [float("nan"), -1.0]:
+        with pytest.raises(tsmc.ScenarioError) as e:
+            Study.grid(s, vary={"controller.rho": [0.1, bad]})
+        assert e.value.field == "controller.rho" and "value 1" in str(e.value), str(e.value)

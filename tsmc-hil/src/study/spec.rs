@@ -120,6 +120,23 @@ impl Study {
                 .into());
             }
         }
+        // every value of a grid's axes is one the key's rule accepts (a bad one would
+        // only fail its runs): refused before any run, naming the key and the entry
+        if let Some(axes) = design.axes() {
+            for a in axes {
+                for (i, v) in a.values.iter().enumerate() {
+                    let mut o = overrides.clone();
+                    o.push(super::sweep::setting(&a.key, *v));
+                    if let Err(e) = scenario.with(&o) {
+                        return Err(ScenarioError::field(
+                            &a.key,
+                            format!("the axis's value {i} is refused: {}", e.message),
+                        )
+                        .into());
+                    }
+                }
+            }
+        }
         Ok(Study {
             scenario: scenario.to_toml()?,
             overrides,

@@ -328,6 +328,21 @@ pub fn grid(axes: &[Axis]) -> Vec<Vec<f64>> {
     })
 }
 
+/// `key=v` as an override: whole numbers as integers, so that integer fields (seeds,
+/// counts) take them; a non-finite value as TOML spells it (`nan`, `inf`), so that the
+/// key's rule refuses it by name.
+pub fn setting(key: &str, v: f64) -> String {
+    if v.is_nan() {
+        format!("{key}=nan")
+    } else if v.is_infinite() {
+        format!("{key}={}", if v > 0.0 { "inf" } else { "-inf" })
+    } else if v.fract() == 0.0 && v.abs() < 1e15 {
+        format!("{key}={}", v as i64)
+    } else {
+        format!("{key}={v:?}")
+    }
+}
+
 /// One cell of a sweep: the scenario with the cell's values set, run to its end (or
 /// its `limit` of wall time). Never panics: a bad value, a failed run or a panic
 /// inside it becomes a row with its reason.
@@ -342,12 +357,7 @@ pub fn cell(
 ) -> SweepRow {
     let mut o = overrides.to_vec();
     for (key, v) in design.keys().iter().zip(&values) {
-        // whole numbers as integers, so integer fields (seeds, counts) take them
-        if v.fract() == 0.0 && v.abs() < 1e15 {
-            o.push(format!("{key}={}", *v as i64));
-        } else {
-            o.push(format!("{key}={v:?}"));
-        }
+        o.push(setting(key, *v));
     }
     let bar = ProgressBar::hidden();
     let watch = Watch {

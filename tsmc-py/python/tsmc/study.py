@@ -27,6 +27,7 @@ import math
 from typing import Any, Dict, List, Mapping, Optional, Sequence
 
 from . import Scenario, _tsmc
+from .errors import InputError
 
 __all__ = ["Study", "run"]
 
@@ -45,7 +46,15 @@ class Study:
     def grid(cls, scenario: Scenario, vary: Mapping[str, Sequence[float]], link: str = "ideal") -> "Study":
         """Every combination of the values of ``vary`` (``{"controller.rho": [...], ...}``,
         first key slowest), run on ``link`` (``"ideal"`` or ``"emulated"``)."""
-        axes = [(k, [float(v) for v in vs]) for k, vs in vary.items()]
+        axes = []
+        for k, vs in vary.items():
+            values = []
+            for i, v in enumerate(vs):
+                try:
+                    values.append(float(v))
+                except (TypeError, ValueError):
+                    raise InputError(f"`vary[{k!r}][{i}]`: {v!r} is not a number", f"vary.{k}[{i}]") from None
+            axes.append((k, values))
         return cls(_tsmc.Study.grid(scenario._inner, axes, link))
 
     @classmethod
