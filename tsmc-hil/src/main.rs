@@ -291,17 +291,9 @@ macro_rules! say {
     }};
 }
 
-/// An `f64` flag as TOML: `nan` and `inf` spelled as TOML spells them, so that the
-/// scenario's validation names the field instead of failing to parse a string.
-fn toml_f64(x: f64) -> String {
-    if x.is_nan() {
-        "nan".into()
-    } else if x.is_infinite() {
-        if x > 0.0 { "inf" } else { "-inf" }.into()
-    } else {
-        format!("{x:?}")
-    }
-}
+// an `f64` flag as TOML (`nan`, `inf` as TOML spells them), so that the scenario's
+// validation names the field instead of failing to parse a string
+use tsmc_hil::scenario::keys::toml_f64;
 
 impl Common {
     /// The overrides of `--set` and of the flags, in that order.

@@ -232,7 +232,7 @@ fn visit_urdf<V: Visit>(
             ));
         }
         if let Some(out) = with_spatial_size!(n, u.friction, |N, QF| {
-            const B: usize = QF - 3 * N;
+            const B: usize = base_slots(N, QF == 12 * N);
             u.arm::<N>(&chain).map(|arm| {
                 v.visit::<_, N, B>(
                     s,

@@ -71,6 +71,19 @@ impl fmt::Display for Rule {
     }
 }
 
+/// An `f64` as TOML: `nan` and `inf` spelled as TOML spells them (Rust's `NaN` and
+/// `inf` are not TOML), so that an override carrying one is refused by its key's rule
+/// instead of failing to parse.
+pub fn toml_f64(x: f64) -> String {
+    if x.is_nan() {
+        "nan".into()
+    } else if x.is_infinite() {
+        if x > 0.0 { "inf" } else { "-inf" }.into()
+    } else {
+        format!("{x:?}")
+    }
+}
+
 /// A number as a user reads it in an error or the table: plain where that is short
 /// (`-2`, `0.25`, `1000`), in exponent form where it would be long (`1e300`, not 301
 /// digits; `1e-30`, not 31 zeros).

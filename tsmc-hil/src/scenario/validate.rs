@@ -375,19 +375,26 @@ const WARNING_POINTS: usize = 4000;
 /// is tuned (a `torque_limit` of 1e-3 N m ran to the end, status ok, 3 rad off). A run
 /// goes ahead; the CLI prints these and the run's summary carries them.
 pub fn warnings(s: &Scenario) -> Vec<String> {
-    let Ok(peaks) = crate::scenario::exciting::reference_peaks(s, WARNING_POINTS) else {
-        return Vec::new();
-    };
-    let mut out = Vec::new();
-    let limits = [
+    let limits: Vec<(&str, &Each)> = [
         (
             "controller.torque_limit",
             s.controller.torque_limit.as_ref(),
         ),
         ("plant.torque_limit", s.plant.torque_limit.as_ref()),
-    ];
+    ]
+    .into_iter()
+    .filter_map(|(key, limit)| limit.map(|l| (key, l)))
+    .collect();
+    // the reference's inverse dynamics only when there is a limit to hold it against
+    // (every run calls this, most have none)
+    if limits.is_empty() {
+        return Vec::new();
+    }
+    let Ok(peaks) = crate::scenario::exciting::reference_peaks(s, WARNING_POINTS) else {
+        return Vec::new();
+    };
+    let mut out = Vec::new();
     for (key, limit) in limits {
-        let Some(limit) = limit else { continue };
         for (i, need) in peaks.torque.iter().enumerate() {
             let l = match limit {
                 Each::All(x) => *x,

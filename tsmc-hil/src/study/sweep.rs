@@ -332,14 +332,11 @@ pub fn grid(axes: &[Axis]) -> Vec<Vec<f64>> {
 /// counts) take them; a non-finite value as TOML spells it (`nan`, `inf`), so that the
 /// key's rule refuses it by name.
 pub fn setting(key: &str, v: f64) -> String {
-    if v.is_nan() {
-        format!("{key}=nan")
-    } else if v.is_infinite() {
-        format!("{key}={}", if v > 0.0 { "inf" } else { "-inf" })
-    } else if v.fract() == 0.0 && v.abs() < 1e15 {
+    // (a non-finite `v` has a NaN fraction: never taken for a whole number)
+    if v.fract() == 0.0 && v.abs() < 1e15 {
         format!("{key}={}", v as i64)
     } else {
-        format!("{key}={v:?}")
+        format!("{key}={}", crate::scenario::keys::toml_f64(v))
     }
 }
 
