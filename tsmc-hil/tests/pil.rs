@@ -45,8 +45,22 @@ fn pil_matches_sil_within(
     // none and the last period's is still on the wire
     let d = p.period;
     assert_eq!(d.periods, 2998, "{d:?}");
-    // the step part is read between the same two clock reads as the step's own count
-    assert!((d.step.median - p.median).abs() < 1e-9, "{d:?} {p:?}");
+    // the step part is read between the same two clock reads as the step's own count,
+    // period by period; the period profile holds one step fewer (the last period's
+    // Telemetry is still on the wire), so the two sums differ by exactly one step's count.
+    // Medians are not compared: over 2,998 and 2,999 samples they differ by up to the gap
+    // between two middle order statistics (one SysTick tick, 5.95 instructions, seen in
+    // CI on the six-link chain). Tolerance: the sums are ~6e7, each mean a sum over a
+    // count, so f64 rounding is ~1e-8; 1e-9 of the sum is far above that and far below a
+    // tick.
+    let missing = p.mean * p.steps as f64 - d.step.mean * d.periods as f64;
+    let tol = 1e-9 * p.mean * p.steps as f64;
+    assert!(
+        missing >= p.min - tol && missing <= p.max + tol,
+        "one step's count {missing} outside [{}, {}]: {d:?} {p:?}",
+        p.min,
+        p.max
+    );
     // the total is the parts' sum period by period, so its mean is their means' sum
     let sum = d.receive_decode.mean + d.reference.mean + d.step.mean + d.encode_send.mean;
     assert!((d.total.mean - sum).abs() < 1e-6 * sum, "{d:?}");
