@@ -2,27 +2,31 @@
 # Builds and checks the firmware for every board and model: clippy, the ELF, its size
 # against the flash budget, and that no panic path is linked in.
 #
-#   scripts/firmware.sh     mps2 and f405 x (two-link, planar chains of 1 to 6 links),
+#   scripts/firmware.sh     mps2 and f405 x (two-link, planar chains of 1 to 6 links,
+#                           spatial chains of 6 and 7 joints on either parameter set),
 #                           and the build-only variants and boards
 #
 # Every build shares tsmc-fw/target (the dependencies are compiled once) and is copied
 # to tsmc-fw/target/elf/<name>, as `tsmc-hil --controller qemu` and the PIL tests do
 # (tsmc-hil/src/link/qemu.rs: `build`; they then find it built). The planar chains of
-# three links and more use the `small` profile (opt-level "s"), the rest `release`.
+# three links and more and the spatial chains use the `small` profile (opt-level "s"), the
+# rest `release`.
 # Also builds the silicon variant of the F405 (without the `qemu` feature), with defmt
 # logging, and the STM32G431, to check that they compile and fit; they are not run here.
 set -euo pipefail
 cd "$(dirname "$0")/../tsmc-fw"
 unset CARGO_TARGET_DIR RUSTFLAGS # as `tsmc-hil`'s build does: the ELFs are where it looks
 
-# The flash budget (text + rodata + vector table + data, bytes) of every build: 32 KiB.
-# Over it fails the script.
+# The flash budget (text + rodata + vector table + data, bytes): 32 KiB for the
+# two-link and planar builds, 64 KiB for the spatial chains (a G431's 128 KB stays in
+# reach). Over it fails the script.
 FLASH_BUDGET=${FLASH_BUDGET:-32768}
+SPATIAL_FLASH_BUDGET=${SPATIAL_FLASH_BUDGET:-65536}
 
 bin="$(dirname "$(find "$(rustc --print sysroot)" -name llvm-size -type f | head -n 1)")"
 test -x "$bin/llvm-size" || { echo "llvm-size not found: rustup component add llvm-tools"; exit 1; }
 
-# name:features:profile
+# name:features:profile[:budget]
 specs=()
 for board in "mps2:mps2" "f405:f405,qemu"; do
   b="${board%%:*}"
@@ -33,14 +37,24 @@ for board in "mps2:mps2" "f405:f405,qemu"; do
     [ "$n" -ge 3 ] && profile=small
     specs+=("$b-planar$n:$f,planar$n:$profile")
   done
+  # the spatial chains (URDF arms) at opt-level "s" (level 2: 81-125 KB), named as
+  # tsmc-hil names them (link/qemu.rs: Firmware::name): base set, full set, friction
+  for n in 6 7; do
+    specs+=("$b-spatial$n:$f,spatial$n:small:$SPATIAL_FLASH_BUDGET")
+    specs+=("$b-spatial$n-full:$f,spatial$n,full-set:small:$SPATIAL_FLASH_BUDGET")
+  done
 done
+specs+=("f405-spatial7-friction:f405,qemu,spatial7,friction:small:$SPATIAL_FLASH_BUDGET")
+specs+=("f405-spatial7-full-friction:f405,qemu,spatial7,full-set,friction:small:$SPATIAL_FLASH_BUDGET")
 specs+=("f405-silicon:f405:release" "f405-defmt:f405,defmt:release" "g431:g431:release")
+specs+=("f405-silicon-spatial7:f405,spatial7:small:$SPATIAL_FLASH_BUDGET")
 mkdir -p target/elf
 
 status=0
 printf '%-22s %8s %8s %8s %8s  %s\n' build text rodata flash ram panics
 for spec in "${specs[@]}"; do
-  IFS=: read -r name features profile <<<"$spec"
+  IFS=: read -r name features profile budget <<<"$spec"
+  budget=${budget:-$FLASH_BUDGET}
   cargo clippy --quiet --profile "$profile" --no-default-features --features "$features" -- -D warnings
   cargo build --quiet --profile "$profile" --no-default-features --features "$features"
   elf="target/elf/$name"
@@ -68,8 +82,8 @@ for spec in "${specs[@]}"; do
     echo "FAIL: $name: the stack top ($sp) is not the start of the statics ($statics): is flip-link the linker?"
     status=1
   fi
-  if [ "$flash" -gt "$FLASH_BUDGET" ]; then
-    echo "FAIL: $name uses $flash bytes of flash, over the budget of $FLASH_BUDGET"
+  if [ "$flash" -gt "$budget" ]; then
+    echo "FAIL: $name uses $flash bytes of flash, over the budget of $budget"
     status=1
   fi
 done

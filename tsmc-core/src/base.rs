@@ -175,12 +175,8 @@ impl<T: Real, M: ArmModel<T, N, QF>, const N: usize, const QF: usize, const QB: 
         qd_r: &SVector<T, N>,
         qdd_r: &SVector<T, N>,
     ) -> Regressors<T, N, QB> {
-        let full = self.model.regressors(q, qd, qd_r, qdd_r);
-        Regressors {
-            y: self.select_rows(&full.y),
-            h: self.select(&full.h),
-            phi: self.select(&full.phi),
-        }
+        self.model
+            .selected_regressors(q, qd, qd_r, qdd_r, &self.columns)
     }
 }
 

@@ -82,4 +82,40 @@ pub trait ArmModel<T: Real, const N: usize, const Q: usize> {
             phi: self.dissipation_regressor(q, qd),
         }
     }
+
+    /// The three regressors on a selection of the parameters, what a
+    /// [`BaseModel`](crate::base::BaseModel) asks of its model: column `j` of each is
+    /// column `columns[j]` of the full one, zero where `columns[j] ≥ Q` (an inert slot).
+    /// The default forms the full regressors and selects; a model overrides it to write
+    /// only the selected columns (the spatial chain does: no full `N × Q` matrix on the
+    /// stack, none of its zeroing and copying — 2.5 KB of a seven-joint firmware's
+    /// stack). Either way the values are the full regressors' to the bit.
+    fn selected_regressors<const QB: usize>(
+        &self,
+        q: &SVector<T, N>,
+        qd: &SVector<T, N>,
+        qd_r: &SVector<T, N>,
+        qdd_r: &SVector<T, N>,
+        columns: &[usize; QB],
+    ) -> Regressors<T, N, QB>
+    where
+        Self: Sized,
+    {
+        let full = self.regressors(q, qd, qd_r, qdd_r);
+        let mut out = Regressors {
+            y: SMatrix::<T, N, QB>::zeros(),
+            h: SVector::<T, QB>::zeros(),
+            phi: SVector::<T, QB>::zeros(),
+        };
+        for (j, &c) in columns.iter().enumerate() {
+            if c < Q {
+                out.y.column_mut(j).copy_from(&full.y.column(c));
+                if let (Some(h), Some(phi)) = (out.h.get_mut(j), out.phi.get_mut(j)) {
+                    *h = full.h.get(c).copied().unwrap_or_else(T::zero);
+                    *phi = full.phi.get(c).copied().unwrap_or_else(T::zero);
+                }
+            }
+        }
+        out
+    }
 }

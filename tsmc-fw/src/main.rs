@@ -28,97 +28,15 @@ mod board;
 mod clock;
 mod control;
 mod log;
+mod model;
 mod stack;
 
 use board::{Active, Board, PanicPipe};
 use cortex_m::peripheral::scb::SystemHandler;
 use cortex_m_rt::entry;
+use model::{Model, BUILT_IN, N, NEEDS_SETUP, Q};
 use tsmc_core::PhasedSines;
-#[cfg(any(not(feature = "planar"), feature = "planar2"))]
-use tsmc_core::TwoLinkParams;
 use tsmc_proto::{encode, status, Command, Message, Node, Outbox, MAX_FRAME};
-
-/// The number of links of a planar build (`planar1` … `planar6`); 0 without one.
-#[cfg(feature = "planar")]
-const LINKS: usize = if cfg!(feature = "planar1") {
-    1
-} else if cfg!(feature = "planar2") {
-    2
-} else if cfg!(feature = "planar3") {
-    3
-} else if cfg!(feature = "planar4") {
-    4
-} else if cfg!(feature = "planar5") {
-    5
-} else if cfg!(feature = "planar6") {
-    6
-} else {
-    0
-};
-#[cfg(feature = "planar")]
-const _: () = {
-    let chosen = cfg!(feature = "planar1") as usize
-        + cfg!(feature = "planar2") as usize
-        + cfg!(feature = "planar3") as usize
-        + cfg!(feature = "planar4") as usize
-        + cfg!(feature = "planar5") as usize
-        + cfg!(feature = "planar6") as usize;
-    assert!(chosen == 1, "choose one of the features planar1 … planar6");
-};
-
-/// The controller's arm model: the two-link model (28) of Section 4 (`N = 2`, seven
-/// parameters); with a `planarN` feature the generic planar chain of `N` links (`3N`
-/// parameters), its geometry sent by the host after each handshake (a Geometry frame).
-#[cfg(not(feature = "planar"))]
-type Model = tsmc_core::TwoLink<f32>;
-#[cfg(not(feature = "planar"))]
-const N: usize = 2;
-#[cfg(not(feature = "planar"))]
-const Q: usize = 7;
-#[cfg(feature = "planar")]
-type Model = tsmc_core::Planar<f32, LINKS>;
-#[cfg(feature = "planar")]
-const N: usize = LINKS;
-#[cfg(feature = "planar")]
-const Q: usize = 3 * LINKS;
-
-/// The model a session starts with: Section 4's arm for the two-link builds (used until
-/// a Geometry replaces it, so that a host that sends none runs Section 4); a planar
-/// chain of another size has no arm to assume, so its node requires a Geometry and a
-/// Trajectory each session ([`Node::require_setup`]) and its built-in lengths are never
-/// used.
-#[cfg(not(feature = "planar"))]
-fn model() -> Model {
-    TwoLinkParams::<f32>::section4().model()
-}
-#[cfg(feature = "planar2")]
-fn model() -> Model {
-    tsmc_core::PlanarParams::from_two_link(&TwoLinkParams::<f32>::section4()).model()
-}
-#[cfg(all(feature = "planar", not(feature = "planar2")))]
-fn model() -> Model {
-    tsmc_core::Planar {
-        lengths: [f32::NAN; N],
-        g: f32::NAN,
-    }
-}
-
-/// Whether the node of this build needs a Geometry and a Trajectory each session (see
-/// [`model`]).
-const NEEDS_SETUP: bool = cfg!(feature = "planar") && N != 2;
-
-/// The reference a session follows until a Trajectory frame replaces it: Section 4's,
-/// computed by the compiler (integer phase and `f32` on the target, the same bits as
-/// the host's `f32` runs, `tsmc_proto::node::Reference`). A planar chain of another
-/// size has none (its node requires a Trajectory, see [`model`]): zero, never used.
-#[cfg(any(not(feature = "planar"), feature = "planar2"))]
-const BUILT_IN: PhasedSines<N, 2> = PhasedSines::section4();
-#[cfg(all(feature = "planar", not(feature = "planar2")))]
-const BUILT_IN: PhasedSines<N, 2> =
-    match PhasedSines::new([0.0; N], [[0.0; 2]; N], [[0.0; 2]; N], [[0.0; 2]; N]) {
-        Some(r) => r,
-        None => panic!("zero is a valid reference"),
-    };
 
 /// Parks the core for good (the host's drive timeout holds zero torque from then on).
 fn park() -> ! {
@@ -154,7 +72,7 @@ fn main() -> ! {
     // SAFETY: priorities are not used for critical sections anywhere in this firmware
     unsafe { core.SCB.set_priority(SystemHandler::PendSV, 0xFF) };
     let max_period_us = (clock::FREE + 1) / <Active as Board>::TICKS_PER_US;
-    let node = NODE.write(Node::new(model(), BUILT_IN));
+    let Some(node) = init_node(NODE) else { park() };
     node.limit_sampled_period(max_period_us);
     if NEEDS_SETUP {
         node.require_setup();
@@ -163,6 +81,16 @@ fn main() -> ! {
         node.withdraw_options(tsmc_proto::options::SAMPLED);
     }
     control::run(STATION.write(control::Station::new(board, node, OUT)))
+}
+
+/// Builds the node in its static. Out of line, so that whatever temporaries building it
+/// takes (a spatial build's node holds three 2 KB frame buffers) are off the stack
+/// before the loop starts: inlined, they stayed in `main`'s frame, under every call
+/// (5.6 KB measured on the `spatial7` build).
+#[inline(never)]
+fn init_node(slot: &'static mut core::mem::MaybeUninit<FwNode>) -> Option<&'static mut FwNode> {
+    let model = model::model()?;
+    Some(slot.write(Node::new(model, BUILT_IN)))
 }
 
 /// On a panic the outputs go to the safe state: one zero-torque command with every

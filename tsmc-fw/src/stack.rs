@@ -1,8 +1,15 @@
 //! The stack's high-water mark, by painting: the unused stack is filled with a pattern
 //! at start-up, and the lowest word no longer holding it is as deep as the stack went.
 
-/// How far below the top of the stack the paint reaches (bytes).
-const WINDOW: usize = 16 * 1024;
+/// How far below the top of the stack the paint reaches (bytes): 16 KiB, 32 KiB on a
+/// spatial build (its budget is 16 KiB: a window no larger could only say "at least
+/// the budget"). Both within the stack region of every board the builds run on (the F405
+/// has 110 KB below its statics; the G431's 28 KB takes only the 16 KiB builds).
+const WINDOW: usize = if cfg!(feature = "spatial") {
+    32 * 1024
+} else {
+    16 * 1024
+};
 /// The paint.
 const PAINT: u32 = 0xA5A5_A5A5;
 

@@ -170,12 +170,61 @@ fn six_link() -> Scenario {
     Scenario::parse(&text, &[]).unwrap()
 }
 
+/// A URDF scenario in `f32` (the firmware's precision; the shipped files run `f64` on
+/// the host), on the parameter set `set`.
+fn urdf_scenario(name: &str, set: &str) -> Scenario {
+    let path = format!("{}/../scenarios/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+    let overrides = [
+        "precision=\"f32\"".to_string(),
+        format!("arm.parameter_set=\"{set}\""),
+    ];
+    Scenario::load(Some(std::path::Path::new(&path)), &overrides).unwrap()
+}
+
+/// The stack budget of the spatial chains' firmware (bytes): the 16 KiB. The
+/// Panda's base-set build measured 11.8 KB (its `7 × 70` full regressor and the `7 × 49`
+/// selection, at opt-level "s").
+const SPATIAL_STACK_BUDGET: u32 = 16 * 1024;
+
+/// The UR5 (`scenarios/ur5.toml`, six joints, its full set of 60 parameters) on the
+/// `spatial6-full` firmware of the STM32F405, 3,000 steps in lock step: its torques
+/// are the host's `f32` controller's bit for bit (the chain, gravity and parameter map
+/// sent as a SpatialGeometry, taken by the node as they are).
+#[test]
+#[ignore = "needs QEMU and the thumbv7em target: run by .ci/run after scripts/install-qemu.sh"]
+fn ur5_firmware_in_the_loop_matches_the_host() {
+    let s = urdf_scenario("ur5", "full");
+    let pil = pil_matches_sil_within(s, Board::F405, URDF_BOUND, SPATIAL_STACK_BUDGET);
+    assert_eq!(pil.summary.true_parameters.len(), 60);
+}
+
+/// The Panda (`scenarios/panda.toml`, seven joints) on the STM32F405: on its base set
+/// (43 parameters in the `spatial7` build's 49 slots, the build the 1 kHz budget is
+/// for) and on its full set of 70 (`spatial7-full`), each 3,000 steps bit-exact with the
+/// host. The period profiles are printed (the README's table comes from them).
+#[test]
+#[ignore = "needs QEMU and the thumbv7em target: run by .ci/run after scripts/install-qemu.sh"]
+fn panda_firmware_in_the_loop_matches_the_host() {
+    for (set, count) in [("base", 43), ("full", 70)] {
+        let s = urdf_scenario("panda", set);
+        let pil = pil_matches_sil_within(s, Board::F405, URDF_BOUND, SPATIAL_STACK_BUDGET);
+        assert_eq!(pil.summary.true_parameters.len(), count);
+        let p = pil.summary.link_stats.unwrap().firmware_profile.unwrap();
+        println!("panda {set} set on the f405: {p:?}");
+    }
+}
+
+/// The URDF arms' error bound after the first second of their 3 s in `f32`: their host
+/// runs (`--link ideal --precision f32 --duration 3`, which PIL must equal bit for bit)
+/// reach at most 0.012 rad (the Panda, either set) and 0.009 (the UR5); 0.05 fails a
+/// run that stops tracking.
+const URDF_BOUND: f64 = 0.05;
+
 /// Every scenario the repository ships (`scenarios/*.toml`: the two-link and planar
 /// Section 4 runs with either reference, the soak run's noise, quantisation and
-/// projection, the three-link arm) runs on the STM32F405 firmware built for its arm,
-/// 1 s of it, and its torques are the host's bit for bit. The URDF (spatial) arms have
-/// no firmware build yet: each of them is refused before anything runs, with the
-/// reason (checked here, so that a new spatial build shows up as a test to extend).
+/// projection, the three-link arm, the URDF arms in `f32` on their spatial builds)
+/// runs on the STM32F405 firmware built for its arm, 1 s of it, and its torques are
+/// the host's bit for bit.
 #[test]
 #[ignore = "needs QEMU and the thumbv7em target: run by .ci/run after scripts/install-qemu.sh"]
 fn every_shipped_scenario_runs_on_the_firmware() {
@@ -191,18 +240,13 @@ fn every_shipped_scenario_runs_on_the_firmware() {
         let mut s = Scenario::load(Some(&path), &[]).unwrap();
         s.duration = 1.0;
         s.link.node_step = tsmc_hil::link::NodeStep::Event;
-        let bar = ProgressBar::hidden();
         if matches!(s.arm, tsmc_hil::scenario::ArmSpec::Urdf(_)) {
-            let e = pil::run(&s, Board::F405, false, &Watch::new(&bar))
-                .err()
-                .unwrap_or_else(|| panic!("{}: a URDF arm ran on the firmware", path.display()));
-            assert!(
-                e.to_string().contains("URDF (spatial) chain"),
-                "{}: {e}",
-                path.display()
-            );
-            continue;
+            // the firmware runs f32; the shipped URDF scenarios run f64 on the host
+            s = Scenario::load(Some(&path), &["precision=\"f32\"".to_string()]).unwrap();
+            s.duration = 1.0;
+            s.link.node_step = tsmc_hil::link::NodeStep::Event;
         }
+        let bar = ProgressBar::hidden();
         let pil = pil::run(&s, Board::F405, false, &Watch::new(&bar))
             .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         assert_eq!(

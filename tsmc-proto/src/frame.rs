@@ -21,8 +21,8 @@ use crc::{Crc, CRC_32_ISO_HDLC};
 use serde::Serialize;
 
 use crate::message::{
-    Command, Fault, Geometry, Hello, HelloReject, Kind, Measurement, Message, Telemetry,
-    Trajectory, VERSION,
+    Command, Fault, Geometry, Hello, HelloReject, Kind, Measurement, Message, SpatialGeometry,
+    Telemetry, Trajectory, VERSION,
 };
 
 /// The CRC of every frame.
@@ -144,6 +144,7 @@ pub fn encode_with<const N: usize, const Q: usize>(
         Message::Fault(f) => write(&(tag, seq, f), scratch, buf),
         Message::Trajectory(t) => write(&(tag, seq, t), scratch, buf),
         Message::Geometry(g) => write(&(tag, seq, g), scratch, buf),
+        Message::SpatialGeometry(g) => write(&(tag, seq, g), scratch, buf),
     }
 }
 
@@ -234,6 +235,7 @@ pub fn parse<const N: usize, const Q: usize>(
         }
         Kind::Trajectory => Message::Trajectory(body::<Trajectory<N>>(rest)?),
         Kind::Geometry => Message::Geometry(body::<Geometry<N>>(rest)?),
+        Kind::SpatialGeometry => Message::SpatialGeometry(body::<SpatialGeometry<N, Q>>(rest)?),
     };
     Ok((Header { version, kind, seq }, msg))
 }

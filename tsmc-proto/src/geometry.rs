@@ -18,9 +18,12 @@
 //! assert_eq!(built_in.with_geometry(&bad), None); // a length must be finite and positive
 //! ```
 
-use tsmc_core::{Planar, Real, TwoLink};
+use nalgebra::{Matrix3, Vector3};
+use tsmc_core::base::BaseModel;
+use tsmc_core::spatial::{Joint, JointKind, Pose};
+use tsmc_core::{Planar, Real, Spatial, TwoLink};
 
-use crate::message::Geometry;
+use crate::message::{joint_kind, Geometry, Message, SpatialGeometry, SpatialJoint};
 
 /// A model whose known constants travel in a [`Geometry`] message.
 ///
@@ -50,6 +53,47 @@ pub trait WireModel<const N: usize>: Sized {
     fn with_geometry(&self, g: &Geometry<N>) -> Option<Self> {
         let _ = g;
         None
+    }
+
+    /// This model's constants as a spatial chain's wire form, for a controller of `Q`
+    /// parameters, or `None` if it is not a spatial chain with `Q` slots.
+    fn spatial_geometry<const Q: usize>(&self) -> Option<SpatialGeometry<N, Q>> {
+        None
+    }
+
+    /// The model of this shape with the spatial chain `g`, or `None` if it is not a
+    /// spatial chain, `g`'s parameter set is not its own (the full set's size, the
+    /// slots) or a value breaks [`SpatialGeometry`]'s rules.
+    fn with_spatial_geometry<const Q: usize>(&self, g: &SpatialGeometry<N, Q>) -> Option<Self> {
+        let _ = g;
+        None
+    }
+
+    /// The frame a host sends after the handshake for this model: its [`Geometry`],
+    /// else its [`SpatialGeometry`], else none.
+    fn wire_geometry<const Q: usize>(&self) -> Option<ModelGeometry<N, Q>> {
+        self.geometry()
+            .map(ModelGeometry::Planar)
+            .or_else(|| self.spatial_geometry::<Q>().map(ModelGeometry::Spatial))
+    }
+}
+
+/// A model's geometry frame, of either form ([`WireModel::wire_geometry`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ModelGeometry<const N: usize, const Q: usize> {
+    /// The two-link model's and the planar chains' (kind 9).
+    Planar(Geometry<N>),
+    /// A spatial chain's (kind 10).
+    Spatial(SpatialGeometry<N, Q>),
+}
+
+impl<const N: usize, const Q: usize> ModelGeometry<N, Q> {
+    /// The message that carries it.
+    pub fn message(&self) -> Message<N, Q> {
+        match *self {
+            ModelGeometry::Planar(g) => Message::Geometry(g),
+            ModelGeometry::Spatial(g) => Message::SpatialGeometry(g),
+        }
     }
 }
 
@@ -106,16 +150,160 @@ impl<T: Real, const N: usize> WireModel<N> for Planar<T, N> {
     }
 }
 
-/// A spatial chain's geometry is compiled into the node or set up by the host in the
-/// process (the emulated link): it sends none and takes none over the wire yet (a
-/// spatial Geometry frame is future work, with the spatial firmware builds).
-impl<T: Real, const N: usize> WireModel<N> for tsmc_core::Spatial<T, N> {}
+/// Whether `j`'s values obey [`SpatialJoint`]'s rules, checked in `f32` (the wire's
+/// precision, whatever the node's scalar): a node of either precision takes exactly
+/// what an `f32` host model sends.
+fn joint_ok(j: &SpatialJoint) -> bool {
+    let tol = 100.0 * f32::EPSILON;
+    let r = |i: usize, k: usize| j.rotation.get(3 * i + k).copied().unwrap_or(f32::NAN);
+    let finite = j
+        .rotation
+        .iter()
+        .chain(j.translation.iter())
+        .chain(j.axis.iter())
+        .all(|x| x.is_finite());
+    // RᵀR = 1: the columns are orthonormal
+    let orthonormal = (0..3).all(|a| {
+        (0..3).all(|b| {
+            let dot = (0..3).fold(0.0f32, |s, i| s + r(i, a) * r(i, b));
+            let want = if a == b { 1.0 } else { 0.0 };
+            (dot - want).abs() <= tol
+        })
+    });
+    let det = r(0, 0) * (r(1, 1) * r(2, 2) - r(1, 2) * r(2, 1))
+        - r(0, 1) * (r(1, 0) * r(2, 2) - r(1, 2) * r(2, 0))
+        + r(0, 2) * (r(1, 0) * r(2, 1) - r(1, 1) * r(2, 0));
+    let unit = (j.axis.iter().fold(0.0f32, |s, a| s + a * a) - 1.0).abs() <= tol;
+    let near = j.translation.iter().all(|x| x.abs() <= MAX_LENGTH);
+    let kind_ok = matches!(j.kind, joint_kind::REVOLUTE | joint_kind::PRISMATIC);
+    finite && orthonormal && (det - 1.0).abs() <= tol && unit && near && kind_ok
+}
 
-/// A model on its base parameters sends what its full model sends: none yet for the
-/// spatial chains it is used with.
-impl<M, const N: usize, const QF: usize, const QB: usize> WireModel<N>
-    for tsmc_core::base::BaseModel<M, QF, QB>
+/// The chain of `g`'s joints and gravity in `T`, if every rule holds (see
+/// [`SpatialGeometry`]); the values are taken as they are.
+fn chain_of<T: Real, const N: usize, const Q: usize>(
+    g: &SpatialGeometry<N, Q>,
+) -> Option<Spatial<T, N>> {
+    let gravity_ok = g.gravity.iter().all(|x| x.is_finite())
+        && g.gravity.iter().fold(0.0f32, |s, x| s + x * x) <= MAX_GRAVITY * MAX_GRAVITY;
+    if !gravity_ok || !g.joints.iter().all(joint_ok) {
+        return None;
+    }
+    let t = |x: f32| T::of(f64::from(x));
+    let joints = g.joints.map(|j| {
+        let kind = if j.kind == joint_kind::PRISMATIC {
+            JointKind::Prismatic
+        } else {
+            JointKind::Revolute
+        };
+        // entry by entry: nalgebra's slice constructors carry a length check's panic
+        let [r00, r01, r02, r10, r11, r12, r20, r21, r22] = j.rotation.map(t);
+        let origin = Pose {
+            rotation: Matrix3::new(r00, r01, r02, r10, r11, r12, r20, r21, r22),
+            translation: Vector3::from(j.translation.map(t)),
+        };
+        Joint::from_parts(kind, origin, Vector3::from(j.axis.map(t)))
+    });
+    Some(Spatial::from_parts(joints, Vector3::from(g.gravity.map(t))))
+}
+
+/// `chain`'s joints and gravity on the wire, with the columns still to fill; `None` if
+/// `full` does not fit the wire's byte.
+fn wire_chain<T: Real, const N: usize, const Q: usize>(
+    chain: &Spatial<T, N>,
+    full: usize,
+) -> Option<SpatialGeometry<N, Q>> {
+    let joints = chain.joints().each_ref().map(|j| {
+        let o = j.origin();
+        SpatialJoint {
+            kind: match j.kind() {
+                JointKind::Revolute => joint_kind::REVOLUTE,
+                JointKind::Prismatic => joint_kind::PRISMATIC,
+            },
+            rotation: core::array::from_fn(|k| {
+                o.rotation
+                    .get((k / 3, k % 3))
+                    .map_or(f32::NAN, |&x| wire(x))
+            }),
+            translation: core::array::from_fn(|k| {
+                o.translation.get(k).map_or(f32::NAN, |&x| wire(x))
+            }),
+            axis: core::array::from_fn(|k| j.axis().get(k).map_or(f32::NAN, |&x| wire(x))),
+        }
+    });
+    let gravity = chain.gravity();
+    Some(SpatialGeometry {
+        gravity: core::array::from_fn(|k| gravity.get(k).map_or(f32::NAN, |&x| wire(x))),
+        joints,
+        full: u8::try_from(full).ok()?,
+        used: 0,
+        columns: [0; Q],
+    })
+}
+
+/// The full set of a spatial chain: `Q` is `10N` or `12N` (friction), every column
+/// estimated in order.
+impl<T: Real, const N: usize> WireModel<N> for Spatial<T, N> {
+    fn spatial_geometry<const Q: usize>(&self) -> Option<SpatialGeometry<N, Q>> {
+        if Q != 10 * N && Q != 12 * N {
+            return None;
+        }
+        let mut g = wire_chain::<T, N, Q>(self, Q)?;
+        g.used = u8::try_from(Q).ok()?;
+        for (j, c) in g.columns.iter_mut().enumerate() {
+            *c = u8::try_from(j).ok()?;
+        }
+        Some(g)
+    }
+
+    fn with_spatial_geometry<const Q: usize>(&self, g: &SpatialGeometry<N, Q>) -> Option<Self> {
+        let full_set = (Q == 10 * N || Q == 12 * N)
+            && usize::from(g.full) == Q
+            && usize::from(g.used) == Q
+            && g.columns
+                .iter()
+                .enumerate()
+                .all(|(j, &c)| usize::from(c) == j);
+        if !full_set {
+            return None;
+        }
+        chain_of(g)
+    }
+}
+
+/// A spatial chain on its base parameters: the chain, and the full set's columns its
+/// slots estimate.
+impl<T: Real, const N: usize, const QF: usize, const QB: usize> WireModel<N>
+    for BaseModel<Spatial<T, N>, QF, QB>
 {
+    fn spatial_geometry<const Q: usize>(&self) -> Option<SpatialGeometry<N, Q>> {
+        if Q != QB {
+            return None;
+        }
+        let mut g = wire_chain::<T, N, Q>(self.full(), QF)?;
+        g.used = u8::try_from(self.used()).ok()?;
+        for (slot, &c) in g.columns.iter_mut().zip(self.columns()) {
+            *slot = u8::try_from(c).ok()?;
+        }
+        Some(g)
+    }
+
+    fn with_spatial_geometry<const Q: usize>(&self, g: &SpatialGeometry<N, Q>) -> Option<Self> {
+        let used = usize::from(g.used);
+        let tail_zero = g
+            .columns
+            .get(used..)
+            .is_some_and(|t| t.iter().all(|&c| c == 0));
+        if Q != QB || usize::from(g.full) != QF || used > Q || !tail_zero {
+            return None;
+        }
+        let mut columns = [0usize; QB];
+        for (c, &w) in columns.iter_mut().zip(g.columns.iter()) {
+            *c = usize::from(w);
+        }
+        // strictly increasing below QF: BaseModel::new checks
+        BaseModel::new(chain_of(g)?, columns.get(..used)?).ok()
+    }
 }
 
 #[cfg(test)]

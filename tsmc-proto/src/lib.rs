@@ -37,10 +37,11 @@ pub mod node;
 pub mod reply;
 
 pub use frame::{encode, encode_with, parse, DecodeError, Decoder, EncodeError, Header, MAX_FRAME};
-pub use geometry::WireModel;
+pub use geometry::{ModelGeometry, WireModel};
 pub use message::{
-    options, status, Command, Fault, FaultCode, Geometry, Heartbeat, Hello, HelloReject, Kind,
-    Measurement, Message, RejectReason, Telemetry, Trajectory, VERSION,
+    joint_kind, options, status, Command, Fault, FaultCode, Geometry, Heartbeat, Hello,
+    HelloReject, Kind, Measurement, Message, RejectReason, SpatialGeometry, SpatialJoint,
+    Telemetry, Trajectory, VERSION,
 };
 pub use node::{Node, NodeStats, Outbox};
 pub use reply::encode_reply_with;

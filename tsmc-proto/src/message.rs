@@ -32,6 +32,9 @@ pub enum Kind {
     /// (after the handshake; answered with a HelloAck, or a HelloReject with
     /// [`RejectReason::Geometry`]).
     Geometry = 9,
+    /// Host → node: a spatial chain's geometry, the Geometry of a spatial build
+    /// (answered as a [`Kind::Geometry`] is).
+    SpatialGeometry = 10,
 }
 
 impl Kind {
@@ -48,6 +51,7 @@ impl Kind {
             7 => Kind::Heartbeat,
             8 => Kind::Trajectory,
             9 => Kind::Geometry,
+            10 => Kind::SpatialGeometry,
             _ => return None,
         })
     }
@@ -155,9 +159,10 @@ pub enum RejectReason {
     Watchdog = 7,
     /// A [`Trajectory`] with a non-finite coefficient, or sent before a handshake.
     Trajectory = 8,
-    /// A [`Geometry`] the node's model cannot take (a length that is not finite and
-    /// positive, lengths sent to the two-link model, a gravity that is not finite and
-    /// non-negative), or sent before a handshake.
+    /// A [`Geometry`] or [`SpatialGeometry`] the node's model cannot take (a length
+    /// that is not finite and positive, lengths sent to the two-link model, a gravity
+    /// that is not finite and non-negative, a spatial chain to a planar build or one of
+    /// another parameter set, a rotation that is not one), or sent before a handshake.
     Geometry = 9,
 }
 
@@ -176,6 +181,60 @@ pub struct Geometry<const N: usize> {
     /// model (28), whose parameters carry its lengths.
     #[serde(with = "crate::array")]
     pub lengths: [f32; N],
+}
+
+/// One joint of a spatial chain on the wire (see [`SpatialGeometry`]): its kind, the
+/// fixed pose of its frame in the parent link's frame (URDF `<origin>`, the rotation as
+/// its nine entries rather than roll, pitch and yaw, so that the node takes the host's
+/// rounded matrix bit for bit instead of recomputing it), and its unit axis.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct SpatialJoint {
+    /// [`joint_kind::REVOLUTE`] or [`joint_kind::PRISMATIC`].
+    pub kind: u8,
+    /// The joint frame's axes in the parent link's frame, row by row (orthonormal,
+    /// determinant 1, to 100 `f32` ε an entry).
+    pub rotation: [f32; 9],
+    /// The joint frame's origin in the parent link's frame (m, each entry finite and at
+    /// most [`crate::geometry::MAX_LENGTH`] in magnitude).
+    pub translation: [f32; 3],
+    /// The unit axis in the joint frame (its squared norm within 100 `f32` ε of 1; taken
+    /// as it is, not normalised again).
+    pub axis: [f32; 3],
+}
+
+/// The values of [`SpatialJoint::kind`].
+pub mod joint_kind {
+    /// Rotation about the axis (URDF `revolute` and `continuous`).
+    pub const REVOLUTE: u8 = 0;
+    /// Translation along the axis (URDF `prismatic`).
+    pub const PRISMATIC: u8 = 1;
+}
+
+/// A spatial chain's geometry, host → node (kind 10): the kinematics of a serial chain
+/// of `N` joints ([`tsmc_core::Spatial`]), its gravity vector, and which of the full
+/// set's parameters the controller's `Q` slots estimate (the base set of
+/// [`tsmc_core::base::BaseModel`], or the full set itself). Sent, answered and required
+/// as a [`Geometry`] is (it is the Geometry of a spatial build; refused with
+/// [`RejectReason::Geometry`] by a node whose model is not a spatial chain of this
+/// shape). The node takes these values as they are ([`crate::WireModel`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SpatialGeometry<const N: usize, const Q: usize> {
+    /// Gravity in base coordinates (m/s², finite, norm at most
+    /// [`crate::geometry::MAX_GRAVITY`]).
+    pub gravity: [f32; 3],
+    /// The joints, base outwards.
+    #[serde(with = "crate::array")]
+    pub joints: [SpatialJoint; N],
+    /// The size of the full parameter set the columns index: `10N`, or `12N` with
+    /// the friction columns; it must be the node's.
+    pub full: u8,
+    /// How many of the `Q` slots carry a parameter (the rest are inert): `Q` for the
+    /// full set.
+    pub used: u8,
+    /// The full set's column each slot estimates: strictly increasing below `full` for
+    /// the first `used` slots, zero after them; `0, 1, …, Q − 1` for the full set.
+    #[serde(with = "crate::array")]
+    pub columns: [u8; Q],
 }
 
 /// The reference trajectory, host → node: a sum of two sines a joint in the
@@ -409,6 +468,8 @@ pub enum Message<const N: usize, const Q: usize> {
     Trajectory(Trajectory<N>),
     /// See [`Geometry`].
     Geometry(Geometry<N>),
+    /// See [`SpatialGeometry`].
+    SpatialGeometry(SpatialGeometry<N, Q>),
 }
 
 impl<const N: usize, const Q: usize> Message<N, Q> {
@@ -425,6 +486,7 @@ impl<const N: usize, const Q: usize> Message<N, Q> {
             Message::Heartbeat => Kind::Heartbeat,
             Message::Trajectory(_) => Kind::Trajectory,
             Message::Geometry(_) => Kind::Geometry,
+            Message::SpatialGeometry(_) => Kind::SpatialGeometry,
         }
     }
 }

@@ -51,7 +51,7 @@ use tsmc_core::{Output, PhasedSines, ReferencePoint, SumOfSines};
 use crate::frame::{DecodeError, Decoder, MAX_FRAME};
 use crate::geometry::WireModel;
 use crate::message::{
-    options, status, Command, Fault, FaultCode, Geometry, Hello, HelloReject, Measurement, Message,
+    options, status, Command, Fault, FaultCode, Hello, HelloReject, Measurement, Message,
     RejectReason, Telemetry, Trajectory, SCALAR_F32, SCALAR_F64, VERSION,
 };
 use crate::reply::encode_reply_with;
@@ -472,8 +472,8 @@ pub struct Node<T: Real, M, R, const N: usize, const Q: usize> {
     /// The reference sent over the wire since the last accepted Hello, if any (it
     /// replaces the one the node was built with).
     trajectory: Option<PhasedSines<N, 2>>,
-    /// The platform's rule: a session needs a [`Geometry`] and a [`Trajectory`] before
-    /// its first step ([`Node::require_setup`]).
+    /// The platform's rule: a session needs a [`Geometry`](crate::Geometry) (or a
+    /// spatial one) and a [`Trajectory`] before its first step ([`Node::require_setup`]).
     setup_required: bool,
     /// What this session still lacks of them: (geometry, trajectory).
     setup_pending: (bool, bool),
@@ -493,6 +493,16 @@ pub struct Node<T: Real, M, R, const N: usize, const Q: usize> {
     /// stack each time.
     scratch: [u8; MAX_FRAME],
     frame: [u8; MAX_FRAME],
+}
+
+/// What [`Node::receive_timed`] does with one frame.
+enum Handled<const N: usize> {
+    /// No whole frame was left.
+    NoFrame,
+    /// The frame was handled (or counted as an error).
+    Done,
+    /// A measurement, to be stepped by the caller.
+    Measurement(u32, Measurement<N>),
 }
 
 /// The names of the four parts of a control period's work in
@@ -566,11 +576,12 @@ where
         self.sampled_period_max_us = us;
     }
 
-    /// Every session must send a [`Geometry`] and a [`Trajectory`] (in either order)
-    /// before the node steps: until both have been accepted, measurements are answered
-    /// with the safe torque and [`status::UNCONFIGURED`]. For a firmware built for a
-    /// model shape with no arm and no reference to assume (a planar chain of any
-    /// lengths); without it the node's own model and reference are used until a
+    /// Every session must send a [`Geometry`](crate::Geometry) (a
+    /// [`crate::SpatialGeometry`] for a spatial chain) and a [`Trajectory`] (in either
+    /// order) before the node steps: until both have been accepted, measurements are
+    /// answered with the safe torque and [`status::UNCONFIGURED`]. For a firmware built
+    /// for a model shape with no arm and no reference to assume (a planar chain of any
+    /// lengths, a spatial chain); without it the node's own model and reference are used until a
     /// Geometry or a Trajectory replaces them. In place, as [`Node::withdraw_options`].
     pub fn require_setup(&mut self) {
         self.setup_required = true;
@@ -690,38 +701,63 @@ where
         mut clock: impl FnMut() -> u32,
     ) {
         let mut rest = bytes;
-        while let Some(r) = self.decoder.next_frame(&mut rest) {
-            match r {
-                Err(DecodeError::HelloSize {
-                    seq,
-                    joints,
-                    params: _,
-                }) => {
-                    self.stats.count(DecodeError::Body);
-                    self.stats.hello_rejected = self.stats.hello_rejected.saturating_add(1);
-                    let reason = if usize::from(joints) != N {
-                        RejectReason::Joints
-                    } else {
-                        RejectReason::Params
-                    };
-                    self.send(seq, &Message::HelloReject(HelloReject { reason }), out);
-                }
-                Err(e) => self.stats.count(e),
-                Ok((header, msg)) => {
-                    self.stats.frames_ok = self.stats.frames_ok.saturating_add(1);
-                    match msg {
-                        Message::Hello(h) => self.on_hello(header.seq, &h, out),
-                        Message::Measurement(m) => {
-                            self.on_measurement(header.seq, &m, out, &mut clock)
-                        }
-                        Message::Heartbeat => self.send(header.seq, &Message::Heartbeat, out),
-                        Message::Trajectory(t) => self.on_trajectory(header.seq, &t, out),
-                        Message::Geometry(g) => self.on_geometry(header.seq, &g, out),
-                        _ => self.stats.unexpected = self.stats.unexpected.saturating_add(1),
+        // a frame is decoded and handled out of line, and only a measurement comes back
+        // to be stepped here: the decoded message (up to a Hello of `5N + 4Q` floats,
+        // 940 bytes for a seven-joint base set) and its copies are off the stack before
+        // the controller step's frames go on it (5.9 KB less under the step, measured on
+        // the `spatial7` firmware)
+        loop {
+            match self.next_frame_handled(&mut rest, out) {
+                Handled::NoFrame => break,
+                Handled::Done => {}
+                Handled::Measurement(seq, m) => self.on_measurement(seq, &m, out, &mut clock),
+            }
+        }
+    }
+
+    /// Decodes the next frame of `rest` and handles it, but for a measurement, which it
+    /// returns.
+    #[inline(never)]
+    fn next_frame_handled(&mut self, rest: &mut &[u8], out: &mut Outbox) -> Handled<N> {
+        let Some(r) = self.decoder.next_frame(rest) else {
+            return Handled::NoFrame;
+        };
+        match r {
+            Err(DecodeError::HelloSize {
+                seq,
+                joints,
+                params: _,
+            }) => {
+                self.stats.count(DecodeError::Body);
+                self.stats.hello_rejected = self.stats.hello_rejected.saturating_add(1);
+                let reason = if usize::from(joints) != N {
+                    RejectReason::Joints
+                } else {
+                    RejectReason::Params
+                };
+                self.send(seq, &Message::HelloReject(HelloReject { reason }), out);
+            }
+            Err(e) => self.stats.count(e),
+            Ok((header, msg)) => {
+                self.stats.frames_ok = self.stats.frames_ok.saturating_add(1);
+                match msg {
+                    Message::Hello(h) => self.on_hello(header.seq, &h, out),
+                    Message::Measurement(m) => return Handled::Measurement(header.seq, m),
+                    Message::Heartbeat => self.send(header.seq, &Message::Heartbeat, out),
+                    Message::Trajectory(t) => self.on_trajectory(header.seq, &t, out),
+                    Message::Geometry(g) => {
+                        let model = self.model.with_geometry(&g);
+                        self.on_geometry(header.seq, model, out)
                     }
+                    Message::SpatialGeometry(g) => {
+                        let model = self.model.with_spatial_geometry(&g);
+                        self.on_geometry(header.seq, model, out)
+                    }
+                    _ => self.stats.unexpected = self.stats.unexpected.saturating_add(1),
                 }
             }
         }
+        Handled::Done
     }
 
     /// Once a control period, from the node's timer: advances the watchdog.
@@ -887,15 +923,13 @@ where
         }
     }
 
-    /// The arm's geometry over the wire: accepted after a handshake if the model takes
-    /// it ([`WireModel::with_geometry`]; HelloAck), else refused (HelloReject,
+    /// The arm's geometry over the wire (a [`Geometry`](crate::Geometry) or a
+    /// [`crate::SpatialGeometry`]), `model` what the node's model made of it: accepted
+    /// after a handshake if the model takes it ([`WireModel::with_geometry`],
+    /// [`WireModel::with_spatial_geometry`]; HelloAck), else refused (HelloReject,
     /// [`RejectReason::Geometry`]). The controller keeps `Â` and restarts its filters.
-    fn on_geometry(&mut self, seq: u32, g: &Geometry<N>, out: &mut Outbox) {
-        match (
-            self.hello,
-            self.controller.as_mut(),
-            self.model.with_geometry(g),
-        ) {
+    fn on_geometry(&mut self, seq: u32, model: Option<M>, out: &mut Outbox) {
+        match (self.hello, self.controller.as_mut(), model) {
             (Some(_), Some(ctl), Some(model)) => {
                 ctl.set_model(model);
                 self.setup_pending.0 = false;

@@ -50,7 +50,7 @@ impl Writer<'_> {
 }
 
 /// As [`crate::encode_with`], for the kinds a node sends; the host's kinds (Hello,
-/// Measurement, Trajectory, Geometry) are refused. A node built on this carries no
+/// Measurement, Trajectory, Geometry, SpatialGeometry) are refused. A node built on this carries no
 /// serialiser at all (the Hello's alone was 5 KB of the firmware).
 pub fn encode_reply_with<const N: usize, const Q: usize>(
     seq: u32,
@@ -84,7 +84,8 @@ pub fn encode_reply_with<const N: usize, const Q: usize>(
         Message::Hello(_)
         | Message::Measurement(_)
         | Message::Trajectory(_)
-        | Message::Geometry(_) => return Err(EncodeError),
+        | Message::Geometry(_)
+        | Message::SpatialGeometry(_) => return Err(EncodeError),
     }
     let n = w.n;
     seal(scratch, n, buf)

@@ -4,6 +4,7 @@
 use nalgebra::{Matrix3, Vector3};
 
 use super::pose::axis_angle;
+use super::vec3 as v3;
 use super::{Motion, Pose};
 use crate::{Error, Real};
 
@@ -72,6 +73,14 @@ impl<T: Real> Joint<T> {
         })
     }
 
+    /// A joint from values taken as they are: no check, the axis not normalised. For
+    /// callers that checked them by their own rules and need the exact values kept (a
+    /// node taking a host's rounded kinematics bit for bit: `tsmc_proto`'s spatial
+    /// Geometry checks them in `f32`); [`Joint::new`] checks and normalises.
+    pub fn from_parts(kind: JointKind, origin: Pose<T>, axis: Vector3<T>) -> Self {
+        Joint { kind, origin, axis }
+    }
+
     /// The same joint in another scalar type, each entry rounded to nearest. A joint
     /// checked in `f64` stays within the checks in `f32` (a rounded rotation is
     /// orthonormal to a few `ε_f32`, inside the `100 ε` of [`Joint::new`]), so this is
@@ -108,12 +117,15 @@ impl<T: Real> Joint<T> {
     pub fn pose(&self, q: T) -> Pose<T> {
         match self.kind {
             JointKind::Revolute => Pose {
-                rotation: self.origin.rotation * axis_angle(&self.axis, q),
+                rotation: v3::mat_mul(&self.origin.rotation, &axis_angle(&self.axis, q)),
                 translation: self.origin.translation,
             },
             JointKind::Prismatic => Pose {
                 rotation: self.origin.rotation,
-                translation: self.origin.translation + self.origin.rotation * (self.axis * q),
+                translation: v3::add(
+                    &self.origin.translation,
+                    &v3::mul(&self.origin.rotation, &v3::scale(&self.axis, q)),
+                ),
             },
         }
     }

@@ -71,6 +71,7 @@ mod chain;
 mod motion;
 mod pose;
 mod regressor;
+mod vec3;
 
 pub use chain::{Inertial, Joint, JointKind, Spatial, SpatialParams};
 pub use motion::{Force, Motion};

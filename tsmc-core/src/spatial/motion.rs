@@ -5,6 +5,7 @@
 
 use nalgebra::Vector3;
 
+use super::vec3 as v3;
 use crate::Real;
 
 /// A spatial motion vector `[ω; v]` (velocity, acceleration, a joint's motion axis).
@@ -39,8 +40,8 @@ impl<T: Real> Motion<T> {
     #[inline]
     pub fn cross(&self, m: &Motion<T>) -> Motion<T> {
         Motion {
-            ang: self.ang.cross(&m.ang),
-            lin: self.ang.cross(&m.lin) + self.lin.cross(&m.ang),
+            ang: v3::cross(&self.ang, &m.ang),
+            lin: v3::add(&v3::cross(&self.ang, &m.lin), &v3::cross(&self.lin, &m.ang)),
         }
     }
 
@@ -48,23 +49,23 @@ impl<T: Real> Motion<T> {
     #[inline]
     pub fn cross_force(&self, f: &Force<T>) -> Force<T> {
         Force {
-            ang: self.ang.cross(&f.ang) + self.lin.cross(&f.lin),
-            lin: self.ang.cross(&f.lin),
+            ang: v3::add(&v3::cross(&self.ang, &f.ang), &v3::cross(&self.lin, &f.lin)),
+            lin: v3::cross(&self.ang, &f.lin),
         }
     }
 
     /// The power `ωᵀ n + vᵀ f` of a force along this motion.
     #[inline]
     pub fn dot(&self, f: &Force<T>) -> T {
-        self.ang.dot(&f.ang) + self.lin.dot(&f.lin)
+        v3::dot(&self.ang, &f.ang) + v3::dot(&self.lin, &f.lin)
     }
 
     /// `self · s` (a scalar multiple).
     #[inline]
     pub fn scale(&self, s: T) -> Motion<T> {
         Motion {
-            ang: self.ang * s,
-            lin: self.lin * s,
+            ang: v3::scale(&self.ang, s),
+            lin: v3::scale(&self.lin, s),
         }
     }
 
@@ -72,8 +73,8 @@ impl<T: Real> Motion<T> {
     #[inline]
     pub fn add(&self, m: &Motion<T>) -> Motion<T> {
         Motion {
-            ang: self.ang + m.ang,
-            lin: self.lin + m.lin,
+            ang: v3::add(&self.ang, &m.ang),
+            lin: v3::add(&self.lin, &m.lin),
         }
     }
 }
@@ -92,8 +93,8 @@ impl<T: Real> Force<T> {
     #[inline]
     pub fn add(&self, f: &Force<T>) -> Force<T> {
         Force {
-            ang: self.ang + f.ang,
-            lin: self.lin + f.lin,
+            ang: v3::add(&self.ang, &f.ang),
+            lin: v3::add(&self.lin, &f.lin),
         }
     }
 }

@@ -3,6 +3,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
+use super::vec3 as v3;
 use super::{Force, Motion};
 use crate::Real;
 
@@ -59,8 +60,11 @@ impl<T: Real> Pose<T> {
     #[inline]
     pub fn then(&self, child: &Pose<T>) -> Pose<T> {
         Pose {
-            rotation: self.rotation * child.rotation,
-            translation: self.translation + self.rotation * child.translation,
+            rotation: v3::mat_mul(&self.rotation, &child.rotation),
+            translation: v3::add(
+                &self.translation,
+                &v3::mul(&self.rotation, &child.translation),
+            ),
         }
     }
 
@@ -68,10 +72,10 @@ impl<T: Real> Pose<T> {
     /// `[Rᵀω; Rᵀ(v + ω × p)]`.
     #[inline]
     pub fn motion_to_child(&self, m: &Motion<T>) -> Motion<T> {
-        let rt = self.rotation.transpose();
+        let r = &self.rotation;
         Motion {
-            ang: rt * m.ang,
-            lin: rt * (m.lin + m.ang.cross(&self.translation)),
+            ang: v3::mul_transposed(r, &m.ang),
+            lin: v3::mul_transposed(r, &v3::add(&m.lin, &v3::cross(&m.ang, &self.translation))),
         }
     }
 
@@ -79,9 +83,12 @@ impl<T: Real> Pose<T> {
     /// `[R n + p × R f; R f]`.
     #[inline]
     pub fn force_to_parent(&self, f: &Force<T>) -> Force<T> {
-        let lin = self.rotation * f.lin;
+        let lin = v3::mul(&self.rotation, &f.lin);
         Force {
-            ang: self.rotation * f.ang + self.translation.cross(&lin),
+            ang: v3::add(
+                &v3::mul(&self.rotation, &f.ang),
+                &v3::cross(&self.translation, &lin),
+            ),
             lin,
         }
     }

@@ -3,6 +3,7 @@
 
 use nalgebra::{SMatrix, SVector, Vector3};
 
+use super::vec3 as v3;
 use super::{Force, Motion, Pose, Spatial};
 use crate::{sgn, ArmModel, Real, Regressors};
 
@@ -27,17 +28,26 @@ pub(crate) fn body_columns<T: Real>(
 ) -> [Force<T>; 10] {
     let half = T::of(0.5);
     let (w, wr) = (v.ang, vr.ang);
-    let alpha = a.lin + w.cross(&vr.lin);
-    let b_w = a.ang + w.cross(&wr) * half;
-    let w_wr = w.dot(&wr);
+    let alpha = v3::add(&a.lin, &v3::cross(&w, &vr.lin));
+    let b_w = v3::add(&a.ang, &v3::scale(&v3::cross(&w, &wr), half));
+    let w_wr = v3::dot(&w, &wr);
     // first moment: top −α × h, bottom b_ω × h + ½(ω_r (ω·h) + ω (ω_r·h)) − (ω·ω_r) h
     let h_col = |e: Vector3<T>, we: T, wre: T| Force {
-        ang: e.cross(&alpha),
-        lin: b_w.cross(&e) + (wr * we + w * wre) * half - e * w_wr,
+        ang: v3::cross(&e, &alpha),
+        lin: v3::sub(
+            &v3::add(
+                &v3::cross(&b_w, &e),
+                &v3::scale(&v3::add(&v3::scale(&wr, we), &v3::scale(&w, wre)), half),
+            ),
+            &v3::scale(&e, w_wr),
+        ),
     };
     // rotational inertia: top Ī b_ω + ½(ω × Ī ω_r + ω_r × Ī ω) for each basis matrix Ī
     let i_col = |ib: Vector3<T>, iwr: Vector3<T>, iw: Vector3<T>| Force {
-        ang: ib + (w.cross(&iwr) + wr.cross(&iw)) * half,
+        ang: v3::add(
+            &ib,
+            &v3::scale(&v3::add(&v3::cross(&w, &iwr), &v3::cross(&wr, &iw)), half),
+        ),
         lin: Vector3::zeros(),
     };
     let z = T::zero();
@@ -87,14 +97,20 @@ impl<T: Real, const N: usize> Spatial<T, N> {
     /// reference acceleration `a_r = J q̈r + J̇ q̇r` (gravity entered as the base's
     /// acceleration `−g`), its force columns `K` ([`body_columns`]), and each earlier
     /// joint's axis carried into its frame, `Y[j, body i] = (X_{i←j} S_j)ᵀ K_i`.
-    fn y_with<const Q: usize>(
+    ///
+    /// Column `c` of the full `N × Q` regressor goes to column `slot(c)` of the `N × QO`
+    /// result, or nowhere (`None`): the identity for the full regressor, a base set's
+    /// selection for [`ArmModel::selected_regressors`]. (`Q` is the full count, `10N` or
+    /// `12N`; a column beyond it is never asked for.)
+    fn y_into<const Q: usize, const QO: usize>(
         &self,
         poses: &[Pose<T>; N],
         qd: &SVector<T, N>,
         qd_r: &SVector<T, N>,
         qdd_r: &SVector<T, N>,
-    ) -> SMatrix<T, N, Q> {
-        let mut y = SMatrix::<T, N, Q>::zeros();
+        slot: impl Fn(usize) -> Option<usize>,
+    ) -> SMatrix<T, N, QO> {
+        let mut y = SMatrix::<T, N, QO>::zeros();
         let mut v = Motion::zero();
         let mut vr = Motion::zero();
         let mut ar = Motion {
@@ -103,7 +119,6 @@ impl<T: Real, const N: usize> Spatial<T, N> {
         };
         // S_j in the current body's frame, j ≤ i
         let mut axes = [Motion::zero(); N];
-        let mut cols = y.as_mut_slice().chunks_exact_mut(N);
         let rates = qd.iter().zip(qd_r.iter()).zip(qdd_r.iter());
         for (i, ((pose, joint), ((qdi, qdri), qddri))) in poses
             .iter()
@@ -125,23 +140,23 @@ impl<T: Real, const N: usize> Spatial<T, N> {
             if let Some(x) = axes.get_mut(i) {
                 *x = s;
             }
-            for k in body_columns(&v, &vr, &ar).iter() {
-                if let Some(col) = cols.next() {
+            for (k, f) in body_columns(&v, &vr, &ar).iter().enumerate() {
+                if let Some(col) = column_mut(&mut y, slot(10 * i + k)) {
                     for (x, sj) in col.iter_mut().zip(axes.iter()).take(i + 1) {
-                        *x = sj.dot(k);
+                        *x = sj.dot(f);
                     }
                 }
             }
         }
-        // Q = 12N: viscous q̇ᵢ, then Coulomb sgn(q̇ᵢ), at row i
-        for (i, qdi) in qd.iter().enumerate() {
-            if let Some(x) = cols.next().and_then(|c| c.get_mut(i)) {
-                *x = *qdi;
-            }
-        }
-        for (i, qdi) in qd.iter().enumerate() {
-            if let Some(x) = cols.next().and_then(|c| c.get_mut(i)) {
-                *x = sgn(*qdi);
+        if Q == 12 * N {
+            // viscous q̇ᵢ, then Coulomb sgn(q̇ᵢ), at row i
+            for (i, qdi) in qd.iter().enumerate() {
+                if let Some(x) = column_mut(&mut y, slot(10 * N + i)).and_then(|c| c.get_mut(i)) {
+                    *x = *qdi;
+                }
+                if let Some(x) = column_mut(&mut y, slot(11 * N + i)).and_then(|c| c.get_mut(i)) {
+                    *x = sgn(*qdi);
+                }
             }
         }
         y
@@ -149,26 +164,31 @@ impl<T: Real, const N: usize> Spatial<T, N> {
 
     /// `H`: kinetic `½ vᵀ I v = ½ m|v_v|² + h·(v_v × ω) + ½ ωᵀ Ī ω` and potential
     /// `−g·(m p + R h)` (zero at the base frame's origin) a body.
-    fn h_with<const Q: usize>(&self, poses: &[Pose<T>; N], qd: &SVector<T, N>) -> SVector<T, Q> {
+    /// (Columns placed as [`Spatial::y_into`] places them.)
+    fn h_into<const QO: usize>(
+        &self,
+        poses: &[Pose<T>; N],
+        qd: &SVector<T, N>,
+        slot: impl Fn(usize) -> Option<usize>,
+    ) -> SVector<T, QO> {
         let half = T::of(0.5);
         let g = self.gravity();
-        let mut h = SVector::<T, Q>::zeros();
+        let mut h = SVector::<T, QO>::zeros();
         let mut v = Motion::zero();
         let mut world = Pose::identity();
-        let chunks = h.as_mut_slice().chunks_exact_mut(10);
-        for (((pose, joint), qdi), c) in poses
+        for (i, ((pose, joint), qdi)) in poses
             .iter()
             .zip(self.joints().iter())
             .zip(qd.iter())
-            .zip(chunks)
+            .enumerate()
         {
             v = pose.motion_to_child(&v).add(&joint.subspace().scale(*qdi));
             world = world.then(pose);
             let w = v.ang;
-            let gb = world.rotation.transpose() * g;
-            let hv = v.lin.cross(&w) - gb;
+            let gb = v3::mul_transposed(&world.rotation, &g);
+            let hv = v3::sub(&v3::cross(&v.lin, &w), &gb);
             let vals = [
-                half * v.lin.norm_squared() - g.dot(&world.translation),
+                half * v3::dot(&v.lin, &v.lin) - v3::dot(&g, &world.translation),
                 hv.x,
                 hv.y,
                 hv.z,
@@ -179,22 +199,43 @@ impl<T: Real, const N: usize> Spatial<T, N> {
                 w.y * w.z,
                 half * w.z * w.z,
             ];
-            c.copy_from_slice(&vals);
+            for (k, x) in vals.iter().enumerate() {
+                if let Some(e) = slot(10 * i + k).and_then(|j| h.get_mut(j)) {
+                    *e = *x;
+                }
+            }
         }
         h
     }
 
-    /// `Φ`: `q̇ᵢ²` at the viscous and `|q̇ᵢ|` at the Coulomb coefficients (`Q = 12N`).
-    fn phi_of<const Q: usize>(qd: &SVector<T, N>) -> SVector<T, Q> {
-        let mut phi = SVector::<T, Q>::zeros();
-        let friction = phi.as_mut_slice().get_mut(10 * N..).unwrap_or_default();
-        let (v, c) = friction.split_at_mut(friction.len() / 2);
-        for ((pv, pc), x) in v.iter_mut().zip(c.iter_mut()).zip(qd.iter()) {
-            *pv = *x * *x;
-            *pc = x.abs();
+    /// `Φ`: `q̇ᵢ²` at the viscous and `|q̇ᵢ|` at the Coulomb coefficients (`Q = 12N`;
+    /// zero for `Q = 10N`), placed as [`Spatial::y_into`] places columns.
+    fn phi_into<const Q: usize, const QO: usize>(
+        qd: &SVector<T, N>,
+        slot: impl Fn(usize) -> Option<usize>,
+    ) -> SVector<T, QO> {
+        let mut phi = SVector::<T, QO>::zeros();
+        if Q == 12 * N {
+            for (i, x) in qd.iter().enumerate() {
+                if let Some(e) = slot(10 * N + i).and_then(|j| phi.get_mut(j)) {
+                    *e = *x * *x;
+                }
+                if let Some(e) = slot(11 * N + i).and_then(|j| phi.get_mut(j)) {
+                    *e = x.abs();
+                }
+            }
         }
         phi
     }
+}
+
+/// Column `j` of `y` as a slice (`None` for no column or one beyond it).
+#[inline(always)]
+fn column_mut<T: Real, const N: usize, const Q: usize>(
+    y: &mut SMatrix<T, N, Q>,
+    j: Option<usize>,
+) -> Option<&mut [T]> {
+    j.and_then(|j| y.as_mut_slice().get_mut(j * N..(j + 1) * N))
 }
 
 /// `Q` must be `10N` or `12N`.
@@ -214,17 +255,17 @@ impl<T: Real, const N: usize, const Q: usize> ArmModel<T, N, Q> for Spatial<T, N
         qdd_r: &SVector<T, N>,
     ) -> SMatrix<T, N, Q> {
         const { check_q(N, Q) };
-        self.y_with(&self.poses(q), qd, qd_r, qdd_r)
+        self.y_into::<Q, Q>(&self.poses(q), qd, qd_r, qdd_r, Some)
     }
 
     fn energy_regressor(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> SVector<T, Q> {
         const { check_q(N, Q) };
-        self.h_with(&self.poses(q), qd)
+        self.h_into(&self.poses(q), qd, Some)
     }
 
     fn dissipation_regressor(&self, _q: &SVector<T, N>, qd: &SVector<T, N>) -> SVector<T, Q> {
         const { check_q(N, Q) };
-        Self::phi_of(qd)
+        Self::phi_into::<Q, Q>(qd, Some)
     }
 
     fn regressors(
@@ -237,9 +278,38 @@ impl<T: Real, const N: usize, const Q: usize> ArmModel<T, N, Q> for Spatial<T, N
         const { check_q(N, Q) };
         let poses = self.poses(q);
         Regressors {
-            y: self.y_with(&poses, qd, qd_r, qdd_r),
-            h: self.h_with(&poses, qd),
-            phi: Self::phi_of(qd),
+            y: self.y_into::<Q, Q>(&poses, qd, qd_r, qdd_r, Some),
+            h: self.h_into(&poses, qd, Some),
+            phi: Self::phi_into::<Q, Q>(qd, Some),
+        }
+    }
+
+    /// Only the selected columns are written (see the trait's method): the base set's
+    /// regressors with no full matrix formed.
+    fn selected_regressors<const QB: usize>(
+        &self,
+        q: &SVector<T, N>,
+        qd: &SVector<T, N>,
+        qd_r: &SVector<T, N>,
+        qdd_r: &SVector<T, N>,
+        columns: &[usize; QB],
+    ) -> Regressors<T, N, QB> {
+        const { check_q(N, Q) };
+        // the slot of each full column (QB: none); a later duplicate wins, as a
+        // column copied twice would leave the earlier slot too (BaseModel's columns are
+        // strictly increasing: none)
+        let mut slots = [QB; Q];
+        for (j, &c) in columns.iter().enumerate() {
+            if let Some(s) = slots.get_mut(c) {
+                *s = j;
+            }
+        }
+        let slot = |c: usize| slots.get(c).copied().filter(|&j| j < QB);
+        let poses = self.poses(q);
+        Regressors {
+            y: self.y_into::<Q, QB>(&poses, qd, qd_r, qdd_r, slot),
+            h: self.h_into(&poses, qd, slot),
+            phi: Self::phi_into::<Q, QB>(qd, slot),
         }
     }
 }

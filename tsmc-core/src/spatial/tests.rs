@@ -327,3 +327,91 @@ fn bad_joints_are_refused() {
     let j = Joint::new(JointKind::Revolute, Pose::identity(), Vector3::z()).expect("valid");
     assert!(Spatial::new([j], Vector3::new(0.0, 0.0, f64::NAN)).is_err());
 }
+
+/// The spatial chain's own selection (only the selected columns written) is the default
+/// one (the full regressors, then selected) to the bit, with and without the friction
+/// columns, for selections that skip columns and leave inert slots; in `f32` as the
+/// firmware runs it too.
+#[test]
+fn selected_regressors_are_the_full_ones_selected() {
+    /// The trait's default method on the chain's full regressors.
+    struct Full<'a, const N: usize>(&'a Spatial<f64, N>);
+    impl<const N: usize, const Q: usize> ArmModel<f64, N, Q> for Full<'_, N>
+    where
+        Spatial<f64, N>: ArmModel<f64, N, Q>,
+    {
+        fn torque_regressor(
+            &self,
+            q: &SVector<f64, N>,
+            qd: &SVector<f64, N>,
+            qr: &SVector<f64, N>,
+            qa: &SVector<f64, N>,
+        ) -> SMatrix<f64, N, Q> {
+            self.0.torque_regressor(q, qd, qr, qa)
+        }
+        fn energy_regressor(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>) -> SVector<f64, Q> {
+            self.0.energy_regressor(q, qd)
+        }
+        fn dissipation_regressor(
+            &self,
+            q: &SVector<f64, N>,
+            qd: &SVector<f64, N>,
+        ) -> SVector<f64, Q> {
+            self.0.dissipation_regressor(q, qd)
+        }
+    }
+    let mut rng = Lcg(11);
+    let (chain, _) = random_chain::<4>(&mut rng);
+    for _ in 0..20 {
+        let s = [
+            rng.vector::<4>(2.0),
+            rng.vector(1.0),
+            rng.vector(1.0),
+            rng.vector(2.0),
+        ];
+        // every third column and every friction column; 48 marks an inert slot
+        let mut cols = [48usize; 30];
+        let picked: Vec<usize> = (0..48).filter(|c| c % 3 == 1 || *c >= 40).collect();
+        cols[..picked.len()].copy_from_slice(&picked);
+        let mine =
+            ArmModel::<f64, 4, 48>::selected_regressors(&chain, &s[0], &s[1], &s[2], &s[3], &cols);
+        let theirs = ArmModel::<f64, 4, 48>::selected_regressors(
+            &Full(&chain),
+            &s[0],
+            &s[1],
+            &s[2],
+            &s[3],
+            &cols,
+        );
+        assert_eq!(mine, theirs);
+        assert!(mine.y.column(29).iter().all(|x| *x == 0.0) && mine.h[29] == 0.0);
+        // no friction columns (Q = 10N): friction indices are beyond the set, inert
+        let cols10: [usize; 12] = core::array::from_fn(|j| 3 * j + 2);
+        let mine = ArmModel::<f64, 4, 40>::selected_regressors(
+            &chain, &s[0], &s[1], &s[2], &s[3], &cols10,
+        );
+        let theirs = ArmModel::<f64, 4, 40>::selected_regressors(
+            &Full(&chain),
+            &s[0],
+            &s[1],
+            &s[2],
+            &s[3],
+            &cols10,
+        );
+        assert_eq!(mine, theirs);
+        // and the f32 chain the firmware runs
+        let c32 = chain.cast::<f32>();
+        let s32 = s.map(|v| v.cast::<f32>());
+        let full: crate::Regressors<f32, 4, 48> =
+            c32.regressors(&s32[0], &s32[1], &s32[2], &s32[3]);
+        let sel = ArmModel::<f32, 4, 48>::selected_regressors(
+            &c32, &s32[0], &s32[1], &s32[2], &s32[3], &cols,
+        );
+        for (j, &c) in cols.iter().enumerate() {
+            if c < 48 {
+                assert_eq!(sel.y.column(j), full.y.column(c));
+                assert_eq!((sel.h[j], sel.phi[j]), (full.h[c], full.phi[c]));
+            }
+        }
+    }
+}

@@ -38,9 +38,11 @@ use stm32f4xx_hal::serial::{self, Event, Tx};
 use super::rx::{Filler, Rx};
 use super::{Board, PanicPipe};
 
-/// The transmit ring: a period's replies (a Command, a Telemetry and a Fault are under
-/// 200 bytes) with room to spare.
-const TX_RING: usize = 512;
+/// The transmit ring: a period's replies with room to spare (a Command, a Telemetry and
+/// a Fault are under 200 bytes on the two-link and planar builds, 512 bytes; on a
+/// spatial build the Telemetry of up to 84 estimates is 400, and the ring is a frame's
+/// 2,048).
+const TX_RING: usize = tsmc_proto::MAX_FRAME;
 
 static mut TX_QUEUE: Queue<u8, TX_RING> = Queue::new();
 /// The interrupt's end of the transmit ring, handed over as the receive ring's is.

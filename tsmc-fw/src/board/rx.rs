@@ -10,8 +10,10 @@ use core::sync::atomic::{AtomicU32, Ordering};
 use cortex_m::interrupt::Mutex;
 use heapless::spsc::{Consumer, Producer, Queue};
 
-/// Room for 1,023 bytes (two of the longest frames), far more than arrive in a period.
-const RX_RING: usize = 1024;
+/// Room for two of the longest frames (1,023 bytes; 4,095 on a spatial build, whose
+/// Hello of up to 84 parameters is 1.5 KB: a ring shorter than a frame never holds it
+/// whole, and the loop reads only whole frames), far more than arrive in a period.
+const RX_RING: usize = 2 * tsmc_proto::MAX_FRAME;
 
 static mut RX_QUEUE: Queue<u8, RX_RING> = Queue::new();
 /// The interrupt's end of the ring, handed over once at init; the interrupt moves it

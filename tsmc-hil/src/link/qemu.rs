@@ -112,24 +112,68 @@ pub enum Firmware {
     /// The generic planar chain of this many links (1 to 6; `3N` parameters):
     /// `--features planarN`.
     Planar(usize),
+    /// A spatial chain (a URDF arm) of 6 or 7 joints ([`SPATIAL_JOINTS`]):
+    /// `--features spatialN`, on the base set's `7N` slots (`9N` with friction) unless
+    /// `full` (`10N`, `12N`), with the friction columns if `friction`.
+    Spatial {
+        /// Joints.
+        joints: usize,
+        /// The full parameter set instead of the base set (`full-set`).
+        full: bool,
+        /// The viscous and Coulomb columns (`friction`).
+        friction: bool,
+    },
 }
 
+/// The joint counts the firmware has spatial builds for.
+pub const SPATIAL_JOINTS: [usize; 2] = [6, 7];
+
 impl Firmware {
-    /// The build's name: `two-link` or `planarN`.
+    /// The build's name: `two-link`, `planarN`, or `spatialN` with `-full` and
+    /// `-friction` as they apply (e.g. `spatial7-full`).
     pub fn name(self) -> String {
         match self {
             Firmware::TwoLink => "two-link".into(),
             Firmware::Planar(n) => format!("planar{n}"),
+            Firmware::Spatial {
+                joints,
+                full,
+                friction,
+            } => format!(
+                "spatial{joints}{}{}",
+                if full { "-full" } else { "" },
+                if friction { "-friction" } else { "" }
+            ),
+        }
+    }
+
+    /// The build's cargo features beyond the board's.
+    fn features(self) -> String {
+        match self {
+            Firmware::TwoLink => String::new(),
+            Firmware::Planar(n) => format!(",planar{n}"),
+            Firmware::Spatial {
+                joints,
+                full,
+                friction,
+            } => format!(
+                ",spatial{joints}{}{}",
+                if full { ",full-set" } else { "" },
+                if friction { ",friction" } else { "" }
+            ),
         }
     }
 
     /// The cargo profile of the build: `release` (opt-level 2) for the two-link arm and
-    /// the chains of one and two links; `small` (opt-level "s") for the chains of three
-    /// to six links, whose `3N`-parameter matrix code level 2 unrolls to 39 KB (three
-    /// links) to 88 KB (six) of flash (measured on mps2).
+    /// the chains of one and two links; `small` (opt-level "s") for the planar chains of
+    /// three to six links, whose `3N`-parameter matrix code level 2 unrolls to 39 KB
+    /// (three links) to 88 KB (six) of flash (measured on mps2), and for the spatial
+    /// chains (level 2: 83 KB for six joints to 125 KB for seven with friction on the
+    /// F405; "s": 42–44 KB).
     pub fn profile(self) -> &'static str {
         match self {
             Firmware::Planar(n) if n >= 3 => "small",
+            Firmware::Spatial { .. } => "small",
             _ => "release",
         }
     }
@@ -144,16 +188,23 @@ impl Firmware {
 /// overwriting the ELF between its build and its copy.
 pub fn build(board: Board, model: Firmware) -> Result<PathBuf, Error> {
     let dir = repo_root().join("tsmc-fw");
-    let mut features = board.features().to_string();
-    if let Firmware::Planar(links) = model {
-        if !(1..=crate::scenario::arm::MAX_PLANAR_LINKS).contains(&links) {
+    match model {
+        Firmware::Planar(links)
+            if !(1..=crate::scenario::arm::MAX_PLANAR_LINKS).contains(&links) =>
+        {
             return Err(Error::Firmware(format!(
                 "no firmware build for a planar chain of {links} links (1 to {} are built)",
                 crate::scenario::arm::MAX_PLANAR_LINKS
             )));
         }
-        features.push_str(&format!(",planar{links}"));
+        Firmware::Spatial { joints, .. } if !SPATIAL_JOINTS.contains(&joints) => {
+            return Err(Error::Firmware(format!(
+                "no firmware build for a spatial chain of {joints} joints (builds for {SPATIAL_JOINTS:?} joints)"
+            )));
+        }
+        _ => {}
     }
+    let features = format!("{}{}", board.features(), model.features());
     let target = dir.join("target");
     let elf_dir = target.join("elf");
     let fail = |what: &str, e: std::io::Error| {

@@ -48,7 +48,7 @@ pub const SCHEMA: &str = r#"{
   "properties": {
     "t": {"type": "number", "description": "time of the event (s): virtual, or the plant's time of the period"},
     "seq": {"type": ["integer", "null"], "description": "the frame's sequence number"},
-    "kind": {"type": ["string", "null"], "description": "Hello, HelloAck, HelloReject, Measurement, Command, Telemetry, Fault, Heartbeat, Trajectory, Geometry"},
+    "kind": {"type": ["string", "null"], "description": "Hello, HelloAck, HelloReject, Measurement, Command, Telemetry, Fault, Heartbeat, Trajectory, Geometry, SpatialGeometry"},
     "body": {"type": ["object", "string", "null"], "description": "the decoded message"},
     "error": {"type": ["string", "null"], "description": "why the frame did not decode"},
     "raw": {"type": "string", "contentEncoding": "base64", "description": "the frame as sent, delimiter included"}
@@ -182,6 +182,7 @@ pub fn decode_frame<const N: usize, const Q: usize>(bytes: &[u8]) -> Value {
                 M::Fault(x) => serde_json::to_value(x),
                 M::Trajectory(x) => serde_json::to_value(x),
                 M::Geometry(x) => serde_json::to_value(x),
+                M::SpatialGeometry(x) => serde_json::to_value(x),
                 M::HelloAck | M::Heartbeat => Ok(Value::Object(Default::default())),
             }
             .unwrap_or(Value::Null);

@@ -14,7 +14,9 @@ use std::time::{Duration, Instant};
 use nalgebra::SVector;
 use tsmc_core::{SumOfSines, TwoLink};
 use tsmc_proto::node::SineReference;
-use tsmc_proto::{status, Command, Decoder, Geometry, Hello, Message, Node, Outbox, Trajectory};
+use tsmc_proto::{
+    status, Command, Decoder, Hello, Message, ModelGeometry, Node, Outbox, Trajectory,
+};
 
 use crate::link::port::Port;
 use crate::link::record::Direction;
@@ -68,7 +70,7 @@ pub struct SerialLink<P: Port, const N: usize = 2, const Q: usize = 7> {
     stack_bytes: u32,
     ticks_to_instructions: Option<(f64, &'static str)>,
     hello: Hello<N, Q>,
-    geometry: Option<Geometry<N>>,
+    geometry: Option<ModelGeometry<N, Q>>,
     trajectory: Option<Trajectory<N>>,
     need_hello: bool,
     /// Every frame written and read, for a recording (wall-clock times).
@@ -108,7 +110,7 @@ impl<P: Port, const N: usize, const Q: usize> SerialLink<P, N, Q> {
         use crate::scenario::arm::WireModel;
         let config = scenario.config::<f32, N, Q>()?;
         let hello = crate::link::emulated::hello_of(&config, scenario.period, link);
-        let geometry = arm.model::<f32>().geometry();
+        let geometry = arm.model::<f32>().wire_geometry::<Q>();
         let trajectory = trajectory_of::<N>(scenario)?;
         Self::new(port, hello, geometry, Some(trajectory), timeout)
     }
@@ -120,7 +122,7 @@ impl<P: Port, const N: usize, const Q: usize> SerialLink<P, N, Q> {
     pub fn new(
         port: P,
         hello: Hello<N, Q>,
-        geometry: Option<Geometry<N>>,
+        geometry: Option<ModelGeometry<N, Q>>,
         trajectory: Option<Trajectory<N>>,
         timeout: Duration,
     ) -> Result<Self, Error> {
@@ -171,7 +173,7 @@ impl<P: Port, const N: usize, const Q: usize> SerialLink<P, N, Q> {
         self.stats.handshakes += 1;
         self.exchange(&hello, "handshake")?;
         if let Some(g) = self.geometry {
-            self.exchange(&frame_bytes(0, &Message::<N, Q>::Geometry(g)), "geometry")?;
+            self.exchange(&frame_bytes(0, &g.message()), "geometry")?;
         }
         if let Some(t) = self.trajectory {
             let frame = frame_bytes(0, &Message::<N, Q>::Trajectory(t));

@@ -6,14 +6,16 @@
 use std::time::Duration;
 
 use super::{run_watched, RunResult, Watch};
-use crate::link::qemu::{build, Board, Firmware, Qemu};
+use crate::link::qemu::{build, Board, Firmware, Qemu, SPATIAL_JOINTS};
 use crate::link::SerialLink;
 use crate::scenario::arm::{visit, Arm, Visit};
-use crate::scenario::{ArmSpec, Precision, Scenario};
+use crate::scenario::{ArmSpec, ParameterSet, Precision, Scenario};
 use crate::Error;
 
 /// Whether the firmware can run `scenario`: it runs `f32`, and has a build for the
-/// two-link model (28) and for each planar chain of 1 to 6 links; the arm's geometry
+/// two-link model (28), for each planar chain of 1 to 6 links and for the spatial
+/// chains of 6 and 7 joints (either parameter set, with or without friction columns);
+/// the arm's geometry
 /// and the reference trajectory (any sum of two sines a joint: the `sines` and
 /// `fourier` kinds) go over the wire.
 pub fn check(scenario: &Scenario) -> Result<(), Error> {
@@ -37,16 +39,28 @@ pub fn check(scenario: &Scenario) -> Result<(), Error> {
     visit(scenario, Probe)?
 }
 
-/// The firmware build for `scenario`'s arm; a URDF (spatial) chain has none yet.
+/// The firmware build for `scenario`'s arm: the two-link build, the planar chain's of
+/// its links, or a URDF (spatial) chain's of its joints (6 or 7), parameter set and
+/// friction columns.
 pub fn firmware_of(scenario: &Scenario) -> Result<Firmware, Error> {
     match &scenario.arm {
         ArmSpec::TwoLink(_) => Ok(Firmware::TwoLink),
         ArmSpec::Planar(p) => Ok(Firmware::Planar(p.links.len())),
-        ArmSpec::Urdf(_) => Err(Error::Link(
-            "the firmware has builds for the two-link model and the planar chains, none for a \
-             URDF (spatial) chain yet: run it on the emulated or ideal link (--link uart or ideal)"
-                .into(),
-        )),
+        ArmSpec::Urdf(u) => {
+            let joints = u.chain()?.joints.len();
+            if !SPATIAL_JOINTS.contains(&joints) {
+                return Err(Error::Link(format!(
+                    "the firmware has spatial builds for chains of {SPATIAL_JOINTS:?} joints, \
+                     none for this arm's {joints}: run it on the emulated or ideal link \
+                     (--link uart or ideal)"
+                )));
+            }
+            Ok(Firmware::Spatial {
+                joints,
+                full: u.parameter_set == ParameterSet::Full,
+                friction: u.friction,
+            })
+        }
     }
 }
 

@@ -398,7 +398,10 @@ fn firmware<const N: usize, const Q: usize>(
         };
         let deadline = Instant::now() + FIRMWARE_TIMEOUT;
         match kind {
-            tsmc_proto::Kind::Hello | tsmc_proto::Kind::Geometry | tsmc_proto::Kind::Trajectory => {
+            tsmc_proto::Kind::Hello
+            | tsmc_proto::Kind::Geometry
+            | tsmc_proto::Kind::SpatialGeometry
+            | tsmc_proto::Kind::Trajectory => {
                 let mut resend = Instant::now();
                 loop {
                     if Instant::now() >= resend {
