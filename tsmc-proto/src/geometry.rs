@@ -2,10 +2,13 @@
 //! adapted, so that one firmware build serves every arm of its model's shape.
 //!
 //! The two-link model (28) knows only gravity (its seven parameters absorb the link
-//! lengths); the planar chain knows gravity and its link lengths. The host sends the
-//! [`Geometry`] of its own `f32` model after the handshake, and the node's controller
-//! takes it bit for bit, so that a firmware runs exactly the model the host's `f32`
-//! simulation runs.
+//! lengths); the planar chain knows gravity and its link lengths; a spatial chain (a
+//! URDF arm) knows each joint's kind, origin and axis, the gravity vector, and which
+//! columns of its full parameter set its slots estimate ([`SpatialGeometry`], for
+//! [`Spatial`] and a [`BaseModel`] on one). The host sends the geometry of its own
+//! `f32` model after the handshake ([`WireModel::wire_geometry`]), and the node's
+//! controller takes it bit for bit, so that a firmware runs exactly the model the
+//! host's `f32` simulation runs.
 //!
 //! ```
 //! use tsmc_core::Planar;
