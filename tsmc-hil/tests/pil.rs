@@ -316,18 +316,23 @@ fn firmware_follows_a_reference_sent_over_the_wire() {
     }
 }
 
-/// The shipped golden recording (tests/data/section4_pil.mcap, recorded from the
-/// mps2-an386 firmware) replays against the firmware on both boards with every command
-/// identical bit for bit: the regression test a firmware change must pass.
+/// The shipped golden recordings (tests/data/section4_pil.mcap, recorded from the
+/// mps2-an386 firmware; tests/data/panda_pil.mcap, the Panda from the F405's spatial
+/// build) replay against the firmware on both boards with every command identical bit
+/// for bit: the regression test a firmware change must pass.
 #[test]
 #[ignore = "needs QEMU and the thumbv7em target: run by .ci/run after scripts/install-qemu.sh"]
 fn golden_recording_replays_against_the_firmware() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/section4_pil.mcap");
-    let rec = tsmc_hil::run::replay::Recording::read(std::path::Path::new(path)).unwrap();
-    for board in [Board::Mps2, Board::F405] {
-        let report = tsmc_hil::run::replay::against_firmware(&rec, board).unwrap();
-        assert!(report.passed(), "{board:?}: {report:?}");
-        assert_eq!(report.recorded_commands, 300);
+    // Section 4 from mps2's two-link build, and the Panda on its base set from the
+    // F405's `spatial7` build (`tests/record.rs` says how each was recorded)
+    for (name, commands) in [("section4_pil.mcap", 300), ("panda_pil.mcap", 100)] {
+        let path = format!("{}/tests/data/{name}", env!("CARGO_MANIFEST_DIR"));
+        let rec = tsmc_hil::run::replay::Recording::read(std::path::Path::new(&path)).unwrap();
+        for board in [Board::Mps2, Board::F405] {
+            let report = tsmc_hil::run::replay::against_firmware(&rec, board).unwrap();
+            assert!(report.passed(), "{name} on {board:?}: {report:?}");
+            assert_eq!(report.recorded_commands, commands, "{name}");
+        }
     }
 }
 

@@ -116,6 +116,59 @@ fn the_golden_recording_replays_against_the_host_node() {
     assert_eq!(report.recorded_commands, 300);
 }
 
+/// The spatial golden recording: `tsmc-hil --scenario scenarios/panda.toml --precision
+/// f32 --set 'arm.parameter_set="base"' --controller qemu --board f405 --duration 0.1
+/// --record tsmc-hil/tests/data/panda_pil.mcap` (the `spatial7` firmware, lock step).
+const SPATIAL_GOLDEN: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/panda_pil.mcap");
+
+/// The Panda's recording from the firmware (its chain sent as a SpatialGeometry, the
+/// URDF attached) replays against the host's node with every command identical.
+#[test]
+fn the_spatial_golden_recording_replays_against_the_host_node() {
+    let rec = Recording::read(Path::new(SPATIAL_GOLDEN)).unwrap();
+    assert_eq!(rec.scenario.name, "panda");
+    let report = against_host(&rec, &|_| {}).unwrap();
+    assert!(report.passed(), "{report:?}");
+    assert_eq!(report.recorded_commands, 100);
+}
+
+/// A URDF arm's recording replays where its URDF is no more: the scenario names the file
+/// by the path it had when recorded (here a temporary folder, deleted before the
+/// replay), and the replay takes the copy the recording carries (`robot.urdf`) — as the
+/// shipped recording does on any checkout.
+#[test]
+fn a_urdf_recording_replays_without_its_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let urdf = dir.path().join("arm.urdf");
+    std::fs::copy(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/../robots/ur5.urdf"),
+        &urdf,
+    )
+    .unwrap();
+    let s = Scenario::load(
+        Some(Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../scenarios/ur5.toml"
+        ))),
+        &[
+            format!(
+                "arm.urdf={}",
+                toml::Value::String(urdf.display().to_string())
+            ),
+            "precision=\"f32\"".into(),
+            "duration=0.05".into(),
+        ],
+    )
+    .unwrap();
+    let (_d, path) = temp("ur5.mcap");
+    record(&s, LinkKind::Uart, &path).unwrap();
+    drop(dir); // the URDF is gone
+    let rec = Recording::read(&path).unwrap();
+    let report = against_host(&rec, &|_| {}).unwrap();
+    assert!(report.passed(), "{report:?}");
+    assert_eq!(report.recorded_commands, 50);
+}
+
 /// A file that cannot be created, one that is not MCAP, a truncated one, and an f64
 /// recording (no node can reproduce it) are errors naming what is wrong.
 #[test]

@@ -48,12 +48,39 @@ fn bad(path: &Path, what: impl std::fmt::Display) -> Error {
     Error::Output(format!("{}: {what}", path.display()))
 }
 
+/// The recording's attached URDF as a file a scenario can name (in the temporary
+/// directory, named by its contents' hash so that recordings replayed at once do not
+/// share one; written through a temporary name), as the TOML string of its path.
+fn attached_urdf(recording: &Path, urdf: &[u8]) -> Result<String, Error> {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    urdf.hash(&mut h);
+    let file = std::env::temp_dir().join(format!("tsmc-replay-{:016x}.urdf", h.finish()));
+    let part = file.with_extension(format!("part-{}", std::process::id()));
+    let write = |e: std::io::Error| {
+        bad(
+            recording,
+            format!("its robot.urdf into {}: {e}", file.display()),
+        )
+    };
+    std::fs::write(&part, urdf).map_err(write)?;
+    std::fs::rename(&part, &file).map_err(write)?;
+    let text = file.to_str().ok_or_else(|| {
+        bad(
+            recording,
+            format!("the temporary path {} is not UTF-8", file.display()),
+        )
+    })?;
+    Ok(toml::Value::String(text.to_owned()).to_string())
+}
+
 impl Recording {
     /// Reads `path` (an MCAP file written by `--record`).
     pub fn read(path: &Path) -> Result<Recording, Error> {
         let bytes = std::fs::read(path).map_err(|e| bad(path, e))?;
         let mut topics: BTreeMap<u16, Direction> = BTreeMap::new();
-        let mut scenario = None;
+        let mut scenario_text = None;
+        let mut robot = None;
         let mut metadata = BTreeMap::new();
         let mut events = Vec::new();
         let records = mcap::read::ChunkFlattener::new(&bytes).map_err(|e| bad(path, e))?;
@@ -68,11 +95,12 @@ impl Recording {
                 mcap::records::Record::Attachment { header, data, .. }
                     if header.name == "scenario.toml" =>
                 {
-                    let text = String::from_utf8_lossy(&data).into_owned();
-                    scenario = Some(
-                        Scenario::parse(&text, &[])
-                            .map_err(|e| bad(path, format!("its scenario.toml: {e}")))?,
-                    );
+                    scenario_text = Some(String::from_utf8_lossy(&data).into_owned());
+                }
+                mcap::records::Record::Attachment { header, data, .. }
+                    if header.name == "robot.urdf" =>
+                {
+                    robot = Some(data.into_owned());
                 }
                 mcap::records::Record::Message { header, data } => {
                     let Some(&direction) = topics.get(&header.channel_id) else {
@@ -87,12 +115,20 @@ impl Recording {
                 _ => {}
             }
         }
-        let scenario = scenario.ok_or_else(|| {
+        let text = scenario_text.ok_or_else(|| {
             bad(
                 path,
                 "no scenario.toml attachment (not a tsmc-hil recording?)",
             )
         })?;
+        // a URDF arm's scenario names its file by the path it had where it was recorded;
+        // the recording carries the file itself (`robot.urdf`), which is what replays
+        let overrides = match &robot {
+            Some(urdf) => vec![format!("arm.urdf={}", attached_urdf(path, urdf)?)],
+            None => Vec::new(),
+        };
+        let scenario = Scenario::parse(&text, &overrides)
+            .map_err(|e| bad(path, format!("its scenario.toml: {e}")))?;
         Ok(Recording {
             scenario,
             metadata,
