@@ -63,6 +63,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
+use crate::model::{select_matrix, select_vector};
 use crate::{ArmModel, Error, Real, Regressors};
 
 /// `model`'s regressors restricted to the base parameters: column `j < used` of each is
@@ -129,21 +130,7 @@ impl<M, const QF: usize, const QB: usize> BaseModel<M, QF, QB> {
     /// The selection of a full-length vector: entry `j` is `full[columns[j]]`, zero in
     /// the inert slots (a full-set regressor row, or `A` itself for its independent part).
     pub fn select<T: Real>(&self, full: &SVector<T, QF>) -> SVector<T, QB> {
-        SVector::<T, QB>::from_iterator(
-            self.columns
-                .iter()
-                .map(|&c| full.get(c).copied().unwrap_or_else(T::zero)),
-        )
-    }
-
-    fn select_rows<T: Real, const N: usize>(&self, y: &SMatrix<T, N, QF>) -> SMatrix<T, N, QB> {
-        let mut out = SMatrix::<T, N, QB>::zeros();
-        for (mut col, &c) in out.column_iter_mut().zip(self.columns.iter()) {
-            if c < QF {
-                col.copy_from(&y.column(c));
-            }
-        }
-        out
+        select_vector(full, &self.columns)
     }
 }
 
@@ -157,7 +144,10 @@ impl<T: Real, M: ArmModel<T, N, QF>, const N: usize, const QF: usize, const QB: 
         qd_r: &SVector<T, N>,
         qdd_r: &SVector<T, N>,
     ) -> SMatrix<T, N, QB> {
-        self.select_rows(&self.model.torque_regressor(q, qd, qd_r, qdd_r))
+        select_matrix(
+            &self.model.torque_regressor(q, qd, qd_r, qdd_r),
+            &self.columns,
+        )
     }
 
     fn energy_regressor(&self, q: &SVector<T, N>, qd: &SVector<T, N>) -> SVector<T, QB> {

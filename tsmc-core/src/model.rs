@@ -102,20 +102,36 @@ pub trait ArmModel<T: Real, const N: usize, const Q: usize> {
         Self: Sized,
     {
         let full = self.regressors(q, qd, qd_r, qdd_r);
-        let mut out = Regressors {
-            y: SMatrix::<T, N, QB>::zeros(),
-            h: SVector::<T, QB>::zeros(),
-            phi: SVector::<T, QB>::zeros(),
-        };
-        for (j, &c) in columns.iter().enumerate() {
-            if c < Q {
-                out.y.column_mut(j).copy_from(&full.y.column(c));
-                if let (Some(h), Some(phi)) = (out.h.get_mut(j), out.phi.get_mut(j)) {
-                    *h = full.h.get(c).copied().unwrap_or_else(T::zero);
-                    *phi = full.phi.get(c).copied().unwrap_or_else(T::zero);
-                }
-            }
+        Regressors {
+            y: select_matrix(&full.y, columns),
+            h: select_vector(&full.h, columns),
+            phi: select_vector(&full.phi, columns),
         }
-        out
     }
+}
+
+/// Entry `j` is `full[columns[j]]`, zero where `columns[j]` is beyond it (an inert slot).
+pub(crate) fn select_vector<T: Real, const Q: usize, const QB: usize>(
+    full: &SVector<T, Q>,
+    columns: &[usize; QB],
+) -> SVector<T, QB> {
+    SVector::<T, QB>::from_iterator(
+        columns
+            .iter()
+            .map(|&c| full.get(c).copied().unwrap_or_else(T::zero)),
+    )
+}
+
+/// Column `j` is `full`'s column `columns[j]`, zero where that is beyond it.
+pub(crate) fn select_matrix<T: Real, const N: usize, const Q: usize, const QB: usize>(
+    full: &SMatrix<T, N, Q>,
+    columns: &[usize; QB],
+) -> SMatrix<T, N, QB> {
+    let mut out = SMatrix::<T, N, QB>::zeros();
+    for (mut col, &c) in out.column_iter_mut().zip(columns.iter()) {
+        if c < Q {
+            col.copy_from(&full.column(c));
+        }
+    }
+    out
 }
