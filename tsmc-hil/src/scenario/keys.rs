@@ -828,8 +828,19 @@ pub fn check_override(key: &str, value: &toml::Value) -> Result<(), ScenarioErro
             format!("is not a scenario key (the nearest is `{nearest}`; `tsmc-hil keys` lists them all)"),
         ));
     };
+    if let (true, toml::Value::Table(entries)) = (TABLE_VALUED.contains(&row.key), value) {
+        for (name, v) in entries {
+            check_entry(&format!("{key}.{name}"), row.rule, row.unit, v)?;
+        }
+        return Ok(());
+    }
     check_entry(key, row.rule, row.unit, value)
 }
+
+/// The keys whose value is a table of named entries (`arm.locked = { joint = 0.5 }`),
+/// each entry checked by the key's rule and named `key.entry`; a table given for any
+/// other key is refused.
+const TABLE_VALUED: &[&str] = &["arm.locked"];
 
 /// A whole scenario tree (a dict from Python, JSON) checked key by key as
 /// [`check_override`] checks one: an unknown key named where it is, with the nearest
@@ -1024,6 +1035,26 @@ mod tests {
         assert_eq!(find("arm.links[3].mass").map(|k| k.unit), Some("kg"));
         assert_eq!(find("controller.k[1]").map(|k| k.key), Some("controller.k"));
         assert!(find("controller.kk").is_none());
+    }
+
+    /// A table-valued key takes a table, each entry by its rule and named; a table for
+    /// another key is still refused (the file check had refused every `arm.locked`).
+    #[test]
+    fn a_table_valued_key_checks_its_entries() {
+        let table = |text: &str| toml::from_str::<toml::Table>(text).unwrap();
+        let t = table("a = { panda_joint4 = -1.0, panda_joint5 = 0 }");
+        assert!(check_override("arm.locked", &t["a"]).is_ok());
+        let bad = table("a = { panda_joint4 = \"x\" }");
+        let e = check_override("arm.locked", &bad["a"]).unwrap_err();
+        assert!(e.to_string().contains("arm.locked.panda_joint4"), "{e}");
+        let far = table("a = { j = 1e7 }");
+        let e = check_override("arm.locked", &far["a"]).unwrap_err();
+        assert!(e.to_string().contains("arm.locked.j"), "{e}");
+        let e = check_override("duration", &t["a"]).unwrap_err();
+        assert!(e.to_string().contains("a table given"), "{e}");
+        // and a whole file with one
+        let file = table("[arm]\nmodel = \"urdf\"\nlocked = { panda_joint4 = -1.0 }\n");
+        assert!(check_tree(&file).is_ok());
     }
 
     #[test]
