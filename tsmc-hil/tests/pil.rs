@@ -242,9 +242,7 @@ fn every_shipped_scenario_runs_on_the_firmware() {
         s.link.node_step = tsmc_hil::link::NodeStep::Event;
         if matches!(s.arm, tsmc_hil::scenario::ArmSpec::Urdf(_)) {
             // the firmware runs f32; the shipped URDF scenarios run f64 on the host
-            s = Scenario::load(Some(&path), &["precision=\"f32\"".to_string()]).unwrap();
-            s.duration = 1.0;
-            s.link.node_step = tsmc_hil::link::NodeStep::Event;
+            s.precision = tsmc_hil::scenario::Precision::F32;
         }
         let bar = ProgressBar::hidden();
         let pil = pil::run(&s, Board::F405, false, &Watch::new(&bar))
@@ -463,6 +461,35 @@ fn free_running_attempt(board: Board) -> Result<String, String> {
         )?;
     }
     Ok(said)
+}
+
+/// A URDF arm of a joint count the firmware has no build for (three of the Panda's
+/// joints, the rest locked) is refused before anything is built, naming the counts
+/// there are builds for and the arm's; so is an `f64` URDF run.
+#[test]
+fn a_spatial_chain_without_a_build_is_refused_by_reason() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/panda.toml");
+    let three = [
+        r#"arm.joints=["panda_joint1","panda_joint2","panda_joint3"]"#,
+        "arm.locked={panda_joint4=-1.0}",
+        "controller.k=[8.7,8.7,8.7]",
+        "controller.rho=[3.0,8.0,3.0]",
+        "controller.torque_limit=[87.0,87.0,87.0]",
+        "plant.torque_limit=[87.0,87.0,87.0]",
+        "initial.q=[0.0,0.0,0.0]",
+        "reference.offset=[0.0,0.0,0.0]",
+        "reference.amplitude=[[0.3,0.15],[0.3,0.15],[0.3,0.15]]",
+        "reference.omega=[[0.8,2.1],[0.9,1.7],[1.0,1.3]]",
+        "reference.phase=[[0.0,0.0],[0.0,0.0],[0.0,0.0]]",
+        r#"precision="f32""#,
+    ]
+    .map(String::from);
+    let s = Scenario::load(Some(std::path::Path::new(path)), &three).unwrap();
+    let e = pil::check(&s).unwrap_err().to_string();
+    assert!(e.contains("[6, 7]") && e.contains("this arm's 3"), "{e}");
+    let f64_run = Scenario::load(Some(std::path::Path::new(path)), &[]).unwrap();
+    let e = pil::check(&f64_run).unwrap_err().to_string();
+    assert!(e.contains("f32"), "{e}");
 }
 
 /// The warning before a free-running run at a period QEMU's UART cannot keep.
