@@ -2,7 +2,7 @@
 """Renders a URDF scenario's run: the arm following its reference, drawn by MuJoCo's
 offscreen renderer (headless: MUJOCO_GL=egl).
 
-    MUJOCO_GL=egl python scripts/render-arm.py scenarios/panda.toml docs/figures/panda
+    MUJOCO_GL=egl python scripts/render-arm.py scenarios/panda.toml docs/src/figures/panda
 
 writes ``<out>.png`` (six frames of the run side by side, the time under each) and
 ``<out>.gif`` (the run at 25 frames a second, the first 8 s). The motion is tsmc's own

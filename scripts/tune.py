@@ -1,7 +1,7 @@
 """The tuned-gains result of the README: the paper's law with its gains against gains
 tuned by tsmc.tune (NSGA-II, tracking held on every plant as the constraint), for Section
 4's arm and the three-link arm, scored on held-out perturbed plants (another seed than
-the tuning's). Writes docs/figures/pareto_<arm>.png and prints the table rows.
+the tuning's). Writes docs/src/figures/pareto_<arm>.png and prints the table rows.
 
     python scripts/tune.py            # about two minutes on 2 cores
 """

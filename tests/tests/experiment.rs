@@ -1,6 +1,5 @@
 //! The paper's Section 4 experiment and the baselines, end to end through the runner.
 
-use indicatif::ProgressBar;
 use tsmc_hil::report::figures::paper_figures;
 use tsmc_hil::report::{write_json, write_trace};
 use tsmc_hil::run::Row;
@@ -49,7 +48,7 @@ fn paper_run_tracks() {
 fn baselines_ordered_as_claimed() {
     let mut scenario = Scenario::section4();
     scenario.duration = 30.0;
-    let (cmp, _) = compare(&scenario, &ProgressBar::hidden()).unwrap();
+    let (cmp, _) = compare(&scenario, &tsmc_hil::NoProgress).unwrap();
     let by = |law: Law| cmp.runs.iter().find(|r| r.law == law).unwrap();
     let (paper, linear, tracking, none) = (
         by(Law::Paper),

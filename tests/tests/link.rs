@@ -1,6 +1,5 @@
 //! The emulated serial link: it adds only what it models.
 
-use indicatif::ProgressBar;
 use tsmc_hil::link::{EmulatedLink, LinkConfig};
 use tsmc_hil::run::{run, run_with, LinkKind};
 use tsmc_hil::scenario::arm::Arm;
@@ -23,8 +22,8 @@ fn assert_zero_delay_bit_exact(mut s: Scenario) -> tsmc_hil::run::RunResult {
         compute: 0.0,
         ..LinkConfig::default()
     };
-    let (ideal, _) = run_with(&s, LinkKind::Ideal, &ProgressBar::hidden()).unwrap();
-    let (uart, warn) = run_with(&s, LinkKind::Uart, &ProgressBar::hidden()).unwrap();
+    let (ideal, _) = run_with(&s, LinkKind::Ideal, &tsmc_hil::NoProgress).unwrap();
+    let (uart, warn) = run_with(&s, LinkKind::Uart, &tsmc_hil::NoProgress).unwrap();
     assert!(warn.is_none());
     assert_eq!(ideal.rows.len(), uart.rows.len());
     for (a, b) in ideal.rows.iter().zip(&uart.rows) {
@@ -51,7 +50,7 @@ fn zero_delay_link_is_bit_exact() {
 #[test]
 fn default_uart_tracks() {
     let s = short(10.0);
-    let (r, warn) = run_with(&s, LinkKind::Uart, &ProgressBar::hidden()).unwrap();
+    let (r, warn) = run_with(&s, LinkKind::Uart, &tsmc_hil::NoProgress).unwrap();
     assert!(warn.is_none());
     let l = r.summary.link_stats.clone().unwrap();
     assert_eq!(l.deadline_misses, 0);
@@ -74,7 +73,7 @@ fn default_uart_tracks() {
 fn infeasible_baud_warns_and_misses() {
     let mut s = short(0.2);
     s.link.baud = 115_200;
-    let (r, warn) = run_with(&s, LinkKind::Uart, &ProgressBar::hidden()).unwrap();
+    let (r, warn) = run_with(&s, LinkKind::Uart, &tsmc_hil::NoProgress).unwrap();
     assert!(warn.unwrap().contains("exceeds the period"));
     let l = r.summary.link_stats.unwrap();
     // the up direction is oversubscribed (offered load > 100 %): frames queue, no
@@ -97,12 +96,12 @@ fn infeasible_baud_warns_and_misses() {
 fn a_time_triggered_node_answers_a_period_late() {
     let mut s = short(2.0);
     s.link.node_step = tsmc_hil::link::NodeStep::Timer;
-    let (r, _) = run_with(&s, LinkKind::Uart, &ProgressBar::hidden()).unwrap();
+    let (r, _) = run_with(&s, LinkKind::Uart, &tsmc_hil::NoProgress).unwrap();
     let l = r.summary.link_stats.clone().unwrap();
     assert_eq!(l.periods_without_command, 2000, "{l:?}");
     assert_eq!(r.summary.outcome.status, Status::LinkFailed);
     s.link.late_policy = tsmc_hil::link::LatePolicy::Apply;
-    let (r, _) = run_with(&s, LinkKind::Uart, &ProgressBar::hidden()).unwrap();
+    let (r, _) = run_with(&s, LinkKind::Uart, &tsmc_hil::NoProgress).unwrap();
     let l = r.summary.link_stats.clone().unwrap();
     // every command but the last (still on the wire at the end) applied a period late
     assert_eq!((l.late_applied, l.deadline_misses), (1999, 1999), "{l:?}");
@@ -131,7 +130,7 @@ fn outage_trips_watchdog_and_recovers() {
         s.link.clone(),
     )
     .unwrap();
-    let r = run(&s, arm, &mut link, &ProgressBar::hidden()).unwrap();
+    let r = run(&s, arm, &mut link, &tsmc_hil::NoProgress).unwrap();
     let l = r.summary.link_stats.unwrap();
     assert_eq!(l.watchdog_trips, 1);
     assert_eq!(l.handshakes, 2);
@@ -158,7 +157,7 @@ fn injected_faults_are_counted_and_survived() {
     s.link.drop = 0.02;
     s.link.corrupt = 0.02;
     s.link.duplicate = 0.01;
-    let (r, _) = run_with(&s, LinkKind::Uart, &ProgressBar::hidden()).unwrap();
+    let (r, _) = run_with(&s, LinkKind::Uart, &tsmc_hil::NoProgress).unwrap();
     let l = r.summary.link_stats.clone().unwrap();
     assert!(
         l.dropped > 100 && l.corrupted > 100 && l.duplicated > 50,
@@ -178,7 +177,7 @@ fn injected_faults_are_counted_and_survived() {
         assert!(j.max_abs_error_after_1s.unwrap() < 0.05, "{j:?}");
     }
     // same seed, same run
-    let (again, _) = run_with(&s, LinkKind::Uart, &ProgressBar::hidden()).unwrap();
+    let (again, _) = run_with(&s, LinkKind::Uart, &tsmc_hil::NoProgress).unwrap();
     assert_eq!(
         again.rows.last().unwrap().tau(),
         r.rows.last().unwrap().tau()
@@ -197,8 +196,8 @@ fn sweep_is_deterministic_and_applies_the_axes() {
     assert_eq!(grid(&axes).len(), 6);
     let o = vec!["duration=3".to_owned()];
     let text = tsmc_hil::scenario::SECTION4;
-    let a = sweep(text, &o, &axes, LinkKind::Uart, &ProgressBar::hidden());
-    let b = sweep(text, &o, &axes, LinkKind::Uart, &ProgressBar::hidden());
+    let a = sweep(text, &o, &axes, LinkKind::Uart, &tsmc_hil::NoProgress);
+    let b = sweep(text, &o, &axes, LinkKind::Uart, &tsmc_hil::NoProgress);
     assert_eq!(a, b);
     assert_eq!(a[0].values, vec![0.0, 0.0]);
     assert_eq!((a[0].dropped, a[0].corrupted), (0, 0));
@@ -234,7 +233,7 @@ fn soak_minute_stays_in_the_box() {
     ))
     .unwrap();
     let s = Scenario::parse(&text, &["duration=60".into()]).unwrap();
-    let (r, _) = run_with(&s, LinkKind::Uart, &ProgressBar::hidden()).unwrap();
+    let (r, _) = run_with(&s, LinkKind::Uart, &tsmc_hil::NoProgress).unwrap();
     let (lo, hi) = (
         s.controller
             .projection_lower

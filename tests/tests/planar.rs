@@ -221,11 +221,10 @@ fn f32_agrees_with_f64() {
 /// link (the node's code, framing, a 921,600-baud UART): 10 s, the paper's law.
 #[test]
 fn three_links_track_through_the_emulated_link() {
-    use indicatif::ProgressBar;
     use tsmc_hil::run::{run_with, LinkKind};
     use tsmc_hil::scenario::{Scenario, THREE_LINK};
     let s = Scenario::parse(THREE_LINK, &["duration=10".into()]).unwrap();
-    let (r, warning) = run_with(&s, LinkKind::Uart, &ProgressBar::hidden()).unwrap();
+    let (r, warning) = run_with(&s, LinkKind::Uart, &tsmc_hil::NoProgress).unwrap();
     assert_eq!(warning, None);
     let l = r.summary.link_stats.clone().unwrap();
     assert_eq!(
@@ -265,7 +264,6 @@ fn three_links_track_through_the_emulated_link() {
 /// torques over 2 s.
 #[test]
 fn three_links_zero_delay_link_is_the_ideal_link() {
-    use indicatif::ProgressBar;
     use tsmc_hil::run::{run_with, LinkKind};
     use tsmc_hil::scenario::{Scenario, THREE_LINK};
     let over = |extra: &[&str]| {
@@ -273,11 +271,11 @@ fn three_links_zero_delay_link_is_the_ideal_link() {
         o.extend(extra.iter().map(|x| x.to_string()));
         Scenario::parse(THREE_LINK, &o).unwrap()
     };
-    let ideal = run_with(&over(&[]), LinkKind::Ideal, &ProgressBar::hidden())
+    let ideal = run_with(&over(&[]), LinkKind::Ideal, &tsmc_hil::NoProgress)
         .unwrap()
         .0;
     let zero = over(&["link.baud=0", "link.latency=0", "link.compute=0"]);
-    let uart = run_with(&zero, LinkKind::Uart, &ProgressBar::hidden())
+    let uart = run_with(&zero, LinkKind::Uart, &tsmc_hil::NoProgress)
         .unwrap()
         .0;
     assert_eq!(ideal.rows.len(), uart.rows.len());
@@ -346,7 +344,6 @@ max_substep = 1e-3
 /// refused with the field named.
 #[test]
 fn every_chain_size_handshakes_and_runs() {
-    use indicatif::ProgressBar;
     use tsmc_hil::run::{run_with, Experiment, LinkKind, Target};
     use tsmc_hil::scenario::Scenario;
     for n in 1..=6 {
@@ -358,7 +355,7 @@ fn every_chain_size_handshakes_and_runs() {
             Ok(None),
             "{n} links"
         );
-        let (r, _) = run_with(&s, LinkKind::Uart, &ProgressBar::hidden()).unwrap();
+        let (r, _) = run_with(&s, LinkKind::Uart, &tsmc_hil::NoProgress).unwrap();
         assert_eq!(r.summary.non_finite_samples, 0, "{n} links");
         assert_eq!(r.summary.joints.len(), n);
         let l = r.summary.link_stats.unwrap();
@@ -429,7 +426,6 @@ fn three_links_reach_the_surface_within_the_bound() {
 /// the end).
 #[test]
 fn sweep_and_compare_take_any_number_of_joints() {
-    use indicatif::ProgressBar;
     use tsmc_hil::run::LinkKind;
     use tsmc_hil::scenario::Scenario;
     use tsmc_hil::study::compare::{compare, table};
@@ -439,7 +435,7 @@ fn sweep_and_compare_take_any_number_of_joints() {
     // 2 s: a 1 s run has no sample in the "t ≥ 1 s" window, hence no max error and
     // no claim that tracking held
     let two = ["duration=2".to_owned()];
-    let rows = sweep(&text, &two, &axes, LinkKind::Ideal, &ProgressBar::hidden());
+    let rows = sweep(&text, &two, &axes, LinkKind::Ideal, &tsmc_hil::NoProgress);
     assert_eq!(rows.len(), 2);
     for r in &rows {
         assert_eq!(r.error, None);
@@ -454,7 +450,7 @@ fn sweep_and_compare_take_any_number_of_joints() {
         "{csv}"
     );
     let s = Scenario::parse(&chain_scenario(3), &["duration=1".into()]).unwrap();
-    let (c, runs) = compare(&s, &ProgressBar::hidden()).unwrap();
+    let (c, runs) = compare(&s, &tsmc_hil::NoProgress).unwrap();
     assert_eq!(runs.len(), 4);
     let t = table(&c);
     assert!(
@@ -531,7 +527,6 @@ fn a_massless_tip_link_changes_nothing() {
 /// `runner::run` through the ideal link; it tracks.
 #[test]
 fn an_arm_of_ones_own_runs_through_the_library() {
-    use indicatif::ProgressBar;
     use nalgebra::SMatrix;
     use tsmc_hil::link::IdealLink;
     use tsmc_hil::run::run;
@@ -627,7 +622,7 @@ fn an_arm_of_ones_own_runs_through_the_library() {
         s.period,
     )
     .unwrap();
-    let out = run(&s, arm, &mut link, &ProgressBar::hidden()).unwrap();
+    let out = run(&s, arm, &mut link, &tsmc_hil::NoProgress).unwrap();
     assert_eq!(out.summary.true_parameters, vec![0.3, 0.4]);
     assert_eq!(out.summary.non_finite_samples, 0);
     let j = &out.summary.joints[0];

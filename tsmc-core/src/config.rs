@@ -39,6 +39,12 @@ pub struct ParamBox<T: Real, const Q: usize> {
     pub upper: SVector<T, Q>,
 }
 
+/// The largest magnitude of a measurement or reference value that [`Options::paper`]
+/// accepts ([`Options::input_limit`]): 1e6, so that the squared velocities in `Y` stay
+/// at 1e12, far inside `f32`. Hosts that bound their inputs by the controller's rule
+/// use this constant rather than a copy of it.
+pub const INPUT_LIMIT: f64 = 1e6;
+
 /// Options beyond the paper. [`Options::paper`] turns every one off.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -90,7 +96,7 @@ impl<T: Real, const N: usize, const Q: usize> Options<T, N, Q> {
             projection: None,
             torque_limit: None,
             error_floor: T::of(1e-6),
-            input_limit: T::of(1e6),
+            input_limit: T::of(INPUT_LIMIT),
             max_dt: T::one(),
             estimate_limit: T::of(1e6),
         }

@@ -97,9 +97,14 @@ mod two_link;
 #[doc = include_str!("../../README.md")]
 pub struct ReadmeDoctests;
 
+/// The book's Rust examples (`docs/src`), run as doctests so that they stay true.
+#[cfg(doctest)]
+#[doc = include_str!("../../docs/src/embedded.md")]
+pub struct BookDoctests;
+
 pub use adaptation::adaptation_rate;
 pub use bounds::{mass_matrix, reaching_time_bound, sliding_phase_bound, sliding_time};
-pub use config::{Config, Gains, Options, ParamBox};
+pub use config::{Config, Gains, Options, ParamBox, INPUT_LIMIT};
 pub use controller::{Controller, Flags, Measurement, Output};
 pub use error::Error;
 pub use filter::LowPass;

@@ -7,6 +7,8 @@
 //! postcard's are: a later kind of failure is not a breaking change.
 
 use std::fmt;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// What stops a run before it starts (or a report from being written). A run that
 /// starts and then fails (diverges, loses its link, is interrupted) is not an `Err`:
@@ -22,8 +24,21 @@ pub enum Error {
     Link(String),
     /// The firmware could not be built, or QEMU could not be started or reached.
     Firmware(String),
-    /// An output (trace, summary, figure, sweep file) could not be written or read.
+    /// An output (trace, summary, figure, sweep file) could not be made, or a file
+    /// read back is not what it should be (a sweep part of another study, say).
     Output(String),
+    /// A file or folder could not be read or written: its path and the operating
+    /// system's error (the [`std::error::Error::source`]), with a note on what was
+    /// left as it was, if any.
+    Io {
+        /// The file or folder.
+        path: PathBuf,
+        /// Why.
+        source: IoSource,
+        /// What the failure left as it was ("the earlier files in out are left
+        /// untouched: …"), if anything is worth saying.
+        note: Option<String>,
+    },
     /// A URDF refused: the file, line and column, the element and the rule
     /// ([`crate::scenario::urdf::UrdfError`]).
     Urdf(crate::scenario::urdf::UrdfError),
@@ -38,6 +53,40 @@ pub enum Error {
 }
 
 impl Error {
+    /// `path` could not be read or written because of `source`.
+    pub fn io(path: &Path, source: std::io::Error) -> Error {
+        Error::Io {
+            path: path.to_owned(),
+            source: IoSource(Arc::new(source)),
+            note: None,
+        }
+    }
+
+    /// The operating system's reason, for an [`Error::Io`] (so that a caller can tell
+    /// a missing file from a refused one, as Python's `FileNotFoundError` and
+    /// `PermissionError` do).
+    pub fn io_kind(&self) -> Option<std::io::ErrorKind> {
+        match self {
+            Error::Io { source, .. } => Some(source.0.kind()),
+            Error::Urdf(e) => e.io,
+            Error::Scenario(e) => e.io,
+            _ => None,
+        }
+    }
+
+    /// The same error with `note` added (what the failure left as it was).
+    pub fn context(self, note: &str) -> Error {
+        match self {
+            Error::Io { path, source, .. } => Error::Io {
+                path,
+                source,
+                note: Some(note.to_owned()),
+            },
+            Error::Output(m) => Error::Output(format!("{m}; {note}")),
+            other => Error::Output(format!("{other}; {note}")),
+        }
+    }
+
     /// The field at fault, as the user wrote it, where there is one.
     pub fn field(&self) -> Option<&str> {
         match self {
@@ -55,6 +104,13 @@ impl fmt::Display for Error {
             Error::Scenario(e) => e.fmt(f),
             Error::Link(m) | Error::Firmware(m) | Error::Output(m) => f.write_str(m),
             Error::Urdf(e) => e.fmt(f),
+            Error::Io { path, source, note } => {
+                write!(f, "{}: {}", path.display(), source.0)?;
+                match note {
+                    Some(n) => write!(f, "; {n}"),
+                    None => Ok(()),
+                }
+            }
             // a message that names its field already (the core's) is not prefixed again
             Error::Input { field, message }
                 if field.is_empty() || message.contains(field.as_str()) =>
@@ -71,6 +127,7 @@ impl std::error::Error for Error {
         match self {
             Error::Scenario(e) => Some(e),
             Error::Urdf(e) => Some(e),
+            Error::Io { source, .. } => Some(source.0.as_ref()),
             _ => None,
         }
     }
@@ -88,6 +145,24 @@ impl From<ScenarioError> for Error {
     }
 }
 
+/// The operating system's error behind an [`Error::Io`], shared so that the error
+/// stays `Clone`; two are equal when their kind and text are.
+#[derive(Debug, Clone)]
+pub struct IoSource(Arc<std::io::Error>);
+
+impl IoSource {
+    /// The error itself.
+    pub fn get(&self) -> &std::io::Error {
+        &self.0
+    }
+}
+
+impl PartialEq for IoSource {
+    fn eq(&self, other: &Self) -> bool {
+        self.0.kind() == other.0.kind() && self.0.to_string() == other.0.to_string()
+    }
+}
+
 /// A scenario that cannot be used, with the field at fault where there is one.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScenarioError {
@@ -96,6 +171,9 @@ pub struct ScenarioError {
     pub field: Option<String>,
     /// What is wrong: the value given and the rule it breaks.
     pub message: String,
+    /// For a file that could not be read (the scenario, a study file): why
+    /// (`NotFound`, `PermissionDenied`, …).
+    pub io: Option<std::io::ErrorKind>,
 }
 
 impl ScenarioError {
@@ -104,6 +182,7 @@ impl ScenarioError {
         ScenarioError {
             field: None,
             message: message.into(),
+            io: None,
         }
     }
 
@@ -112,6 +191,16 @@ impl ScenarioError {
         ScenarioError {
             field: Some(field.to_owned()),
             message: message.into(),
+            io: None,
+        }
+    }
+
+    /// The file at `path` could not be read.
+    pub fn unreadable(path: &std::path::Path, e: &std::io::Error) -> Self {
+        ScenarioError {
+            field: None,
+            message: format!("{}: {e}", path.display()),
+            io: Some(e.kind()),
         }
     }
 

@@ -5,13 +5,15 @@
 //! the paper's figures. The modules follow the data:
 //!
 //! - [`scenario`]: a TOML file (or text, or JSON) → a validated [`Scenario`]; the key
-//!   table, the validation, the arms it can describe;
+//!   table, the validation, the arms it can describe, the `[link]` table;
 //! - [`link`]: the path from sensor to controller: ideal, emulated UART, a serial port,
-//!   the firmware under QEMU; the `[link]` table and the link statistics;
+//!   the firmware under QEMU; the link statistics;
 //! - [`run`]: a scenario and a [`Target`] set up once as an [`Experiment`], the closed
 //!   loop, the [`RunResult`] (trace, [`Summary`], [`Status`]);
 //! - [`report`]: the summary table, `trace.csv`, `summary.json`, the figures;
 //! - [`study`]: many runs: the comparison of laws, the sweep;
+//! - [`command`]: the CLI's commands as calls (a run, a comparison, a sweep into a
+//!   folder; what each leaves: [`command::Done`]);
 //! - [`dynamic`]: the scenario's controller and plant, sized at run time, for callers
 //!   that step them themselves (the Python package).
 //!
@@ -66,6 +68,7 @@ macro_rules! with_spatial_size {
     }};
 }
 
+pub mod command;
 pub mod dynamic;
 pub mod error;
 pub mod link;
@@ -74,8 +77,9 @@ pub mod run;
 pub mod scenario;
 pub mod study;
 
-pub use error::{Error, ScenarioError};
+pub use error::{Error, IoSource, ScenarioError};
 pub use run::{
-    simulate, Experiment, LinkKind, Outcome, Row, RunResult, Status, Summary, Target, Trace, Watch,
+    simulate, Experiment, LinkKind, NoProgress, Outcome, Progress, Row, RunResult, Status, Summary,
+    Target, Trace, Watch,
 };
 pub use scenario::{Law, Precision, Scenario};

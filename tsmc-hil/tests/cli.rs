@@ -176,10 +176,17 @@ fn messages_are_for_the_user() {
     );
     // the node over a pty of its own, idle for 0.2 s: its counters in words
     let o = bin().args(["node", "--max-idle", "0.2"]).output().unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
+    let (out, err) = (
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr),
+    );
     assert!(o.status.success(), "{err}");
-    assert!(err.contains("node: 0 frames, 0 steps"), "{err}");
-    assert!(!err.contains("NodeStats"), "{err}");
+    assert!(out.contains("node: serving on /dev/"), "{out}");
+    assert!(out.contains("node: 0 frames, 0 steps"), "{out}");
+    assert!(
+        !out.contains("NodeStats") && !err.contains("NodeStats"),
+        "{out}{err}"
+    );
     // a planar scenario on the node
     let root =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/three_link.toml");
@@ -207,4 +214,54 @@ fn messages_are_for_the_user() {
     assert!(o.status.success(), "{text}");
     assert!(text.contains("n/a (ends before 1 s)"), "{text}");
     assert!(!text.contains("LOST") && !text.contains("NaN"), "{text}");
+}
+
+/// Every subcommand that `--help` lists has a help of its own: `tsmc-hil SUB --help`
+/// succeeds, starts with a first line no other subcommand has (not the top-level
+/// text), and lists the flags it takes; `sweep merge` too.
+#[test]
+fn every_subcommand_has_its_own_help() {
+    let top = String::from_utf8_lossy(&bin().arg("--help").output().unwrap().stdout).to_string();
+    let commands: Vec<String> = top
+        .lines()
+        .skip_while(|l| !l.starts_with("Commands:"))
+        .skip(1)
+        .take_while(|l| l.starts_with("  "))
+        .filter_map(|l| l.split_whitespace().next().map(str::to_owned))
+        .filter(|c| c != "help")
+        .collect();
+    for c in [
+        "run",
+        "compare",
+        "sweep",
+        "node",
+        "keys",
+        "excitation",
+        "replay",
+    ] {
+        assert!(commands.iter().any(|x| x == c), "{c} not listed: {top}");
+    }
+    let mut firsts = std::collections::BTreeMap::new();
+    let top_first = top.lines().next().unwrap().to_owned();
+    let mut each: Vec<Vec<&str>> = commands.iter().map(|c| vec![c.as_str()]).collect();
+    each.push(vec!["sweep", "merge"]);
+    for args in &each {
+        let o = bin().args(args).arg("--help").output().unwrap();
+        let text = String::from_utf8_lossy(&o.stdout).to_string();
+        assert!(
+            o.status.success(),
+            "{args:?} --help: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let first = text.lines().next().unwrap_or("").to_owned();
+        assert!(!first.is_empty() && first != top_first, "{args:?}: {text}");
+        assert!(text.contains("Usage: tsmc-hil"), "{args:?}: {text}");
+        assert!(
+            text.contains("--out"),
+            "{args:?} lacks the global flags: {text}"
+        );
+        if let Some(other) = firsts.insert(first.clone(), args.join(" ")) {
+            panic!("{args:?} and {other} share their help's first line: {first}");
+        }
+    }
 }

@@ -223,7 +223,7 @@ fn the_optimiser_respects_every_limit() {
         let over: Vec<String> = set.iter().map(|s| (*s).to_owned()).collect();
         let s = Scenario::parse(SECTION4, &over).unwrap();
         let d = optimise(&s, &options(200, 3000)).unwrap();
-        let r = d.apply(&s).reference::<2>().unwrap();
+        let r = d.apply(&s, "x", "y").unwrap().reference::<2>().unwrap();
         let worst = worst_excursion(&s, &r, 10.0, 100_000);
         assert!(worst <= 0.0, "{set:?}: {worst} beyond a limit");
         assert!(
@@ -235,7 +235,7 @@ fn the_optimiser_respects_every_limit() {
         // it starts on its reference
         let p = r.evaluate(0.0);
         assert_eq!(
-            d.apply(&s).initial.q,
+            d.apply(&s, "x", "y").unwrap().initial.q,
             tsmc_hil::scenario::Each::List(p.q.iter().copied().collect())
         );
     }

@@ -4,7 +4,6 @@
 use std::path::Path;
 use std::process::{Command, Output};
 
-use indicatif::ProgressBar;
 use tsmc_hil::run::status::Status;
 use tsmc_hil::run::{run_with, LinkKind};
 use tsmc_hil::scenario::Scenario;
@@ -458,8 +457,10 @@ fn interrupted_sweep_keeps_rows_and_resumes_identically() {
     assert!(String::from_utf8_lossy(&other.stderr).contains("another sweep"));
 }
 
-/// A cell that cannot run (a bad value on its axis) is recorded with its reason and
-/// the rest go on.
+/// A value on a sweep's axis that its key's rule refuses stops the sweep before any
+/// run, naming the key and the entry (as a study from a file or Python does); a run
+/// that fails while it runs (here: diverges) is recorded with its reason and the rest
+/// go on.
 #[test]
 fn a_failed_cell_does_not_stop_the_sweep() {
     let dir = tempfile::tempdir().unwrap();
@@ -473,19 +474,35 @@ fn a_failed_cell_does_not_stop_the_sweep() {
         ],
         dir.path(),
     );
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("`link.drop`") && err.contains("value 1 is refused"),
+        "{err}"
+    );
+    assert!(!dir.path().join("sweep.csv").exists(), "no run was made");
+    // λ = 1e4 diverges within the run; the other values run to the end
+    let o = run_cli(
+        &[
+            "sweep",
+            "--vary",
+            "controller.lambda=1,1e4,2",
+            "--duration",
+            "2",
+        ],
+        dir.path(),
+    );
     assert_eq!(
         o.status.code(),
         Some(1),
-        "a sweep with a failed cell is not a success"
+        "a sweep with a failed run is not a success"
     );
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        err.contains("run 1 (1.5): failed") && err.contains("`link.drop`"),
-        "{err}"
-    );
+    assert!(err.contains("run 1 (10000): diverged"), "{err}");
     let csv = std::fs::read_to_string(dir.path().join("sweep.csv")).unwrap();
     assert_eq!(csv.lines().count(), 4);
-    assert!(csv.lines().nth(2).unwrap().contains(",failed,"));
+    assert!(csv.lines().nth(2).unwrap().contains(",diverged,"), "{csv}");
+    assert!(csv.lines().nth(3).unwrap().contains(",ok,"), "{csv}");
 }
 
 /// Sessions past 2³² µs (71.6 minutes) run on the ideal and the emulated link: the
@@ -498,7 +515,7 @@ fn sessions_past_4295_seconds() {
             &["duration=4400".into(), "decimate=1000".into()],
         )
         .unwrap();
-        let (r, _) = run_with(&s, link, &ProgressBar::hidden()).unwrap();
+        let (r, _) = run_with(&s, link, &tsmc_hil::NoProgress).unwrap();
         assert_eq!(r.summary.outcome.status, Status::Ok, "{link:?}");
         assert_eq!(r.summary.steps, 4_400_000);
         // every sample after the wrap point tracks as well as before it (the paper
@@ -524,7 +541,7 @@ fn late_command_policy() {
         let mut o = base.to_vec();
         o.push(format!("link.late_policy=\"{policy}\""));
         let s = Scenario::parse(tsmc_hil::scenario::SECTION4, &o).unwrap();
-        run_with(&s, LinkKind::Uart, &ProgressBar::hidden())
+        run_with(&s, LinkKind::Uart, &tsmc_hil::NoProgress)
             .unwrap()
             .0
     };
@@ -597,7 +614,7 @@ fn controller_refusal_is_a_status_not_an_abort() {
         s.period,
     )
     .unwrap();
-    let r = tsmc_hil::run::run(&s, arm, &mut Faulty(ideal), &ProgressBar::hidden()).unwrap();
+    let r = tsmc_hil::run::run(&s, arm, &mut Faulty(ideal), &tsmc_hil::NoProgress).unwrap();
     let o = &r.summary.outcome;
     assert_eq!(o.status, Status::ControllerRefused);
     assert_eq!(r.summary.steps, 3000, "the run went on to the end");

@@ -3,7 +3,6 @@
 //! `cargo test --workspace` does not install; they are `#[ignore]`d there and `.ci/run`
 //! runs them by name after installing both. Without QEMU they fail, never pass silently.
 
-use indicatif::ProgressBar;
 use tsmc_hil::link::qemu::Board;
 use tsmc_hil::run::{pil, Watch};
 use tsmc_hil::run::{run_with, LinkKind, RunResult};
@@ -32,7 +31,7 @@ fn pil_matches_sil_within(
 ) -> RunResult {
     scenario.duration = 3.0;
     let pil =
-        pil::run(&scenario, board, false, &Watch::new(&ProgressBar::hidden())).expect("PIL run");
+        pil::run(&scenario, board, false, &Watch::new(&tsmc_hil::NoProgress)).expect("PIL run");
     let l = pil.summary.link_stats.clone().unwrap();
     assert_eq!(l.periods_without_command, 0, "{l:?}");
     let p = l.firmware_profile.unwrap();
@@ -79,7 +78,7 @@ fn pil_matches_sil_within(
     // the ideal link has no node: the same scenario with the event-triggered one
     let mut event = scenario.clone();
     event.link.node_step = tsmc_hil::link::NodeStep::Event;
-    let (sil, _) = run_with(&event, LinkKind::Ideal, &ProgressBar::hidden()).unwrap();
+    let (sil, _) = run_with(&event, LinkKind::Ideal, &tsmc_hil::NoProgress).unwrap();
     assert_eq!(sil.rows.len(), pil.rows.len());
     for (a, b) in sil.rows.iter().zip(&pil.rows) {
         assert_eq!(
@@ -244,7 +243,7 @@ fn every_shipped_scenario_runs_on_the_firmware() {
             // the firmware runs f32; the shipped URDF scenarios run f64 on the host
             s.precision = tsmc_hil::scenario::Precision::F32;
         }
-        let bar = ProgressBar::hidden();
+        let bar = tsmc_hil::NoProgress;
         let pil = pil::run(&s, Board::F405, false, &Watch::new(&bar))
             .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         assert_eq!(
@@ -253,7 +252,7 @@ fn every_shipped_scenario_runs_on_the_firmware() {
             "{}",
             path.display()
         );
-        let (sil, _) = run_with(&s, LinkKind::Ideal, &ProgressBar::hidden()).unwrap();
+        let (sil, _) = run_with(&s, LinkKind::Ideal, &tsmc_hil::NoProgress).unwrap();
         assert_eq!(sil.rows.len(), pil.rows.len(), "{}", path.display());
         for (a, b) in sil.rows.iter().zip(&pil.rows) {
             assert_eq!(a.tau(), b.tau(), "{} at t = {}", path.display(), a.t());
@@ -403,7 +402,7 @@ fn free_running_attempt(board: Board) -> Result<String, String> {
     s.link.late_policy = tsmc_hil::link::LatePolicy::Apply;
     assert!(pil::free_running_feasibility(&s).is_none());
     let r =
-        pil::run(&s, board, true, &Watch::new(&ProgressBar::hidden())).expect("free-running run");
+        pil::run(&s, board, true, &Watch::new(&tsmc_hil::NoProgress)).expect("free-running run");
     let l = r.summary.link_stats.clone().unwrap();
     let rt = l.realtime.clone().expect("real-time statistics");
     let said = format!(

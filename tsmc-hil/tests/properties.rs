@@ -4,7 +4,6 @@
 
 use std::time::{Duration, Instant};
 
-use indicatif::ProgressBar;
 use proptest::prelude::*;
 use tsmc_hil::run::status::Status;
 use tsmc_hil::run::{Experiment, LinkKind, Target, Watch};
@@ -85,7 +84,7 @@ proptest! {
             }
             Ok(s) => {
                 ACCEPTED.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                let bar = ProgressBar::hidden();
+                let bar = tsmc_hil::NoProgress;
                 let watch = Watch { progress: &bar, deadline: Some(Instant::now() + Duration::from_secs(20)), trace: None, record: None };
                 let link = if uart { LinkKind::Uart } else { LinkKind::Ideal };
                 let t0 = Instant::now();

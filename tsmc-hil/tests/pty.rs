@@ -5,7 +5,6 @@ use std::process::{Command, Stdio};
 use std::sync::RwLock;
 use std::time::Duration;
 
-use indicatif::ProgressBar;
 use tsmc_hil::link::emulated::hello_of;
 use tsmc_hil::link::serial::SerialLink;
 use tsmc_hil::run::run;
@@ -62,7 +61,7 @@ fn two_processes_over_a_pty() {
         &scenario,
         TwoLinkArm::section4(),
         &mut link,
-        &ProgressBar::hidden(),
+        &tsmc_hil::NoProgress,
     )
     .expect("run");
     drop(link);
@@ -229,7 +228,7 @@ fn serial_host_recovers_from_a_latched_fault() {
         &scenario,
         TwoLinkArm::section4(),
         &mut link,
-        &ProgressBar::hidden(),
+        &tsmc_hil::NoProgress,
     )
     .unwrap();
     let l = r.summary.link_stats.clone().unwrap();
@@ -483,10 +482,17 @@ fn node_server_keeps_its_period_when_the_line_is_idle() {
     for trial in 0..5 {
         port.write_all(&hello).unwrap();
         let answer = read_for(&mut port, Duration::from_millis(30));
+        let messages: Vec<_> = answer.iter().map(|(_, m)| m).collect();
+        // the Hello's answer is the HelloAck and nothing after it (no stale WATCHDOG,
+        // no re-trip); before it may come the latched WATCHDOG Commands of ticks the
+        // node ran before it read the Hello (the tick and the write race on the pty)
+        let ack = messages.iter().position(|m| matches!(m, Message::HelloAck));
         assert!(
-            matches!(answer.as_slice(), [(_, Message::HelloAck)]),
-            "trial {trial}: {:?}",
-            answer.iter().map(|(_, m)| m).collect::<Vec<_>>()
+            ack == Some(messages.len() - 1)
+                && messages[..messages.len() - 1].iter().all(
+                    |m| matches!(m, Message::Command(c) if c.status == tsmc_proto::status::WATCHDOG)
+                ),
+            "trial {trial}: {messages:?}"
         );
         seq += 1;
         let m = Message::<2, 7>::Measurement(tsmc_proto::Measurement {

@@ -6,7 +6,6 @@
 
 use std::path::{Path, PathBuf};
 
-use indicatif::ProgressBar;
 use tsmc_hil::link::record::Direction;
 use tsmc_hil::run::replay::{against_host, Recording};
 use tsmc_hil::run::{Experiment, LinkKind, Target, Watch};
@@ -17,7 +16,7 @@ use tsmc_hil::{Error, Scenario};
 const GOLDEN: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/section4_pil.mcap");
 
 fn record(s: &Scenario, link: LinkKind, path: &Path) -> Result<tsmc_hil::RunResult, Error> {
-    let bar = ProgressBar::hidden();
+    let bar = tsmc_hil::NoProgress;
     let watch = Watch {
         record: Some(path),
         ..Watch::new(&bar)

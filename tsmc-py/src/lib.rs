@@ -14,19 +14,12 @@ use tsmc_hil::{Error, LinkKind, Precision};
 
 /// A library error as the exception of `tsmc.errors` that matches its kind.
 fn raise(py: Python<'_>, e: Error) -> PyErr {
-    let class = match &e {
-        Error::Scenario(_) => "ScenarioError",
-        Error::Input { .. } => "InputError",
-        Error::Link(_) => "LinkError",
-        Error::Firmware(_) => "FirmwareError",
-        Error::Output(_) => "OutputError",
-        Error::Urdf(u) => match u.io {
-            Some(std::io::ErrorKind::NotFound) => "UrdfNotFoundError",
-            Some(std::io::ErrorKind::PermissionDenied) => "UrdfPermissionError",
-            Some(_) => "UrdfReadError",
-            None => "UrdfError",
-        },
-        _ => "TsmcError",
+    let class = match (&e, e.io_kind()) {
+        (Error::Urdf(_), _) => urdf_class(e.io_kind()),
+        (_, Some(std::io::ErrorKind::NotFound)) => "TsmcFileNotFoundError",
+        (_, Some(std::io::ErrorKind::PermissionDenied)) => "TsmcPermissionError",
+        (_, Some(_)) => "OutputError",
+        (e, None) => kind_class(e),
     };
     let made = py
         .import("tsmc.errors")
@@ -35,6 +28,29 @@ fn raise(py: Python<'_>, e: Error) -> PyErr {
     match made {
         Ok(exc) => PyErr::from_value(exc),
         Err(import) => import,
+    }
+}
+
+/// The exception class of an error that is not about reading or writing a file.
+fn kind_class(e: &Error) -> &'static str {
+    match e {
+        Error::Scenario(_) => "ScenarioError",
+        Error::Input { .. } => "InputError",
+        Error::Link(_) => "LinkError",
+        Error::Firmware(_) => "FirmwareError",
+        Error::Output(_) | Error::Io { .. } => "OutputError",
+        Error::Urdf(_) => "UrdfError",
+        _ => "TsmcError",
+    }
+}
+
+/// The exception class of a URDF error: its own, for a file that could not be read.
+fn urdf_class(io: Option<std::io::ErrorKind>) -> &'static str {
+    match io {
+        Some(std::io::ErrorKind::NotFound) => "UrdfNotFoundError",
+        Some(std::io::ErrorKind::PermissionDenied) => "UrdfPermissionError",
+        Some(_) => "UrdfReadError",
+        None => "UrdfError",
     }
 }
 
@@ -671,6 +687,50 @@ impl Study {
     #[getter]
     fn keys(&self) -> Vec<String> {
         self.0.design.keys()
+    }
+
+    /// Runs the study into the folder `out` as `tsmc-hil sweep` does (the same
+    /// files, bytes and exit status: `tsmc_hil::command::sweep`): durable, resumable,
+    /// sharded (`shard` as `"K/N"`), once a law of `laws` (names) or with the study's
+    /// own. Returns the report and the exit status; the GIL is released meanwhile.
+    #[pyo3(signature = (out, laws, shard, resume, cell_limit, plots))]
+    #[allow(clippy::too_many_arguments)]
+    fn sweep_into(
+        &self,
+        py: Python<'_>,
+        out: std::path::PathBuf,
+        laws: Vec<String>,
+        shard: Option<String>,
+        resume: bool,
+        cell_limit: Option<f64>,
+        plots: bool,
+    ) -> PyResult<(String, u8)> {
+        let laws = laws
+            .iter()
+            .map(|l| l.parse::<tsmc_hil::Law>())
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| raise(py, e))?;
+        let shard = shard
+            .as_deref()
+            .map(tsmc_hil::study::sweep::Shard::parse)
+            .transpose()
+            .map_err(|e| raise_scenario(py, e))?;
+        let limit =
+            tsmc_hil::study::sweep::cell_limit(cell_limit).map_err(|e| raise_scenario(py, e))?;
+        let plan = tsmc_hil::command::SweepPlan {
+            study: self.0.clone(),
+            laws,
+            how: tsmc_hil::study::spec::Durable {
+                shard,
+                resume,
+                limit,
+            },
+            plots,
+        };
+        let done = py
+            .detach(|| tsmc_hil::command::sweep(&plan, &out, &tsmc_hil::NoProgress))
+            .map_err(|e| raise(py, e))?;
+        Ok((done.text, done.exit))
     }
 
     /// The values of run `index`.

@@ -28,20 +28,18 @@ def test_the_readme_python_example_runs():
     matplotlib.use("Agg")
     from conftest import ROOT
 
-    text = (ROOT / "README.md").read_text()
-    section = text[text.index("## Python") :]
+    section = (ROOT / "docs" / "src" / "python.md").read_text()
     block = section[section.index("```python") + len("```python") : section.index("```", section.index("```python") + 3)]
-    exec(compile(block, "README.md", "exec"), {})
+    exec(compile(block, "docs/src/python.md", "exec"), {})
 
 
 def test_the_readme_urdf_example_runs(monkeypatch):
-    """The README's "Real arms" Python block, as written, from the repository's root
+    """The book's "Real arms" Python block (docs/src/arms.md), as written, from the repository's root
     (its paths are relative to it)."""
     from conftest import ROOT
 
     monkeypatch.chdir(ROOT)
-    text = (ROOT / "README.md").read_text()
-    section = text[text.index("## Real arms") :]
+    section = (ROOT / "docs" / "src" / "arms.md").read_text()
     start = section.index("```python") + len("```python")
     block = section[start : section.index("```", start)]
-    exec(compile(block, "README.md", "exec"), {})
+    exec(compile(block, "docs/src/arms.md", "exec"), {})

@@ -1,4 +1,4 @@
-"""Every Python block of the README run as a script, as a user would paste it into a
+"""Every Python block of the README and of the book (docs/src) run as a script, as a user would paste it into a
 file and run it (``python example.py`` from the repository's root, matplotlib
 headless): exit status 0. The doctests and exec() of test_docs.py do not catch what
 only a script meets (a study without its ``__main__`` guard re-runs itself in every
@@ -12,18 +12,26 @@ import sys
 import pytest
 from conftest import ROOT
 
-BLOCKS = re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), re.S)
+PAGES = [ROOT / "README.md"] + sorted((ROOT / "docs" / "src").glob("*.md"))
+BLOCKS = [
+    (page.relative_to(ROOT), block)
+    for page in PAGES
+    for block in re.findall(r"```python\n(.*?)```", page.read_text(), re.S)
+]
 
 
 def test_the_readme_has_its_python_blocks():
-    # the quick start, the recording reader, the study, the URDF arm
-    assert len(BLOCKS) >= 4
+    # the README's quick start; the book's Python chapter, recording reader, study and
+    # URDF arm
+    assert len(BLOCKS) >= 5
+    assert str(BLOCKS[0][0]) == "README.md"
 
 
 @pytest.mark.parametrize("k", range(len(BLOCKS)))
 def test_a_readme_block_runs_as_a_script(k, tmp_path):
     script = tmp_path / f"readme_block_{k}.py"
-    script.write_text(BLOCKS[k])
+    page, block = BLOCKS[k]
+    script.write_text(block)
     env = dict(os.environ, MPLBACKEND="Agg", RAY_ADDRESS="")
     env.pop("RAY_ADDRESS")
     done = subprocess.run(
@@ -34,4 +42,4 @@ def test_a_readme_block_runs_as_a_script(k, tmp_path):
         text=True,
         timeout=900,
     )
-    assert done.returncode == 0, f"README block {k}:\n{BLOCKS[k]}\n--- stderr:\n{done.stderr[-4000:]}"
+    assert done.returncode == 0, f"{page} block {k}:\n{block}\n--- stderr:\n{done.stderr[-4000:]}"

@@ -1,5 +1,5 @@
 """The MCAP recording read with the `mcap` Python package, from the file alone: the
-channels, schema, metadata and scenario attachment the README documents, and every
+channels, schema, metadata and scenario attachment the book (docs/src/recording.md) documents, and every
 frame's decoded JSON equal to its raw bytes decoded here independently (COBS,
 CRC-32/ISO-HDLC, postcard's varint and little-endian f32) — bit for bit for the
 commands' torques."""
@@ -90,13 +90,12 @@ def test_the_golden_recording_reads_with_the_mcap_package():
 
 
 def test_the_readme_reader_example_prints_what_the_readme_shows(monkeypatch, capsys):
-    text = (ROOT / "README.md").read_text()
-    section = text[text.index("## Recording and replay (MCAP)") :]
+    section = (ROOT / "docs" / "src" / "recording.md").read_text()
     start = section.index("```python") + len("```python")
     block = section[start : section.index("```", start)]
     after = section[section.index("```", start) + 3 :]
     out_start = after.index("```text\n") + len("```text\n")
     shown = after[out_start : after.index("```", out_start)]
     monkeypatch.chdir(ROOT)
-    exec(compile(block, "README.md", "exec"), {})
+    exec(compile(block, "docs/src/recording.md", "exec"), {})
     assert capsys.readouterr().out == shown

@@ -74,6 +74,23 @@ def test_cli_shards_merged_equal_the_cli(cli, reference, tmp_path):
     assert (tmp_path / "sweep.csv").read_bytes() == reference.read_bytes()
 
 
+def test_sweep_into_writes_the_cli_s_files(reference, tmp_path):
+    """The CLI's sweep and Python's sweep_into are one library call: the same bytes, the
+    same sidecar state, the same exit status; a share of three, resumed, the same rows."""
+    done = study().sweep_into(tmp_path / "all", plots=False)
+    assert done.exit_code == 0, done.report
+    assert (tmp_path / "all" / "sweep.csv").read_bytes() == reference.read_bytes()
+    assert '"state": "complete"' in (tmp_path / "all" / "sweep.json").read_text()
+    assert (tmp_path / "all" / "sweep_stats.json").exists()
+    part = study().sweep_into(tmp_path / "part", shard="1/3", plots=False)
+    again = study().sweep_into(tmp_path / "part", shard="1/3", resume=True, plots=False)
+    assert (part.exit_code, again.exit_code) == (0, 0)
+    assert "333 resumed" in again.report
+    with pytest.raises(tsmc.ScenarioError) as e:
+        study().sweep_into(tmp_path / "bad", laws=["fast"])
+    assert e.value.field == "controller.law"
+
+
 def test_a_process_pool_gives_the_same_rows(reference):
     with concurrent.futures.ProcessPoolExecutor(2) as pool:
         df = run(study(), executor=pool, batch_size=100)

@@ -5,7 +5,6 @@
 //! put framing, a baud rate and faults in between. Each returns the commands that
 //! reach the plant, with the instant they arrive.
 
-pub mod config;
 pub mod emulated;
 pub mod ideal;
 pub mod port;
@@ -17,7 +16,7 @@ pub mod serial;
 pub mod stats;
 pub mod time;
 
-pub use config::{LatePolicy, LinkConfig, NodeStep};
+pub use crate::scenario::link::{LatePolicy, LinkConfig, NodeStep};
 pub use emulated::EmulatedLink;
 pub use ideal::IdealLink;
 pub use port::Port;

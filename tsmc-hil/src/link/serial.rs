@@ -24,6 +24,10 @@ use crate::link::{frame_bytes, hello_bytes, LatePolicy, Link, Reply, Sample, Tel
 use crate::link::{LinkStats, PeriodProfile, Spread, StepProfile};
 use crate::Error;
 
+/// The baud rate of a serial port (`--port`) when none is given: 921,600, the
+/// highest standard rate a USB–UART bridge and the STM32's USART both take.
+pub const DEFAULT_BAUD: u32 = 921_600;
+
 /// How long the handshake waits for an answer before sending its Hello again.
 pub const HELLO_RETRY: Duration = Duration::from_millis(200);
 

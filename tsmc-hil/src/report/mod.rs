@@ -3,7 +3,10 @@
 
 pub mod arrow;
 pub mod figures;
+mod output;
 pub mod plots;
+
+pub use output::{untouched, write_run, Done, Staging, EXIT_FAILED, EXIT_MISMATCH, RUN_FILES};
 
 use std::fmt::Write as _;
 use std::fs;
@@ -64,7 +67,7 @@ struct CsvState {
 impl TraceFile {
     /// Creates (or truncates) `path`.
     pub fn create(path: &Path, precision: Precision) -> Result<TraceFile, Error> {
-        let f = fs::File::create(path).map_err(|e| io_err(path, e))?;
+        let f = fs::File::create(path).map_err(|e| Error::io(path, e))?;
         Ok(TraceFile {
             path: path.to_owned(),
             state: std::sync::Mutex::new(CsvState {
@@ -322,7 +325,7 @@ pub fn design_lines(d: &crate::scenario::exciting::Design) -> String {
 /// Writes any serialisable value as pretty JSON.
 pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<(), Error> {
     let text = serde_json::to_string_pretty(value).map_err(|e| io_err(path, e))?;
-    fs::write(path, text + "\n").map_err(|e| io_err(path, e))
+    fs::write(path, text + "\n").map_err(|e| Error::io(path, e))
 }
 
 fn pct(x: Option<f64>) -> String {

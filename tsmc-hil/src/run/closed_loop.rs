@@ -2,7 +2,7 @@
 
 use std::time::Instant;
 
-use indicatif::ProgressBar;
+use crate::run::Progress;
 use nalgebra::SVector;
 use tsmc_plant::Plant;
 
@@ -30,7 +30,7 @@ pub fn run<A: Arm<N, Q>, const N: usize, const Q: usize>(
     scenario: &Scenario,
     arm: A,
     link: &mut dyn Link<N, Q>,
-    progress: &ProgressBar,
+    progress: &dyn Progress,
 ) -> Result<RunResult, Error> {
     run_watched(scenario, arm, link, &Watch::new(progress))
 }

@@ -4,7 +4,7 @@
 
 use std::time::Duration;
 
-use indicatif::ProgressBar;
+use crate::run::Progress;
 use serde::Serialize;
 use tsmc_core::Real;
 
@@ -16,7 +16,7 @@ use crate::scenario::{Precision, Scenario};
 use crate::Error;
 
 /// Which path the runner uses between sensor and controller (the CLI's `--link`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum LinkKind {
     /// The controller stepped in place: no delay, no loss.
@@ -25,6 +25,20 @@ pub enum LinkKind {
     Uart,
     /// A real serial port or pty (`--port`), in lock step.
     Serial,
+}
+
+impl LinkKind {
+    /// Every kind, as the CLI lists them.
+    pub const ALL: [LinkKind; 3] = [LinkKind::Ideal, LinkKind::Uart, LinkKind::Serial];
+
+    /// The name as the CLI and a study file spell it: `ideal`, `uart`, `serial`.
+    pub fn name(self) -> &'static str {
+        match self {
+            LinkKind::Ideal => "ideal",
+            LinkKind::Uart => "uart",
+            LinkKind::Serial => "serial",
+        }
+    }
 }
 
 impl std::str::FromStr for LinkKind {
@@ -277,8 +291,7 @@ fn in_process<T: Real, A: Arm<N, Q>, const N: usize, const Q: usize>(
 /// # Ok::<(), tsmc_hil::Error>(())
 /// ```
 pub fn simulate(scenario: &Scenario, link: LinkKind) -> Result<RunResult, Error> {
-    let hidden = ProgressBar::hidden();
-    Experiment::new(scenario.clone(), Target::of(link)?)?.run(&Watch::new(&hidden))
+    Experiment::new(scenario.clone(), Target::of(link)?)?.run(&Watch::new(&super::NoProgress))
 }
 
 /// Runs `scenario` through `kind` of link, ticking `progress`; returns the run and the
@@ -286,7 +299,7 @@ pub fn simulate(scenario: &Scenario, link: LinkKind) -> Result<RunResult, Error>
 pub fn run_with(
     scenario: &Scenario,
     kind: LinkKind,
-    progress: &ProgressBar,
+    progress: &dyn Progress,
 ) -> Result<(RunResult, Option<String>), Error> {
     let x = Experiment::new(scenario.clone(), Target::of(kind)?)?;
     let warning = x.feasibility()?;

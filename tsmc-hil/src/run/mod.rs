@@ -10,18 +10,19 @@ pub mod excitation;
 pub mod experiment;
 pub mod metrics;
 pub mod pil;
+mod progress;
 pub mod replay;
 pub mod status;
 pub mod trace;
 
 pub use closed_loop::{run, run_watched};
 pub use experiment::{run_with, simulate, Experiment, LinkKind, Target};
+pub use progress::{NoProgress, Progress};
 pub use status::{Outcome, Status};
 pub use trace::Trace;
 
 use std::time::Instant;
 
-use indicatif::ProgressBar;
 use serde::Serialize;
 
 use crate::run::metrics::{Excitation, JointMetrics};
@@ -217,7 +218,7 @@ pub struct RunResult {
 #[derive(Clone)]
 pub struct Watch<'a> {
     /// Ticked as the run goes.
-    pub progress: &'a ProgressBar,
+    pub progress: &'a dyn Progress,
     /// Stop with [`Status::TimedOut`] when this instant passes.
     pub deadline: Option<Instant>,
     /// Where every trace row goes as it is made (a file, say); the run then keeps
@@ -264,7 +265,7 @@ pub const KEPT_ROWS: usize = 200_000;
 
 impl<'a> Watch<'a> {
     /// Progress only, no limit.
-    pub fn new(progress: &'a ProgressBar) -> Self {
+    pub fn new(progress: &'a dyn Progress) -> Self {
         Watch {
             progress,
             deadline: None,

@@ -77,7 +77,7 @@ fn attached_urdf(recording: &Path, urdf: &[u8]) -> Result<String, Error> {
 impl Recording {
     /// Reads `path` (an MCAP file written by `--record`).
     pub fn read(path: &Path) -> Result<Recording, Error> {
-        let bytes = std::fs::read(path).map_err(|e| bad(path, e))?;
+        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
         let mut topics: BTreeMap<u16, Direction> = BTreeMap::new();
         let mut scenario_text = None;
         let mut robot = None;

@@ -52,6 +52,25 @@ pub struct DesignOptions {
     pub seed: u64,
 }
 
+impl DesignOptions {
+    /// The `tsmc-hil optimise-reference` command that runs these options on the
+    /// scenario in `scenario_file` (the shipped Section 4 scenario if `None`).
+    pub fn command_line(&self, scenario_file: Option<&std::path::Path>) -> String {
+        let scenario =
+            scenario_file.map_or(String::new(), |p| format!(" --scenario {}", p.display()));
+        let harmonics: String = self
+            .harmonics
+            .iter()
+            .map(|h| format!(" --harmonics {},{}", h[0], h[1]))
+            .collect();
+        format!(
+            "tsmc-hil optimise-reference{scenario}{harmonics} --base-period {} --samples {} \
+             --evaluations {} --seed {}",
+            self.base_period, self.samples, self.evaluations, self.seed
+        )
+    }
+}
+
 impl Default for DesignOptions {
     fn default() -> Self {
         DesignOptions {
@@ -112,12 +131,20 @@ pub struct Design {
 }
 
 impl Design {
-    /// The scenario `s` with this reference and initial state (the rest unchanged).
-    pub fn apply(&self, s: &Scenario) -> Scenario {
+    /// The scenario `s` with this reference and initial state, named `name` and
+    /// described by `description` (the rest unchanged), validated as a new scenario.
+    pub fn apply(
+        &self,
+        s: &Scenario,
+        name: &str,
+        description: &str,
+    ) -> Result<Scenario, ScenarioError> {
         let mut out = s.clone();
         out.reference = self.reference.clone();
         out.initial = self.initial.clone();
-        out
+        out.name = name.to_owned();
+        out.description = description.to_owned();
+        out.with::<&str>(&[])
     }
 }
 

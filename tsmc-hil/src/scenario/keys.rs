@@ -112,8 +112,8 @@ pub struct Key {
 }
 
 /// The largest magnitude accepted for positions, velocities and reference values: the
-/// controller's input limit (`tsmc_core::Options::input_limit` of the paper preset).
-pub const INPUT_LIMIT: f64 = 1e6;
+/// controller's input limit ([`tsmc_core::INPUT_LIMIT`], that of the paper preset).
+pub const INPUT_LIMIT: f64 = tsmc_core::INPUT_LIMIT;
 
 /// The largest sensor noise (standard deviation): a hundredth of [`INPUT_LIMIT`], so
 /// that no draw (a Gaussian sample in `f64` stays within about 40 σ) can carry a
@@ -840,7 +840,54 @@ pub fn check_override(key: &str, value: &toml::Value) -> Result<(), ScenarioErro
 /// The keys whose value is a table of named entries (`arm.locked = { joint = 0.5 }`),
 /// each entry checked by the key's rule and named `key.entry`; a table given for any
 /// other key is refused.
-const TABLE_VALUED: &[&str] = &["arm.locked"];
+pub const TABLE_VALUED: &[&str] = &["arm.locked"];
+
+/// The line (from 1) of `text` (TOML) that sets `field` (`arm.m1`, `controller.k[1]`,
+/// `arm.links[2].mass`), for an error in the user's own file: the `key =` line inside
+/// its table (`[arm]`, the `k`-th `[[arm.links]]`) or as a dotted key; `None` when it
+/// cannot be told (the message then names the key only).
+pub fn line_of(text: &str, field: &str) -> Option<usize> {
+    // `arm.links[2].mass` → table `arm.links`, its entry 2, key `mass`; indices into a
+    // list value (`controller.k[1]`) are the value's own, not a table's
+    let plain = |s: &str| s.split('[').next().unwrap_or(s).to_owned();
+    let (table, entry, key) = match field.rsplit_once("].") {
+        Some((head, key)) => {
+            let (t, i) = head.split_once('[')?;
+            (t.to_owned(), i.parse::<usize>().ok(), plain(key))
+        }
+        None => match field.rsplit_once('.') {
+            Some((t, k)) => (t.to_owned(), None, plain(k)),
+            None => (String::new(), None, plain(field)),
+        },
+    };
+    let sets = |line: &str, k: &str| {
+        line.trim_start()
+            .strip_prefix(k)
+            .is_some_and(|rest| rest.trim_start().starts_with('='))
+    };
+    let (mut current, mut seen) = (String::new(), 0usize);
+    for (n, line) in text.lines().enumerate() {
+        let t = line.trim();
+        if let Some(h) = t.strip_prefix("[[").and_then(|h| h.split_once("]]")) {
+            current = h.0.trim().to_owned();
+            if current == table {
+                seen += 1;
+            }
+            continue;
+        }
+        if let Some(h) = t.strip_prefix('[').and_then(|h| h.split_once(']')) {
+            current = h.0.trim().to_owned();
+            continue;
+        }
+        let in_table = current == table && entry.is_none_or(|i| seen == i + 1);
+        if (in_table && sets(line, &key))
+            || (current.is_empty() && !table.is_empty() && sets(line, &format!("{table}.{key}")))
+        {
+            return Some(n + 1);
+        }
+    }
+    None
+}
 
 /// A whole scenario tree (a dict from Python, JSON) checked key by key as
 /// [`check_override`] checks one: an unknown key named where it is, with the nearest

@@ -5,6 +5,7 @@
 pub mod arm;
 pub mod exciting;
 pub mod keys;
+pub mod link;
 pub mod urdf;
 pub mod validate;
 
@@ -144,7 +145,7 @@ pub fn fourier_sines<const N: usize>(
 }
 
 /// The scalar type the controller runs in.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Precision {
     /// Single precision, as on an MCU with a single-precision FPU.
@@ -154,6 +155,9 @@ pub enum Precision {
 }
 
 impl Precision {
+    /// Both, single first.
+    pub const ALL: [Precision; 2] = [Precision::F32, Precision::F64];
+
     /// The name as the scenario and the CLI spell it: `f32`, `f64`.
     pub fn name(self) -> &'static str {
         match self {
@@ -164,7 +168,7 @@ impl Precision {
 }
 
 /// The control law: the paper's, or one of the baselines it argues against.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Law {
     /// The paper's law with the scenario's gains.
@@ -195,6 +199,43 @@ impl Law {
             Law::TrackingOnly => "tracking-only",
             Law::NoAdaptation => "no-adaptation",
         }
+    }
+}
+
+/// The one of `all` whose name is `text`, or an error naming `field` and the names.
+fn by_name<T: Copy>(
+    all: &[T],
+    name: fn(T) -> &'static str,
+    field: &str,
+    text: &str,
+) -> Result<T, crate::Error> {
+    all.iter()
+        .copied()
+        .find(|x| name(*x) == text)
+        .ok_or_else(|| {
+            let names: Vec<&str> = all.iter().map(|x| name(*x)).collect();
+            crate::Error::Input {
+                field: field.into(),
+                message: format!("`{text}` given, must be one of {}", names.join(", ")),
+            }
+        })
+}
+
+impl std::str::FromStr for Law {
+    type Err = crate::Error;
+
+    /// A name of [`Law::name`]: `paper`, `linear`, `tracking-only`, `no-adaptation`.
+    fn from_str(text: &str) -> Result<Law, crate::Error> {
+        by_name(&Law::ALL, Law::name, "controller.law", text)
+    }
+}
+
+impl std::str::FromStr for Precision {
+    type Err = crate::Error;
+
+    /// `f32` or `f64`.
+    fn from_str(text: &str) -> Result<Precision, crate::Error> {
+        by_name(&Precision::ALL, Precision::name, "precision", text)
     }
 }
 
@@ -621,7 +662,7 @@ pub struct Scenario {
     pub sensor: SensorConfig,
     /// The emulated serial link (used unless the ideal link is asked for).
     #[serde(default)]
-    pub link: crate::link::LinkConfig,
+    pub link: link::LinkConfig,
 }
 
 pub use crate::error::ScenarioError;
@@ -760,15 +801,24 @@ impl Scenario {
     ) -> Result<Self, ScenarioError> {
         let mut table: toml::Table =
             toml::from_str(text).map_err(|e| ScenarioError::new(format!("scenario: {e}")))?;
-        if !overrides.is_empty() {
-            // the file's own values are checked before an override can hide a bad one
-            // (`duration = "60"` under `--duration 2`); without overrides the
-            // deserialiser below reports them with the file's line numbers
-            keys::check_tree(&table).map_err(|mut e| {
-                e.message = format!("{} (in the scenario file, before the overrides)", e.message);
-                e
-            })?;
-        }
+        // the file's own values, each by its row of the key table, before an override
+        // can hide a bad one (`duration = "60"` under `--duration 2`), and where in the
+        // user's own file the bad one is
+        keys::check_tree(&table).map_err(|mut e| {
+            let line = e
+                .field
+                .as_deref()
+                .filter(|_| source == Source::User)
+                .and_then(|f| keys::line_of(text, f));
+            e.message = match (line, overrides.is_empty()) {
+                (Some(n), _) => format!("{} (line {n} of the scenario)", e.message),
+                (None, false) => {
+                    format!("{} (in the scenario file, before the overrides)", e.message)
+                }
+                (None, true) => e.message,
+            };
+            e
+        })?;
         for o in overrides {
             set_field(&mut table, o)?;
         }
@@ -902,8 +952,8 @@ impl Scenario {
         match path {
             None => Self::parse(SECTION4, overrides),
             Some(p) => {
-                let text = std::fs::read_to_string(p)
-                    .map_err(|e| ScenarioError::new(format!("{}: {e}", p.display())))?;
+                let text =
+                    std::fs::read_to_string(p).map_err(|e| ScenarioError::unreadable(p, &e))?;
                 Self::parse_in(&text, overrides, p.parent(), Source::User)
             }
         }

@@ -1,6 +1,6 @@
 //! The paper's law against the baselines it argues against, in one harness.
 
-use indicatif::ProgressBar;
+use crate::run::Progress;
 use serde::Serialize;
 
 use crate::run::metrics::{label, or_na};
@@ -42,7 +42,7 @@ fn worst_rms(s: &Summary) -> f64 {
 /// paper law's; if none is, the one with the smallest error.
 pub fn compare(
     scenario: &Scenario,
-    progress: &ProgressBar,
+    progress: &dyn Progress,
 ) -> Result<(Comparison, Vec<RunResult>), Error> {
     let with_law = |law: Law| {
         let mut s = scenario.clone();
@@ -86,7 +86,7 @@ pub fn compare(
 }
 
 /// Runs `s` through the ideal link, ticking `progress`.
-fn ideal(s: &Scenario, progress: &ProgressBar) -> Result<RunResult, Error> {
+fn ideal(s: &Scenario, progress: &dyn Progress) -> Result<RunResult, Error> {
     Experiment::new(s.clone(), Target::Ideal)?.run(&Watch::new(progress))
 }
 

@@ -25,10 +25,22 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use super::design::Design;
-use super::sweep::{cell, header, record, write_keyed_rows, Axis, SweepRow};
+use super::sweep::{cell, header, record, write_keyed_rows, Axis, Shard, SweepOutcome, SweepRow};
 use crate::run::LinkKind;
 use crate::scenario::{Scenario, ScenarioError};
 use crate::Error;
+
+/// How a study is run into its file: which share, whether it finishes an interrupted
+/// run, and each run's wall-clock limit.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Durable {
+    /// Only the runs with index mod N = K (`sweep.part-K-of-N.csv`).
+    pub shard: Option<Shard>,
+    /// Keep the rows already in the file and run the rest.
+    pub resume: bool,
+    /// A run past this wall time is recorded `timed_out`.
+    pub limit: Option<std::time::Duration>,
+}
 
 /// A study: what to run and how.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -109,9 +121,47 @@ impl Study {
         design: Design,
         link: LinkKind,
     ) -> Result<Study, Error> {
-        crate::run::Target::of(link)?;
-        // every varied key is a key of the scenario (a typo would fail every run)
-        for key in design.keys() {
+        let study = Study {
+            scenario: scenario.to_toml()?,
+            overrides,
+            joints: scenario.arm.joints(),
+            design,
+            link,
+        };
+        study.check()?;
+        Ok(study)
+    }
+
+    /// The study with `overrides` applied after its own (the CLI's flags after a study
+    /// file's `set`, a law imposed on every run), checked as a new study is.
+    pub fn with_overrides(&self, overrides: &[String]) -> Result<Study, Error> {
+        let mut o = self.overrides.clone();
+        o.extend(overrides.iter().cloned());
+        let scenario = Scenario::parse(&self.scenario, &o)?;
+        let study = Study {
+            scenario: self.scenario.clone(),
+            overrides: o,
+            joints: scenario.arm.joints(),
+            design: self.design.clone(),
+            link: self.link,
+        };
+        study.check()?;
+        Ok(study)
+    }
+
+    /// The scenario every run starts from (the study's overrides applied).
+    pub fn base(&self) -> Result<Scenario, Error> {
+        Ok(Scenario::parse(&self.scenario, &self.overrides)?)
+    }
+
+    /// The rules of a study: a link the runs can use, every varied key a key of the
+    /// scenario (a typo would fail every run), every value of a grid's axes one the
+    /// key's rule accepts (a bad one would only fail its runs) — refused before any
+    /// run, naming the key and the entry.
+    fn check(&self) -> Result<(), Error> {
+        crate::run::Target::of(self.link)?;
+        let scenario = self.base()?;
+        for key in self.design.keys() {
             if crate::scenario::keys::find(&key).is_none() {
                 return Err(ScenarioError::field(
                     &key,
@@ -120,14 +170,10 @@ impl Study {
                 .into());
             }
         }
-        // every value of a grid's axes is one the key's rule accepts (a bad one would
-        // only fail its runs): refused before any run, naming the key and the entry
-        if let Some(axes) = design.axes() {
+        if let Some(axes) = self.design.axes() {
             for a in axes {
                 for (i, v) in a.values.iter().enumerate() {
-                    let mut o = overrides.clone();
-                    o.push(super::sweep::setting(&a.key, *v));
-                    if let Err(e) = scenario.with(&o) {
+                    if let Err(e) = scenario.with(&[super::sweep::setting(&a.key, *v)]) {
                         return Err(ScenarioError::field(
                             &a.key,
                             format!("the axis's value {i} is refused: {}", e.message),
@@ -137,19 +183,13 @@ impl Study {
                 }
             }
         }
-        Ok(Study {
-            scenario: scenario.to_toml()?,
-            overrides,
-            joints: scenario.arm.joints(),
-            design,
-            link,
-        })
+        Ok(())
     }
 
     /// Reads a study file (see the module's documentation).
     pub fn load(path: &Path) -> Result<Study, Error> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| ScenarioError::new(format!("{}: {e}", path.display())))?;
+        let text =
+            std::fs::read_to_string(path).map_err(|e| ScenarioError::unreadable(path, &e))?;
         let f: StudyFile = toml::from_str(&text)
             .map_err(|e| ScenarioError::new(format!("study {}: {e}", path.display())))?;
         let scenario = match &f.scenario {
@@ -196,6 +236,33 @@ impl Study {
             index,
             self.design.point(index),
             None,
+        )
+    }
+
+    /// Runs the study (its share `how.shard`, if any) into `csv` durably, in parallel
+    /// on all cores: each row appended and flushed as its run finishes, a sidecar
+    /// `<csv stem>.json` saying which study it is and whether it is `running`,
+    /// `complete` or `interrupted`; an interrupt keeps every finished row;
+    /// `how.resume` keeps the rows already in `csv` (the sidecar must name the same
+    /// study) and runs only the missing ones. When complete, the file is in index
+    /// order: the same bytes as an uninterrupted run. `on_row` sees each new row as it
+    /// finishes.
+    pub fn run_into(
+        &self,
+        csv: &Path,
+        how: &Durable,
+        progress: &dyn crate::run::Progress,
+        on_row: &(dyn Fn(&SweepRow) + Sync),
+    ) -> Result<SweepOutcome, Error> {
+        super::sweep::sweep_to(
+            csv,
+            &self.scenario,
+            &self.overrides,
+            &self.design,
+            self.link,
+            how,
+            progress,
+            on_row,
         )
     }
 

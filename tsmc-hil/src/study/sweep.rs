@@ -5,7 +5,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
-use indicatif::ProgressBar;
+use crate::run::Progress;
 use plotters::prelude::*;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -356,9 +356,8 @@ pub fn cell(
     for (key, v) in design.keys().iter().zip(&values) {
         o.push(setting(key, *v));
     }
-    let bar = ProgressBar::hidden();
     let watch = Watch {
-        progress: &bar,
+        progress: &crate::run::NoProgress,
         deadline: limit.map(|l| Instant::now() + l),
         trace: None,
         record: None,
@@ -389,7 +388,7 @@ pub fn sweep(
     overrides: &[String],
     axes: &[Axis],
     link: LinkKind,
-    progress: &ProgressBar,
+    progress: &dyn Progress,
 ) -> Vec<SweepRow> {
     let design = Design::grid(axes.to_vec());
     let points = design.points();
@@ -404,6 +403,24 @@ pub fn sweep(
             row
         })
         .collect()
+}
+
+/// A run's wall-clock limit (`--cell-limit`) in seconds, checked: > 0 and at most a
+/// day; `None` is no limit.
+pub fn cell_limit(seconds: Option<f64>) -> Result<Option<Duration>, ScenarioError> {
+    match seconds {
+        None => Ok(None),
+        Some(x) if x.is_finite() && x > 0.0 && x <= 86_400.0 => {
+            Ok(Some(Duration::from_secs_f64(x)))
+        }
+        Some(x) => Err(ScenarioError::field(
+            "--cell-limit",
+            format!(
+                "{} s given, must be > 0 and ≤ 86400 s",
+                crate::scenario::keys::number(x)
+            ),
+        )),
+    }
 }
 
 /// What identifies a sweep: the scenario text, the overrides and the axes. A resumed
@@ -479,18 +496,17 @@ pub struct SweepOutcome {
 /// an uninterrupted sweep. `limit` bounds each run's wall time (a run past it is
 /// recorded `timed_out`).
 #[allow(clippy::too_many_arguments)]
-pub fn sweep_to(
+pub(crate) fn sweep_to(
     csv_path: &Path,
     text: &str,
     overrides: &[String],
     design: &Design,
-    shard: Option<Shard>,
     link: LinkKind,
-    resume: bool,
-    limit: Option<Duration>,
-    progress: &ProgressBar,
+    how: &super::spec::Durable,
+    progress: &dyn Progress,
     on_row: &(dyn Fn(&SweepRow) + Sync),
 ) -> Result<SweepOutcome, Error> {
+    let (shard, resume, limit) = (how.shard, how.resume, how.limit);
     let io = |e: &dyn std::fmt::Display| Error::Output(format!("{}: {e}", csv_path.display()));
     let side = csv_path.with_extension("json");
     let mut id = SweepId::of(text, overrides, design);
@@ -499,12 +515,10 @@ pub fn sweep_to(
     let mut done: Vec<SweepRow> = Vec::new();
     // a resume with nothing to resume (a retried task that had not started) starts
     if resume && !side.exists() && !csv_path.exists() {
-        progress.suspend(|| {
-            eprintln!(
-                "--resume: no {} yet: starting the sweep",
-                csv_path.display()
-            )
-        });
+        progress.note(&format!(
+            "--resume: no {} yet: starting the sweep",
+            csv_path.display()
+        ));
     } else if resume {
         let old: SweepId = std::fs::read_to_string(&side)
             .map_err(|e| Error::Output(format!("--resume: {}: {e}", side.display())))

@@ -93,6 +93,15 @@ class Study:
     def point(self, index: int) -> List[float]: ...
     def header(self) -> List[str]: ...
     def rows(self, indices: List[int], parallel: bool) -> List[List[str]]: ...
+    def sweep_into(
+        self,
+        out: str,
+        laws: List[str],
+        shard: Optional[str],
+        resume: bool,
+        cell_limit: Optional[float],
+        plots: bool,
+    ) -> Tuple[str, int]: ...
 
 class Model:
     @staticmethod

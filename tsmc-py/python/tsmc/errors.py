@@ -3,7 +3,11 @@ fault, as you wrote it (``"arm.m1"``, ``"controller.k[1]"``, ``"q[0]"``, ``"dt"`
 ``None`` where no single field is at fault.
 
 ``ScenarioError`` and ``InputError`` are also ``ValueError``; ``LinkError`` and
-``FirmwareError`` are ``RuntimeError``; ``OutputError`` is ``OSError``.
+``FirmwareError`` are ``RuntimeError``; ``OutputError`` is ``OSError``. A file that
+does not exist or may not be read or written (a scenario, a study, a recording, an
+output folder) raises ``TsmcFileNotFoundError`` (also ``FileNotFoundError``) or
+``TsmcPermissionError`` (also ``PermissionError``), both ``OutputError``s, whatever
+the file was for; a URDF has its own (``UrdfNotFoundError``, ``UrdfPermissionError``).
 """
 
 from __future__ import annotations
@@ -17,6 +21,8 @@ __all__ = [
     "LinkError",
     "FirmwareError",
     "OutputError",
+    "TsmcFileNotFoundError",
+    "TsmcPermissionError",
     "RunFailed",
     "UrdfError",
     "UrdfNotFoundError",
@@ -52,6 +58,14 @@ class FirmwareError(TsmcError, RuntimeError):
 
 class OutputError(TsmcError, OSError):
     """An output could not be written or read."""
+
+
+class TsmcFileNotFoundError(OutputError, FileNotFoundError):
+    """A file or folder that does not exist (a scenario, a study file, a recording)."""
+
+
+class TsmcPermissionError(OutputError, PermissionError):
+    """A file or folder that may not be read or written."""
 
 
 class UrdfError(TsmcError, ValueError):

@@ -24,12 +24,12 @@ from __future__ import annotations
 import csv
 import io
 import math
-from typing import Any, Dict, List, Mapping, Optional, Sequence
+from typing import Any, Dict, List, Mapping, NamedTuple, Optional, Sequence
 
 from . import Scenario, _tsmc
 from .errors import InputError
 
-__all__ = ["Study", "run"]
+__all__ = ["Study", "SweepDone", "run"]
 
 
 class Study:
@@ -96,6 +96,28 @@ class Study:
         """The columns of the rows: those of ``sweep.csv``."""
         return self._s.header()
 
+    def sweep_into(
+        self,
+        out: Any,
+        *,
+        laws: Sequence[str] = (),
+        shard: Optional[str] = None,
+        resume: bool = False,
+        cell_limit: Optional[float] = None,
+        plots: bool = True,
+    ) -> "SweepDone":
+        """Runs the study into the folder ``out`` exactly as ``tsmc-hil sweep`` does (the
+        same code: the same ``sweep.csv`` bytes, sidecar, statistics, plot and exit
+        status): each row written as it finishes, resumable after an interrupt
+        (``resume=True``), one share of a sharded study (``shard="K/N"``), once for each
+        of ``laws`` (``"paper"``, ``"linear"``, ``"tracking-only"``, ``"no-adaptation"``)
+        or once with the study's own law. A run that fails is a row with its status,
+        not an exception; the result's ``exit_code`` says whether every run ended ok."""
+        text, code = self._s.sweep_into(
+            str(out), [str(x) for x in laws], shard, bool(resume), cell_limit, bool(plots)
+        )
+        return SweepDone(text, code)
+
     def to_json(self) -> str:
         """The study as JSON (what travels to the workers)."""
         return self._s.to_json()
@@ -110,6 +132,15 @@ class Study:
 
     def __repr__(self) -> str:
         return f"Study(runs={self.runs}, keys={self.keys})"
+
+
+class SweepDone(NamedTuple):
+    """What :meth:`Study.sweep_into` left: the CLI's report, and its exit status (0:
+    every run ended ok; 1: a run did not; 130: interrupted, run again with
+    ``resume=True``)."""
+
+    report: str
+    exit_code: int
 
 
 def _run_batch(study_json: str, indices: List[int]) -> List[List[str]]:
