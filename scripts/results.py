@@ -131,7 +131,8 @@ def baselines_table(n):
     runs = n["compare"]
     out = ["| (joint 1 / joint 2) | " + " | ".join(names[r["law"]] for r in runs) + " |",
            "| --- |" + " --- |" * len(runs)]
-    rho = lambda r: (f"{r['rho'][0]:g}" + (" (chosen)" if r["law"] == "no-adaptation" else ""))
+    first = lambda x: x[0] if isinstance(x, list) else x  # one a joint, or one for all
+    rho = lambda r: f"{first(r['rho']):g}" + (" (chosen)" if r["law"] == "no-adaptation" else "")
     out.append("| switching gain ρ | " + " | ".join(rho(r) for r in runs) + " |")
     for label, key, f in [
         ("RMS e, t ≥ 5 s (rad)", "rms_error_after_5s", e),
