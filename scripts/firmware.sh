@@ -51,6 +51,9 @@ specs+=("f405-silicon-spatial7:f405,spatial7:small:$SPATIAL_FLASH_BUDGET")
 mkdir -p target/elf
 
 status=0
+# every build's sizes, for docs/numbers/firmware.json (the book's tables are rendered
+# from it: scripts/firmware-tables.py)
+rows=()
 printf '%-22s %8s %8s %8s %8s  %s\n' build text rodata flash ram panics
 for spec in "${specs[@]}"; do
   IFS=: read -r name features profile budget <<<"$spec"
@@ -69,6 +72,8 @@ for spec in "${specs[@]}"; do
   # linked ELF: with fat LTO, what no code can reach is not linked at all
   panics="$("$bin/llvm-nm" -C "$elf" | grep -E 'core::panicking::|rust_begin_unwind|panic_bounds_check' | awk '{print $NF}' | sort -u | tr '\n' ' ' || true)"
   printf '%-22s %8d %8d %8d %8d  %s\n' "$name" "$text" "$rodata" "$flash" "$ram" "${panics:-none}"
+  rows+=("$(printf '{"build": "%s", "features": "%s", "profile": "%s", "text": %d, "rodata": %d, "flash": %d, "ram": %d, "budget": %d, "panic_paths": "%s"}' \
+    "$name" "$features" "$profile" "$text" "$rodata" "$flash" "$ram" "$budget" "${panics:-none}")")
   if [ -n "$panics" ]; then
     echo "FAIL: $name links a panic path: $panics"
     "$bin/llvm-objdump" -d -C --no-show-raw-insn "$elf" | grep -E 'bl?(\.w)?\s.*<core::panicking' | head -n 10 || true
@@ -87,4 +92,17 @@ for spec in "${specs[@]}"; do
     status=1
   fi
 done
+# the sizes, with the toolchain that made them (they move with rustc and LLVM), into
+# docs/numbers/firmware.json, and the book's tables rendered from it
+json="../docs/numbers/firmware.json"
+{
+  printf '{\n  "written_by": "scripts/firmware.sh",\n  "rustc": "%s",\n  "builds": [\n' "$(rustc --version)"
+  for i in "${!rows[@]}"; do
+    sep=,; [ "$i" -eq $((${#rows[@]} - 1)) ] && sep=
+    printf '    %s%s\n' "${rows[$i]}" "$sep"
+  done
+  printf '  ]\n}\n'
+} > "$json.part"
+mv "$json.part" "$json"
+python3 ../scripts/firmware-tables.py
 exit "$status"

@@ -68,6 +68,42 @@ macro_rules! with_spatial_size {
     }};
 }
 
+/// Runs `$body` once the scenario's arm and its sizes are known: `$arm` the arm (an
+/// [`scenario::arm::Arm`]), `$A` its type, `$N` its joints and `$Q` its parameters as
+/// `const`s, `$s` the scenario; the captures (`name: Type = value`, written with the
+/// lifetime `'v` where they borrow) are bound by name inside. The one place of the
+/// [`scenario::arm::Visit`] ceremony (a generic closure, which Rust has not): the
+/// struct, its impl and the call. Evaluates to
+/// `Result<$Out, ScenarioError>` (the arm's own refusal, if it has one).
+macro_rules! on_arm {
+    (
+        $scenario:expr,
+        { $($cap:ident : $ty:ty = $val:expr),* $(,)? },
+        |$s:ident, $arm:ident : $A:ident, $N:ident, $Q:ident| -> $Out:ty $body:block
+    ) => {{
+        struct Go<'v> {
+            $($cap: $ty,)*
+            _borrows: ::core::marker::PhantomData<&'v ()>,
+        }
+        impl<'v> $crate::scenario::arm::Visit for Go<'v> {
+            type Out = $Out;
+            #[allow(unused_variables)]
+            fn visit<$A: $crate::scenario::arm::Arm<$N, $Q>, const $N: usize, const $Q: usize>(
+                self,
+                $s: &$crate::scenario::Scenario,
+                $arm: $A,
+            ) -> Self::Out {
+                let Go { $($cap,)* .. } = self;
+                $body
+            }
+        }
+        $crate::scenario::arm::visit(
+            $scenario,
+            Go { $($cap: $val,)* _borrows: ::core::marker::PhantomData },
+        )
+    }};
+}
+
 pub mod command;
 pub mod dynamic;
 pub mod error;

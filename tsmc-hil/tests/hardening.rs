@@ -851,7 +851,11 @@ fn a_files_bad_value_is_refused_under_an_override() {
     std::fs::write(file.path(), text).unwrap();
     let e = Scenario::load(Some(file.path()), &["duration = 2".into()]).unwrap_err();
     assert_eq!(e.field.as_deref(), Some("duration"), "{e}");
-    assert!(e.message.contains("in the scenario file"), "{e}");
+    assert!(
+        e.message
+            .contains("line 7 of the scenario file, checked before the overrides"),
+        "{e}"
+    );
 }
 
 /// A torque limit below what the reference needs is allowed (a robustness study may

@@ -228,3 +228,21 @@ def test_a_study_axis_names_its_bad_entry():
         with pytest.raises(tsmc.ScenarioError) as e:
             Study.grid(s, vary={"controller.rho": [0.1, bad]})
         assert e.value.field == "controller.rho" and "value 1" in str(e.value), str(e.value)
+
+
+def test_a_file_that_is_not_there_is_a_file_not_found_error(tmp_path):
+    """A scenario or a study file that does not exist raises the standard
+    FileNotFoundError (a tsmc OutputError too), its path in the message. (PermissionError
+    is mapped the same way, from the operating system's reason; CI runs as root, which
+    may read any file, so it is not produced here.)"""
+    from tsmc.errors import OutputError, TsmcFileNotFoundError
+
+    missing = tmp_path / "nowhere.toml"
+    for call in (
+        lambda: tsmc.Scenario.load(missing),
+        lambda: tsmc.study.Study.load(missing),
+    ):
+        with pytest.raises(FileNotFoundError) as e:
+            call()
+        assert isinstance(e.value, TsmcFileNotFoundError) and isinstance(e.value, OutputError)
+        assert "nowhere.toml" in str(e.value)

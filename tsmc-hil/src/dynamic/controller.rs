@@ -7,7 +7,7 @@ use tsmc_proto::node::{Reference, SineReference};
 
 use super::vector;
 use crate::link::Micros;
-use crate::scenario::arm::{visit, Arm, Visit};
+use crate::scenario::arm::Arm;
 use crate::scenario::{Precision, Scenario};
 use crate::Error;
 
@@ -184,34 +184,30 @@ impl std::fmt::Debug for Controller {
 impl Controller {
     /// The controller of `scenario`, in the scenario's precision.
     pub fn new(scenario: &Scenario) -> Result<Controller, Error> {
-        struct Make;
-        impl Visit for Make {
-            type Out = Result<Box<dyn Erased>, Error>;
-            fn visit<A: Arm<N, Q>, const N: usize, const Q: usize>(
-                self,
+        let inner = on_arm!(scenario, {}, |s,
+                                           arm: A,
+                                           N,
+                                           Q|
+         -> Result<Box<dyn Erased>, Error> {
+            fn sized<T: Real, A: Arm<N, Q>, const N: usize, const Q: usize>(
                 s: &Scenario,
-                arm: A,
-            ) -> Self::Out {
-                fn sized<T: Real, A: Arm<N, Q>, const N: usize, const Q: usize>(
-                    s: &Scenario,
-                    arm: &A,
-                ) -> Result<Box<dyn Erased>, Error> {
-                    let controller = tsmc_core::Controller::new(arm.model::<T>(), s.config()?)
-                        .map_err(|e| Error::Scenario(crate::ScenarioError::new(e.to_string())))?;
-                    Ok(Box::new(Sized {
-                        controller,
-                        reference: SineReference::new(s.reference::<N>()?),
-                        used: arm.used_parameters(),
-                    }))
-                }
-                match s.precision {
-                    Precision::F32 => sized::<f32, A, N, Q>(s, &arm),
-                    Precision::F64 => sized::<f64, A, N, Q>(s, &arm),
-                }
+                arm: &A,
+            ) -> Result<Box<dyn Erased>, Error> {
+                let controller = tsmc_core::Controller::new(arm.model::<T>(), s.config()?)
+                    .map_err(|e| Error::Scenario(crate::ScenarioError::new(e.to_string())))?;
+                Ok(Box::new(Sized {
+                    controller,
+                    reference: SineReference::new(s.reference::<N>()?),
+                    used: arm.used_parameters(),
+                }))
             }
-        }
+            match s.precision {
+                Precision::F32 => sized::<f32, A, N, Q>(s, &arm),
+                Precision::F64 => sized::<f64, A, N, Q>(s, &arm),
+            }
+        })??;
         Ok(Controller {
-            inner: visit(scenario, Make)??,
+            inner,
             joints: scenario.arm.joints(),
             parameters: scenario.arm.parameters(),
             precision: scenario.precision,

@@ -4,7 +4,7 @@
 use nalgebra::DMatrix;
 
 use super::{finite, vector};
-use crate::scenario::arm::{visit, Arm, Visit};
+use crate::scenario::arm::Arm;
 use crate::scenario::Scenario;
 use crate::Error;
 
@@ -135,22 +135,18 @@ impl std::fmt::Debug for Plant {
 impl Plant {
     /// The plant of `scenario` at its initial state, time 0.
     pub fn new(scenario: &Scenario) -> Result<Plant, Error> {
-        struct Make;
-        impl Visit for Make {
-            type Out = Result<Box<dyn Erased>, Error>;
-            fn visit<A: Arm<N, Q>, const N: usize, const Q: usize>(
-                self,
-                s: &Scenario,
-                arm: A,
-            ) -> Self::Out {
-                let used = arm.used_parameters();
-                let parameters = arm.parameters().iter().take(used).copied().collect();
-                let plant = tsmc_plant::Plant::new(s.plant_config(arm)?);
-                Ok(Box::new(Sized::<A, N, Q> { plant, parameters }))
-            }
-        }
+        let inner = on_arm!(scenario, {}, |s,
+                                           arm: A,
+                                           N,
+                                           Q|
+         -> Result<Box<dyn Erased>, Error> {
+            let used = arm.used_parameters();
+            let parameters = arm.parameters().iter().take(used).copied().collect();
+            let plant = tsmc_plant::Plant::new(s.plant_config(arm)?);
+            Ok(Box::new(Sized::<A, N, Q> { plant, parameters }))
+        })??;
         Ok(Plant {
-            inner: visit(scenario, Make)??,
+            inner,
             joints: scenario.arm.joints(),
         })
     }

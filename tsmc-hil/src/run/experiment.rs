@@ -11,7 +11,7 @@ use tsmc_core::Real;
 use super::{run_watched, RunResult, Watch};
 use crate::link::qemu::Board;
 use crate::link::{EmulatedLink, IdealLink, SerialLink};
-use crate::scenario::arm::{visit, Arm, Visit};
+use crate::scenario::arm::Arm;
 use crate::scenario::{Precision, Scenario};
 use crate::Error;
 
@@ -158,14 +158,10 @@ impl Experiment {
         if self.target != Target::Uart {
             return Ok(None);
         }
-        struct Probe;
-        impl Visit for Probe {
-            type Out = Result<Option<String>, Error>;
-            fn visit<A: Arm<N, Q>, const N: usize, const Q: usize>(
-                self,
-                s: &Scenario,
-                arm: A,
-            ) -> Self::Out {
+        on_arm!(
+            &self.scenario,
+            {},
+            |s, arm: A, N, Q| -> Result<Option<String>, Error> {
                 let link = EmulatedLink::new(
                     arm.model::<f32>(),
                     &s.config::<f32, N, Q>()?,
@@ -176,8 +172,7 @@ impl Experiment {
                 )?;
                 Ok(link.feasibility())
             }
-        }
-        visit(&self.scenario, Probe)?
+        )?
     }
 
     /// Runs it. A run that starts and then fails returns `Ok` with its
@@ -191,65 +186,36 @@ impl Experiment {
                 baud,
                 realtime,
             } => {
-                struct Go<'a> {
-                    port: &'a str,
-                    baud: u32,
-                    realtime: bool,
-                    watch: &'a Watch<'a>,
-                }
-                impl Visit for Go<'_> {
-                    type Out = Result<RunResult, Error>;
-                    fn visit<A: Arm<N, Q>, const N: usize, const Q: usize>(
-                        self,
-                        s: &Scenario,
-                        arm: A,
-                    ) -> Self::Out {
-                        let mut port = crate::link::serial::open_port(self.port, self.baud)?;
-                        if self.realtime {
-                            // reads poll the port for at most 1 ms (the Unix driver's
-                            // poll granularity) so that a wait ends close to the period's
-                            // end
-                            port.set_timeout(Duration::from_millis(1)).map_err(|e| {
-                                Error::Link(format!("setting the port's read timeout: {e}"))
-                            })?;
-                        }
-                        let mut link = SerialLink::<_, N, Q>::for_scenario(
-                            port,
-                            s,
-                            &arm,
-                            &s.link,
-                            SERIAL_TIMEOUT,
-                        )?;
-                        if self.realtime {
-                            link = link.realtime(s.period, s.link.late_policy);
-                        }
-                        run_watched(s, arm, &mut link, self.watch)
+                on_arm!(s, { port: &'v str = port, baud: u32 = *baud, realtime: bool = *realtime, watch: &'v Watch<'v> = watch }, |s, arm: A, N, Q| -> Result<RunResult, Error> {
+                    let mut port = crate::link::serial::open_port(port, baud)?;
+                    if realtime {
+                        // reads poll the port for at most 1 ms (the Unix driver's
+                        // poll granularity) so that a wait ends close to the period's
+                        // end
+                        port.set_timeout(Duration::from_millis(1)).map_err(|e| {
+                            Error::Link(format!("setting the port's read timeout: {e}"))
+                        })?;
                     }
-                }
-                let go = Go {
-                    port,
-                    baud: *baud,
-                    realtime: *realtime,
-                    watch,
-                };
-                visit(s, go)?
+                    let mut link = SerialLink::<_, N, Q>::for_scenario(
+                        port,
+                        s,
+                        &arm,
+                        &s.link,
+                        SERIAL_TIMEOUT,
+                    )?;
+                    if realtime {
+                        link = link.realtime(s.period, s.link.late_policy);
+                    }
+                    run_watched(s, arm, &mut link, watch)
+                })?
             }
             Target::Ideal | Target::Uart => {
-                struct Go<'a>(bool, &'a Watch<'a>);
-                impl Visit for Go<'_> {
-                    type Out = Result<RunResult, Error>;
-                    fn visit<A: Arm<N, Q>, const N: usize, const Q: usize>(
-                        self,
-                        s: &Scenario,
-                        arm: A,
-                    ) -> Self::Out {
-                        match s.precision {
-                            Precision::F32 => in_process::<f32, A, N, Q>(s, arm, self.0, self.1),
-                            Precision::F64 => in_process::<f64, A, N, Q>(s, arm, self.0, self.1),
-                        }
+                on_arm!(s, { uart: bool = self.target == Target::Uart, watch: &'v Watch<'v> = watch }, |s, arm: A, N, Q| -> Result<RunResult, Error> {
+                    match s.precision {
+                        Precision::F32 => in_process::<f32, A, N, Q>(s, arm, uart, watch),
+                        Precision::F64 => in_process::<f64, A, N, Q>(s, arm, uart, watch),
                     }
-                }
-                visit(s, Go(self.target == Target::Uart, watch))?
+                })?
             }
         }
     }

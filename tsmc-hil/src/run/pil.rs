@@ -8,7 +8,7 @@ use std::time::Duration;
 use super::{run_watched, RunResult, Watch};
 use crate::link::qemu::{build, Board, Firmware, Qemu, SPATIAL_JOINTS};
 use crate::link::SerialLink;
-use crate::scenario::arm::{visit, Arm, Visit};
+use crate::scenario::arm::Arm;
 use crate::scenario::{ArmSpec, ParameterSet, Precision, Scenario};
 use crate::Error;
 
@@ -25,18 +25,9 @@ pub fn check(scenario: &Scenario) -> Result<(), Error> {
             "the firmware runs f32: use --precision f32".into(),
         ));
     }
-    struct Probe;
-    impl Visit for Probe {
-        type Out = Result<(), Error>;
-        fn visit<A: Arm<N, Q>, const N: usize, const Q: usize>(
-            self,
-            s: &Scenario,
-            _: A,
-        ) -> Self::Out {
-            crate::link::serial::trajectory_of::<N>(s).map(|_| ())
-        }
-    }
-    visit(scenario, Probe)?
+    on_arm!(scenario, {}, |s, _arm: A, N, Q| -> Result<(), Error> {
+        crate::link::serial::trajectory_of::<N>(s).map(|_| ())
+    })?
 }
 
 /// The firmware build for `scenario`'s arm: the two-link build, the planar chain's of
@@ -75,34 +66,16 @@ pub fn run(
     watch: &Watch<'_>,
 ) -> Result<RunResult, Error> {
     check(scenario)?;
-    struct Go<'a> {
-        board: Board,
-        realtime: bool,
-        watch: &'a Watch<'a>,
-    }
-    impl Visit for Go<'_> {
-        type Out = Result<RunResult, Error>;
-        fn visit<A: Arm<N, Q>, const N: usize, const Q: usize>(
-            self,
-            s: &Scenario,
-            arm: A,
-        ) -> Self::Out {
-            in_the_loop(
-                s,
-                arm,
-                self.board,
-                firmware_of(s)?,
-                self.realtime,
-                self.watch,
-            )
-        }
-    }
-    let go = Go {
-        board,
-        realtime,
-        watch,
-    };
-    visit(scenario, go)?
+    on_arm!(scenario, { board: Board = board, realtime: bool = realtime, watch: &'v Watch<'v> = watch }, |s, arm: A, N, Q| -> Result<RunResult, Error> {
+        in_the_loop(
+            s,
+            arm,
+            board,
+            firmware_of(s)?,
+            realtime,
+            watch,
+        )
+    })?
 }
 
 /// The shortest period at which free-running QEMU carries a measurement and its

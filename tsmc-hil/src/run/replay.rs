@@ -17,7 +17,6 @@ use tsmc_proto::{Decoder, Hello, Message, Node, Outbox};
 
 use crate::link::qemu::{build, Board, Firmware, Qemu};
 use crate::link::record::Direction;
-use crate::scenario::arm::{self, Arm, Visit};
 use crate::scenario::Scenario;
 use crate::Error;
 
@@ -315,44 +314,35 @@ pub fn against_host(rec: &Recording, tamper: &dyn Fn(&mut [f32])) -> Result<Repl
                 .into(),
         ));
     }
-    struct Go<'a>(&'a Recording, &'a dyn Fn(&mut [f32]));
-    impl Visit for Go<'_> {
-        type Out = Result<ReplayReport, Error>;
-        fn visit<A: Arm<N, Q>, const N: usize, const Q: usize>(
-            self,
-            s: &Scenario,
-            arm: A,
-        ) -> Self::Out {
-            let mut node: Node<f32, A::Model<f32>, SineReference<N, 2>, N, Q> =
-                Node::new(arm.model::<f32>(), SineReference::new(s.reference::<N>()?));
-            let mut got = Vec::new();
-            let mut inputs = 0;
-            for e in &self.0.events {
-                let mut out = Outbox::new();
-                match e.direction {
-                    Direction::ToHost => continue,
-                    Direction::Tick => node.tick(&mut out),
-                    Direction::ToNode => {
-                        inputs += 1;
-                        let frame = tampered::<N, Q>(&e.raw, self.1);
-                        node.receive(&frame, &mut out);
-                    }
-                }
-                for chunk in out.split_inclusive(|&b| b == 0) {
-                    if let Some(seq) = command_seq::<N, Q>(chunk) {
-                        got.push((seq, chunk.to_vec()));
-                    }
+    on_arm!(&rec.scenario, { rec: &'v Recording = rec, tamper: &'v dyn Fn(&mut [f32]) = tamper }, |s, arm: A, N, Q| -> Result<ReplayReport, Error> {
+        let mut node: Node<f32, A::Model<f32>, SineReference<N, 2>, N, Q> =
+            Node::new(arm.model::<f32>(), SineReference::new(s.reference::<N>()?));
+        let mut got = Vec::new();
+        let mut inputs = 0;
+        for e in &rec.events {
+            let mut out = Outbox::new();
+            match e.direction {
+                Direction::ToHost => continue,
+                Direction::Tick => node.tick(&mut out),
+                Direction::ToNode => {
+                    inputs += 1;
+                    let frame = tampered::<N, Q>(&e.raw, tamper);
+                    node.receive(&frame, &mut out);
                 }
             }
-            Ok(ReplayReport::compare::<N, Q>(
-                "host node".into(),
-                inputs,
-                &self.0.commands::<N, Q>(),
-                &got,
-            ))
+            for chunk in out.split_inclusive(|&b| b == 0) {
+                if let Some(seq) = command_seq::<N, Q>(chunk) {
+                    got.push((seq, chunk.to_vec()));
+                }
+            }
         }
-    }
-    arm::visit(&rec.scenario, Go(rec, tamper))?
+        Ok(ReplayReport::compare::<N, Q>(
+            "host node".into(),
+            inputs,
+            &rec.commands::<N, Q>(),
+            &got,
+        ))
+    })?
 }
 
 /// `raw` with `tamper` applied to the gains `k` of a Hello (other frames unchanged).
@@ -391,18 +381,9 @@ const HELLO_RETRY: Duration = Duration::from_millis(200);
 /// parked, as in PIL).
 pub fn against_firmware(rec: &Recording, board: Board) -> Result<ReplayReport, Error> {
     crate::run::pil::check(&rec.scenario)?;
-    struct Go<'a>(&'a Recording, Board);
-    impl Visit for Go<'_> {
-        type Out = Result<ReplayReport, Error>;
-        fn visit<A: Arm<N, Q>, const N: usize, const Q: usize>(
-            self,
-            s: &Scenario,
-            _: A,
-        ) -> Self::Out {
-            firmware::<N, Q>(self.0, self.1, crate::run::pil::firmware_of(s)?)
-        }
-    }
-    arm::visit(&rec.scenario, Go(rec, board))?
+    on_arm!(&rec.scenario, { rec: &'v Recording = rec, board: Board = board }, |s, _arm: A, N, Q| -> Result<ReplayReport, Error> {
+        firmware::<N, Q>(rec, board, crate::run::pil::firmware_of(s)?)
+    })?
 }
 
 fn firmware<const N: usize, const Q: usize>(

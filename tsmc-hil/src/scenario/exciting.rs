@@ -32,7 +32,7 @@ use nalgebra::{DMatrix, SMatrix, SVector, SymmetricEigen};
 use serde::Serialize;
 use tsmc_core::{ArmModel, SumOfSines};
 
-use crate::scenario::arm::{self, Arm, Visit};
+use crate::scenario::arm::Arm;
 use crate::scenario::{
     Each, Initial, Limits, ReferenceKind, ReferenceSpec, Scenario, ScenarioError,
 };
@@ -151,46 +151,19 @@ impl Design {
 /// Optimises the Fourier coefficients of `s`'s reference (see the module's doc) for
 /// `s`'s arm and model, within `s`'s limits.
 pub fn optimise(s: &Scenario, o: &DesignOptions) -> Result<Design, ScenarioError> {
-    struct Go<'a>(&'a DesignOptions);
-    impl Visit for Go<'_> {
-        type Out = Result<Design, ScenarioError>;
-        fn visit<A: Arm<N, Q>, const N: usize, const Q: usize>(
-            self,
-            s: &Scenario,
-            arm: A,
-        ) -> Self::Out {
-            Problem::<A::Model<f64>, N, Q>::new(s, &arm, self.0)?.solve()
-        }
-    }
-    arm::visit(s, Go(o))?
+    on_arm!(s, { o: &'v DesignOptions = o }, |s, arm: A, N, Q| -> Result<Design, ScenarioError> {
+        Problem::<A::Model<f64>, N, Q>::new(s, &arm, o)?.solve()
+    })?
 }
 
 /// The peaks of `s`'s own reference over `[t0, t0 + duration]` on `points` points, with
 /// the `h²/8` bound added (see the module's doc).
 pub fn reference_peaks(s: &Scenario, points: usize) -> Result<Peaks, ScenarioError> {
-    struct Go(usize);
-    impl Visit for Go {
-        type Out = Result<Peaks, ScenarioError>;
-        fn visit<A: Arm<N, Q>, const N: usize, const Q: usize>(
-            self,
-            s: &Scenario,
-            arm: A,
-        ) -> Self::Out {
-            let r = s.reference::<N>()?;
-            let (model, a) = (arm.model::<f64>(), arm.parameters());
-            Ok(sweep(
-                &r,
-                &model,
-                &a,
-                s.start_time,
-                s.duration,
-                self.0.max(2),
-                true,
-            )
-            .0)
-        }
-    }
-    arm::visit(s, Go(points))?
+    on_arm!(s, { points: usize = points }, |s, arm: A, N, Q| -> Result<Peaks, ScenarioError> {
+        let r = s.reference::<N>()?;
+        let (model, a) = (arm.model::<f64>(), arm.parameters());
+        Ok(sweep(&r, &model, &a, s.start_time, s.duration, points.max(2), true).0)
+    })?
 }
 
 /// The scenario's reference against its limits, over its run.
@@ -205,36 +178,31 @@ pub struct LimitCheck {
 
 /// Checks `s`'s reference against `s`'s limits over the run; `None` without limits.
 pub fn check_limits(s: &Scenario) -> Result<Option<LimitCheck>, ScenarioError> {
-    struct Go;
-    impl Visit for Go {
-        type Out = Result<Option<LimitCheck>, ScenarioError>;
-        fn visit<A: Arm<N, Q>, const N: usize, const Q: usize>(
-            self,
-            s: &Scenario,
-            _arm: A,
-        ) -> Self::Out {
-            let Some(l) = s.limits::<N>()? else {
-                return Ok(None);
-            };
-            let points = ((s.duration / s.period) * 10.0).ceil().clamp(2.0, 1e8) as usize;
-            let p = reference_peaks(s, points)?;
-            let mut exceeded = Vec::new();
-            let mut over = |name: &str, i: usize, peak: f64, limit: f64, above: bool| {
-                if (above && peak > limit) || (!above && peak < limit) {
-                    exceeded.push(format!("limits.{name}[{i}]: {peak:.4} beyond {limit}"));
-                }
-            };
-            for i in 0..N {
-                over("q_min", i, p.q_min[i], l.q_min[i], false);
-                over("q_max", i, p.q_max[i], l.q_max[i], true);
-                over("qd_max", i, p.qd[i], l.qd_max[i], true);
-                over("qdd_max", i, p.qdd[i], l.qdd_max[i], true);
-                over("torque_max", i, p.torque[i], l.torque_max[i], true);
+    on_arm!(s, {}, |s,
+                    _arm: A,
+                    N,
+                    Q|
+     -> Result<Option<LimitCheck>, ScenarioError> {
+        let Some(l) = s.limits::<N>()? else {
+            return Ok(None);
+        };
+        let points = ((s.duration / s.period) * 10.0).ceil().clamp(2.0, 1e8) as usize;
+        let p = reference_peaks(s, points)?;
+        let mut exceeded = Vec::new();
+        let mut over = |name: &str, i: usize, peak: f64, limit: f64, above: bool| {
+            if (above && peak > limit) || (!above && peak < limit) {
+                exceeded.push(format!("limits.{name}[{i}]: {peak:.4} beyond {limit}"));
             }
-            Ok(Some(LimitCheck { peaks: p, exceeded }))
+        };
+        for i in 0..N {
+            over("q_min", i, p.q_min[i], l.q_min[i], false);
+            over("q_max", i, p.q_max[i], l.q_max[i], true);
+            over("qd_max", i, p.qd[i], l.qd_max[i], true);
+            over("qdd_max", i, p.qdd[i], l.qdd_max[i], true);
+            over("torque_max", i, p.torque[i], l.torque_max[i], true);
         }
-    }
-    arm::visit(s, Go)?
+        Ok(Some(LimitCheck { peaks: p, exceeded }))
+    })?
 }
 
 /// The design problem for an `N`-joint arm with model `M` of `Q` parameters.

@@ -811,7 +811,11 @@ impl Scenario {
                 .filter(|_| source == Source::User)
                 .and_then(|f| keys::line_of(text, f));
             e.message = match (line, overrides.is_empty()) {
-                (Some(n), _) => format!("{} (line {n} of the scenario)", e.message),
+                (Some(n), true) => format!("{} (line {n} of the scenario)", e.message),
+                (Some(n), false) => format!(
+                    "{} (line {n} of the scenario file, checked before the overrides)",
+                    e.message
+                ),
                 (None, false) => {
                     format!("{} (in the scenario file, before the overrides)", e.message)
                 }
@@ -964,35 +968,26 @@ impl Scenario {
         self.check_ratios()?;
         // every per-joint field has the arm's length, and the controller's own
         // validation names the core field
-        struct Check;
-        impl crate::scenario::arm::Visit for Check {
-            type Out = Result<(), ScenarioError>;
-            fn visit<A: crate::scenario::arm::Arm<N, Q>, const N: usize, const Q: usize>(
-                self,
-                s: &Scenario,
-                arm: A,
-            ) -> Self::Out {
-                let reference = s.reference::<N>()?;
-                if let ArmSpec::Urdf(u) = &s.arm {
-                    within_urdf_limits(s, u, &reference)?;
-                }
-                s.limits::<N>()?;
-                s.plant_config::<A, N>(arm)?;
-                s.config::<f64, N, Q>()?.validate().map_err(|e| match e {
-                    tsmc_core::Error::InvalidConfig {
-                        field,
-                        index,
-                        expected,
-                    } => {
-                        let f = crate::scenario::validate::scenario_field(field);
-                        let f = index.map_or(f.to_owned(), |i| format!("{f}[{i}]"));
-                        ScenarioError::field(&f, format!("must be {expected}"))
-                    }
-                    other => ScenarioError::new(format!("scenario controller: {other}")),
-                })
+        on_arm!(self, {}, |s, arm: A, N, Q| -> Result<(), ScenarioError> {
+            let reference = s.reference::<N>()?;
+            if let ArmSpec::Urdf(u) = &s.arm {
+                within_urdf_limits(s, u, &reference)?;
             }
-        }
-        crate::scenario::arm::visit(self, Check)?
+            s.limits::<N>()?;
+            s.plant_config::<A, N>(arm)?;
+            s.config::<f64, N, Q>()?.validate().map_err(|e| match e {
+                tsmc_core::Error::InvalidConfig {
+                    field,
+                    index,
+                    expected,
+                } => {
+                    let f = crate::scenario::validate::scenario_field(field);
+                    let f = index.map_or(f.to_owned(), |i| format!("{f}[{i}]"));
+                    ScenarioError::field(&f, format!("must be {expected}"))
+                }
+                other => ScenarioError::new(format!("scenario controller: {other}")),
+            })
+        })?
     }
 
     /// What is allowed but will not do what the user likely means, each naming its key
@@ -1040,19 +1035,10 @@ impl Scenario {
         let a_hat0 = match c.a_hat0_scale {
             None => Each::List(c.a_hat0.clone()),
             Some(scale) => {
-                struct TrueA;
-                impl crate::scenario::arm::Visit for TrueA {
-                    type Out = Vec<f64>;
-                    fn visit<A: crate::scenario::arm::Arm<N, Q>, const N: usize, const Q: usize>(
-                        self,
-                        _: &Scenario,
-                        arm: A,
-                    ) -> Vec<f64> {
-                        let used = arm.used_parameters();
-                        arm.parameters().iter().take(used).copied().collect()
-                    }
-                }
-                let a = crate::scenario::arm::visit(self, TrueA)?;
+                let a = on_arm!(self, {}, |_s, arm: A, N, Q| -> Vec<f64> {
+                    let used = arm.used_parameters();
+                    arm.parameters().iter().take(used).copied().collect()
+                })?;
                 Each::List(a.iter().map(|x| x * scale).collect())
             }
         };

@@ -5,7 +5,7 @@ use serde::Serialize;
 
 use crate::run::metrics::{label, or_na};
 use crate::run::{Experiment, RunResult, Summary, Target, Watch};
-use crate::scenario::{Each, Law, Scenario};
+use crate::scenario::{Law, Scenario};
 use crate::Error;
 
 /// The switching gains tried for the no-adaptation baseline, in order.
@@ -44,20 +44,20 @@ pub fn compare(
     scenario: &Scenario,
     progress: &dyn Progress,
 ) -> Result<(Comparison, Vec<RunResult>), Error> {
-    let with_law = |law: Law| {
-        let mut s = scenario.clone();
-        s.controller.law = law;
-        s
+    // each variant through the scenario's validation, never a field changed in place
+    let with_law = |law: Law, more: &[String]| {
+        let mut o = vec![format!("controller.law=\"{}\"", law.name())];
+        o.extend_from_slice(more);
+        scenario.with(&o)
     };
-    let paper = ideal(&with_law(Law::Paper), progress)?;
+    let paper = ideal(&with_law(Law::Paper, &[])?, progress)?;
     let target = worst_rms(&paper.summary);
-    let linear = ideal(&with_law(Law::Linear), progress)?;
-    let tracking = ideal(&with_law(Law::TrackingOnly), progress)?;
+    let linear = ideal(&with_law(Law::Linear, &[])?, progress)?;
+    let tracking = ideal(&with_law(Law::TrackingOnly, &[])?, progress)?;
     let mut tries = Vec::new();
     let mut best: Option<RunResult> = None;
     for rho in RHO_LADDER {
-        let mut s = with_law(Law::NoAdaptation);
-        s.controller.rho = Each::All(rho);
+        let s = with_law(Law::NoAdaptation, &[format!("controller.rho={rho:?}")])?;
         let r = ideal(&s, progress)?;
         let rms = worst_rms(&r.summary);
         tries.push(RhoTry {

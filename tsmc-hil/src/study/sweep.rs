@@ -362,9 +362,10 @@ pub fn cell(
         trace: None,
         record: None,
     };
+    // no trace needed: one row kept (through the key's rule, as every value is)
+    o.push(format!("decimate={}", u32::MAX));
     let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        let mut s = Scenario::parse(text, &o)?;
-        s.decimate = u32::MAX; // no trace needed
+        let s = Scenario::parse(text, &o)?;
         Experiment::new(s, Target::of(link)?)?.run(&watch)
     }));
     match run {
