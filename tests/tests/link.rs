@@ -67,20 +67,30 @@ fn default_uart_tracks() {
     }
 }
 
-/// 1 kHz at 115,200 baud: the round trip (≈ 4.2 ms) cannot fit; the warning says so and
-/// every command misses its deadline.
+/// 1 kHz at 115,200 baud: the wire cannot carry a period's frames (the rate
+/// `required_baud` gives, between 115,200 and 921,600 for the two-link arm): refused
+/// before the run, naming `link.baud` and the rate it needs; at a rate that carries the frames but
+/// with a latency that makes the round trip longer than the period, the run goes, the
+/// warning says so and every command misses its deadline.
 #[test]
-fn infeasible_baud_warns_and_misses() {
+fn infeasible_baud_is_refused_and_a_late_round_trip_warns_and_misses() {
     let mut s = short(0.2);
     s.link.baud = 115_200;
+    let e = run_with(&s, LinkKind::Uart, &tsmc_hil::NoProgress).unwrap_err();
+    assert_eq!(e.field(), Some("link.baud"), "{e}");
+    assert!(e.to_string().contains("needs at least"), "{e}");
+    let need = tsmc_hil::link::emulated::required_baud::<2, 7>(&s.link, s.period);
+    assert!((115_200.0..921_600.0).contains(&need), "{need}");
+    // just enough baud is accepted (the rule is the rate, not a margin)
+    s.link.baud = need.ceil() as u32;
+    assert!(run_with(&s, LinkKind::Uart, &tsmc_hil::NoProgress).is_ok());
+    let mut s = short(0.2);
+    s.link.latency = 0.6e-3; // each way: the round trip is over 1.2 ms
     let (r, warn) = run_with(&s, LinkKind::Uart, &tsmc_hil::NoProgress).unwrap();
     assert!(warn.unwrap().contains("exceeds the period"));
     let l = r.summary.link_stats.unwrap();
-    // the up direction is oversubscribed (offered load > 100 %): frames queue, no
-    // command arrives within its period, late ones are counted
     assert!(l.deadline_misses > 50, "{l:?}");
     assert_eq!(l.periods_without_command, 200, "{l:?}");
-    assert!(l.utilisation_up > 1.0);
     // and the run says it failed: the controller was never in the loop
     assert_eq!(r.summary.outcome.status, Status::LinkFailed);
     let why = r.summary.outcome.reason.unwrap();
@@ -262,4 +272,29 @@ fn soak_minute_stays_in_the_box() {
             "{j:?}"
         );
     }
+}
+
+/// The rate a 7-joint session needs at 1 kHz (the Panda's base set: 49 slots), as the
+/// book states it: without Telemetry a Measurement and a Command a period, with one
+/// every period the Telemetry of 49 estimates too; the shipped Panda scenario's 2 Mbaud
+/// carries the first and not the second (its `telemetry_every = 0` says why).
+#[test]
+fn the_baud_a_seven_joint_session_needs_at_1_khz() {
+    let mut cfg = tsmc_hil::link::LinkConfig {
+        telemetry_every: 0,
+        ..Default::default()
+    };
+    let bare = tsmc_hil::link::emulated::required_baud::<7, 49>(&cfg, 1e-3);
+    cfg.telemetry_every = 1;
+    let with_telemetry = tsmc_hil::link::emulated::required_baud::<7, 49>(&cfg, 1e-3);
+    println!(
+        "7 joints at 1 kHz: {bare:.0} baud, {with_telemetry:.0} with a Telemetry every period"
+    );
+    assert!(
+        bare < 2e6 && with_telemetry > 2e6,
+        "{bare} {with_telemetry}"
+    );
+    // the measurement's 14 f32 and the command's 7 are most of it: at 10 bits a byte,
+    // at least 14·4·10 bytes' worth of bits a millisecond
+    assert!(bare >= 14.0 * 4.0 * 10.0 / 1e-3, "{bare}");
 }

@@ -26,7 +26,7 @@ def test_load_reads_the_shipped_files(tmp_path):
     assert tsmc.Scenario.load(ROOT / "scenarios" / "section4.toml") == tsmc.Scenario.section4()
     three = tsmc.Scenario.load(ROOT / "scenarios" / "three_link.toml")
     assert (three.joints, three.parameters) == (3, 9)
-    with pytest.raises(tsmc.ScenarioError, match="nope.toml"):
+    with pytest.raises(FileNotFoundError, match="nope.toml"):  # a tsmc OutputError too
         tsmc.Scenario.load(tmp_path / "nope.toml")
 
 

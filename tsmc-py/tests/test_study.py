@@ -18,6 +18,11 @@ import pytest
 import tsmc
 from tsmc.study import Study, run
 
+# the studies here are short on purpose (0.05 s runs: a thousand of them in seconds),
+# so every one ends before the 5 s RMS window and says so; that warning is tested in
+# test_first_contact.py
+pytestmark = pytest.mark.filterwarnings("ignore:the study's runs end at:UserWarning")
+
 # 1,000 short runs (0.05 s of the paper's arm each, 50 periods), three sampled keys
 RUNS = 1000
 SAMPLE = {
@@ -86,7 +91,7 @@ def test_sweep_into_writes_the_cli_s_files(reference, tmp_path):
     again = study().sweep_into(tmp_path / "part", shard="1/3", resume=True, plots=False)
     assert (part.exit_code, again.exit_code) == (0, 0)
     assert "333 resumed" in again.report
-    with pytest.raises(tsmc.ScenarioError) as e:
+    with pytest.raises(tsmc.InputError) as e:
         study().sweep_into(tmp_path / "bad", laws=["fast"])
     assert e.value.field == "controller.law"
 

@@ -103,6 +103,81 @@ fn chance(rng: &mut ChaCha8Rng, p: f64) -> bool {
     p > 0.0 && rng.random_bool(p.min(1.0))
 }
 
+/// The least baud rate at which the wire carries one period's frames in each
+/// direction within the period: up a Measurement (its time a 6-byte varint, longer than
+/// any session needs), down a Command and, every `telemetry_every` periods, a
+/// Telemetry (its counters at their longest); `bits_per_byte` bits a byte. A link
+/// slower than this can never keep up — frames queue without bound — whatever the
+/// latency; one faster may still be late (see [`EmulatedLink::feasibility`]).
+pub fn required_baud<const N: usize, const Q: usize>(cfg: &LinkConfig, period: f64) -> f64 {
+    let meas = frame_bytes(
+        u32::MAX,
+        &Message::<N, Q>::Measurement(Measurement {
+            time_us: 1 << 40,
+            q: [0.0; N],
+            qd: [0.0; N],
+        }),
+    )
+    .len();
+    let cmd = frame_bytes(
+        u32::MAX,
+        &Message::<N, Q>::Command(tsmc_proto::Command {
+            torque: [0.0; N],
+            status: u8::MAX,
+        }),
+    )
+    .len();
+    let telemetry = frame_bytes(
+        u32::MAX,
+        &Message::<N, Q>::Telemetry(tsmc_proto::Telemetry {
+            s: [0.0; N],
+            e_f: 0.0,
+            a_hat: [0.0; Q],
+            step_ticks: u32::MAX,
+            stack_bytes: u32::MAX,
+            period: [u32::MAX; 4],
+            overruns: u32::MAX,
+        }),
+    )
+    .len();
+    let down = cmd as f64
+        + match cfg.telemetry_every {
+            0 => 0.0,
+            k => telemetry as f64 / f64::from(k),
+        };
+    (meas as f64).max(down) * f64::from(cfg.bits_per_byte) / period
+}
+
+/// Refuses a link whose wire cannot carry a period's frames ([`required_baud`]),
+/// naming `link.baud`, the rate needed and why.
+fn capacity<const N: usize, const Q: usize>(cfg: &LinkConfig, period: f64) -> Result<(), Error> {
+    let need = required_baud::<N, Q>(cfg, period);
+    if cfg.baud == 0 || f64::from(cfg.baud) >= need {
+        return Ok(());
+    }
+    Err(Error::Input {
+        field: "link.baud".into(),
+        message: format!(
+            "{} given; a period of {} µs needs at least {} baud to carry its frames \
+             ({N} joints: a Measurement up; a Command{} down; {} bits a byte): raise \
+             link.baud or the period{}",
+            cfg.baud,
+            crate::scenario::keys::number(period * 1e6),
+            need.ceil() as u64,
+            match cfg.telemetry_every {
+                0 => String::new(),
+                k => format!(" and a Telemetry every {k}"),
+            },
+            cfg.bits_per_byte,
+            if cfg.telemetry_every > 0 {
+                ", or link.telemetry_every"
+            } else {
+                ""
+            }
+        ),
+    })
+}
+
 impl<T: Real, M: ArmModel<T, N, Q> + WireModel<N> + Clone, const N: usize, const Q: usize>
     EmulatedLink<T, M, N, Q>
 {
@@ -116,6 +191,7 @@ impl<T: Real, M: ArmModel<T, N, Q> + WireModel<N> + Clone, const N: usize, const
         cfg: LinkConfig,
     ) -> Result<Self, Error> {
         let hello = hello_of(config, period, &cfg);
+        capacity::<N, Q>(&cfg, period)?;
         let node = Node::new(model, SineReference::new(reference));
         let mut link = EmulatedLink {
             rng: ChaCha8Rng::seed_from_u64(cfg.seed),
@@ -178,6 +254,10 @@ impl<T: Real, M: ArmModel<T, N, Q> + WireModel<N> + Clone, const N: usize, const
 
     /// Why the configured period cannot fit the round trip, if it cannot: measurement
     /// and command frames at their largest (seq and time at their longest varints).
+    /// The warning when a period's round trip does not fit it (the wire time of the
+    /// measurement and the command, latency, jitter and compute): the commands will be
+    /// late. (A period whose frames alone overfill the wire is refused before the link
+    /// is made: [`required_baud`].)
     pub fn feasibility(&self) -> Option<String> {
         if self.cfg.baud == 0 {
             return None;

@@ -5,7 +5,7 @@ gathered into a pandas DataFrame identical to the CLI's ``sweep.csv``.
 Each run's values are a pure function of the study and the run's index, so a study can
 be split anywhere and re-run identically; the study travels to the workers as JSON.
 
->>> s = tsmc.Scenario.section4().with_(duration=0.2)
+>>> s = tsmc.Scenario.section4().with_(duration=6.0)  # past the 5 s window of the rms_e* columns
 >>> grid = tsmc.study.Study.grid(s, vary={"controller.rho": [0.05, 0.1, 0.2]})
 >>> df = tsmc.study.run(grid)              # on every core of this machine
 >>> list(df["controller.rho"]), list(df["status"])
