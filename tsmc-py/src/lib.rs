@@ -661,7 +661,7 @@ impl Study {
     /// From its JSON (what `to_json` gives).
     #[staticmethod]
     fn from_json(py: Python<'_>, text: &str) -> PyResult<Study> {
-        serde_json::from_str(text).map(Study).map_err(|e| {
+        let study: tsmc_hil::study::spec::Study = serde_json::from_str(text).map_err(|e| {
             raise(
                 py,
                 Error::Input {
@@ -669,7 +669,10 @@ impl Study {
                     message: e.to_string(),
                 },
             )
-        })
+        })?;
+        // checked as every other way of making one is: a study is never taken on trust
+        study.check().map_err(|e| raise(py, e))?;
+        Ok(Study(study))
     }
 
     /// As JSON: what travels to the workers.

@@ -246,3 +246,18 @@ def test_a_file_that_is_not_there_is_a_file_not_found_error(tmp_path):
             call()
         assert isinstance(e.value, TsmcFileNotFoundError) and isinstance(e.value, OutputError)
         assert "nowhere.toml" in str(e.value)
+
+
+def test_a_study_from_json_is_checked_as_a_new_one():
+    """A study that arrives as JSON (a worker's copy, or one edited by hand) is checked
+    as Study.grid checks one: a grid value its key's rule refuses names the key."""
+    import json
+
+    study = tsmc.study.Study.grid(tsmc.Scenario.section4(), vary={"controller.rho": [0.1, 0.2]})
+    again = tsmc.study.Study.from_json(study.to_json())
+    assert again.runs == 2
+    tree = json.loads(study.to_json())
+    tree["design"]["axes"][0]["values"][1] = -1.0
+    with pytest.raises(tsmc.ScenarioError) as e:
+        tsmc.study.Study.from_json(json.dumps(tree))
+    assert e.value.field == "controller.rho"

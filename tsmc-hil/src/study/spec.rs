@@ -157,8 +157,9 @@ impl Study {
     /// The rules of a study: a link the runs can use, every varied key a key of the
     /// scenario (a typo would fail every run), every value of a grid's axes one the
     /// key's rule accepts (a bad one would only fail its runs) — refused before any
-    /// run, naming the key and the entry.
-    fn check(&self) -> Result<(), Error> {
+    /// run, naming the key and the entry. Every constructor applies them; a study read
+    /// back from JSON (a worker's copy) is checked with this.
+    pub fn check(&self) -> Result<(), Error> {
         crate::run::Target::of(self.link)?;
         let scenario = self.base()?;
         for key in self.design.keys() {
