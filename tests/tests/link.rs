@@ -298,3 +298,29 @@ fn the_baud_a_seven_joint_session_needs_at_1_khz() {
     // at least 14·4·10 bytes' worth of bits a millisecond
     assert!(bare >= 14.0 * 4.0 * 10.0 / 1e-3, "{bare}");
 }
+
+/// A real port paced to the wall clock (`--link serial --realtime`) whose baud cannot
+/// carry a period's frames is refused before the port is opened, naming `--baud`; in
+/// lock step the same rate is accepted (it only slows the run) and the run then fails
+/// on the port itself.
+#[test]
+fn a_realtime_port_too_slow_for_its_period_is_refused_by_name() {
+    use tsmc_hil::{Experiment, Target};
+    let s = short(0.2);
+    let run = |realtime| {
+        let target = Target::Serial {
+            port: "/nonexistent/tty".into(),
+            baud: 115_200,
+            realtime,
+        };
+        Experiment::new(s.clone(), target)
+            .unwrap()
+            .run(&tsmc_hil::Watch::new(&tsmc_hil::NoProgress))
+            .unwrap_err()
+    };
+    let e = run(true);
+    assert_eq!(e.field(), Some("--baud"), "{e}");
+    assert!(e.to_string().contains("needs at least"), "{e}");
+    let e = run(false);
+    assert!(e.to_string().contains("/nonexistent/tty"), "{e}");
+}

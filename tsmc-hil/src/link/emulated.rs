@@ -148,20 +148,26 @@ pub fn required_baud<const N: usize, const Q: usize>(cfg: &LinkConfig, period: f
     (meas as f64).max(down) * f64::from(cfg.bits_per_byte) / period
 }
 
-/// Refuses a link whose wire cannot carry a period's frames ([`required_baud`]),
-/// naming `link.baud`, the rate needed and why.
-fn capacity<const N: usize, const Q: usize>(cfg: &LinkConfig, period: f64) -> Result<(), Error> {
+/// Refuses a wire of `baud` (0: instantaneous) that cannot carry a period's frames
+/// ([`required_baud`]), naming `field` (`link.baud` for the emulated link, `--baud`
+/// for a real port paced in real time), the rate needed and why.
+pub(crate) fn capacity<const N: usize, const Q: usize>(
+    cfg: &LinkConfig,
+    baud: u32,
+    period: f64,
+    field: &str,
+) -> Result<(), Error> {
     let need = required_baud::<N, Q>(cfg, period);
-    if cfg.baud == 0 || f64::from(cfg.baud) >= need {
+    if baud == 0 || f64::from(baud) >= need {
         return Ok(());
     }
     Err(Error::Input {
-        field: "link.baud".into(),
+        field: field.into(),
         message: format!(
             "{} given; a period of {} µs needs at least {} baud to carry its frames \
              ({N} joints: a Measurement up; a Command{} down; {} bits a byte): raise \
-             link.baud or the period{}",
-            cfg.baud,
+             {field} or the period{}",
+            baud,
             crate::scenario::keys::number(period * 1e6),
             need.ceil() as u64,
             match cfg.telemetry_every {
@@ -191,7 +197,7 @@ impl<T: Real, M: ArmModel<T, N, Q> + WireModel<N> + Clone, const N: usize, const
         cfg: LinkConfig,
     ) -> Result<Self, Error> {
         let hello = hello_of(config, period, &cfg);
-        capacity::<N, Q>(&cfg, period)?;
+        capacity::<N, Q>(&cfg, cfg.baud, period, "link.baud")?;
         let node = Node::new(model, SineReference::new(reference));
         let mut link = EmulatedLink {
             rng: ChaCha8Rng::seed_from_u64(cfg.seed),

@@ -187,6 +187,11 @@ impl Experiment {
                 realtime,
             } => {
                 on_arm!(s, { port: &'v str = port, baud: u32 = *baud, realtime: bool = *realtime, watch: &'v Watch<'v> = watch }, |s, arm: A, N, Q| -> Result<RunResult, Error> {
+                    if realtime {
+                        // paced to the wall clock, the port's rate must carry a period's
+                        // frames (in lock step a slow port only slows the run)
+                        crate::link::emulated::capacity::<N, Q>(&s.link, baud, s.period, "--baud")?;
+                    }
                     let mut port = crate::link::serial::open_port(port, baud)?;
                     if realtime {
                         // reads poll the port for at most 1 ms (the Unix driver's
