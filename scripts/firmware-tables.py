@@ -8,6 +8,8 @@ import json
 import pathlib
 import sys
 
+from pages import render
+
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 PAGE = ROOT / "docs" / "src" / "firmware.md"
 
@@ -37,12 +39,7 @@ def main():
     text = PAGE.read_text()
     new = text
     for start, body in blocks.items():
-        a = new.find(start)
-        if a < 0:
-            sys.exit(f"firmware-tables: {PAGE} has no {start}")
-        a += len(start)
-        b = new.find("<!-- /numbers -->", a)
-        new = new[:a] + "\n" + body + "\n" + new[b:]
+        new = render(new, start, "<!-- /numbers -->", body, PAGE.relative_to(ROOT))
     if "--check" in sys.argv[1:]:
         if new != text:
             sys.exit("firmware-tables: docs/src/firmware.md differs from docs/numbers/firmware.json: run scripts/firmware.sh")

@@ -21,19 +21,20 @@ import subprocess
 import sys
 import tempfile
 
+from pages import render
+
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 NUMBERS = ROOT / "docs" / "numbers" / "section4.json"
 
 
-def e(x):
-    """`5.23e-3`: three significant digits, the exponent as a person writes it."""
-    m, x_exp = f"{x:.2e}".split("e")
+def e(x, digits=2):
+    """`5.23e-3`: `digits` after the point, the exponent as a person writes it."""
+    m, x_exp = f"{x:.{digits}e}".split("e")
     return f"{m}e{int(x_exp)}"
 
 
 def e1(x):
-    m, x_exp = f"{x:.1e}".split("e")
-    return f"{m}e{int(x_exp)}"
+    return e(x, 1)
 
 
 def pct(x):
@@ -180,17 +181,6 @@ BLOCKS = [
     ("docs/src/results.md", "<!-- numbers: baselines -->", "<!-- /numbers -->", baselines_table),
     ("docs/src/results.md", "<!-- numbers: tries -->", "<!-- /numbers -->", tries_sentence),
 ]
-
-
-def render(text, start, end, body, file):
-    a = text.find(start)
-    if a < 0:
-        sys.exit(f"results: {file} has no {start}")
-    a += len(start)
-    b = text.find(end, a)
-    if b < 0:
-        sys.exit(f"results: {file} has no {end} after {start}")
-    return text[:a] + "\n" + body + "\n" + text[b:]
 
 
 def main():

@@ -11,15 +11,7 @@ use tsmc_hil::Scenario;
 /// Values the row's rule refuses (as TOML), each with what it exercises.
 fn bad_values(rule: Rule) -> Vec<(&'static str, String)> {
     let mut v: Vec<(&'static str, String)> = Vec::new();
-    let num = |x: f64| {
-        if x.is_nan() {
-            "nan".to_owned()
-        } else if x.is_infinite() {
-            if x > 0.0 { "inf" } else { "-inf" }.to_owned()
-        } else {
-            format!("{x:e}")
-        }
-    };
+    let num = tsmc_hil::scenario::keys::toml_f64;
     let numeric = |v: &mut Vec<(&'static str, String)>| {
         v.push(("text", "\"abc\"".into()));
         v.push(("a flag", "true".into()));

@@ -6,6 +6,7 @@ use std::path::Path;
 use crate::report::{Done, EXIT_FAILED};
 use crate::run::{Progress, Status};
 use crate::scenario::Law;
+use crate::study::design::Design;
 use crate::study::merge::merge as merge_parts;
 use crate::study::spec::{Durable, Study};
 use crate::study::stats::StudyStats;
@@ -83,7 +84,7 @@ pub fn sweep(plan: &SweepPlan, out: &Path, progress: &dyn Progress) -> Result<Do
             crate::report::write_json(&out.join(format!("{stem}_stats.json")), &stats)?;
             let _ = writeln!(text, "{}", stats.table().trim_end());
             if plan.plots {
-                draw(out, &stem, &study, &done.rows)?;
+                draw(out, &stem, &study.design, &done.rows)?;
             }
         }
         failed |= done.rows.iter().any(|r| r.status != "ok");
@@ -148,11 +149,8 @@ pub fn merge(dir: &Path, stem: &str, plots: bool) -> Result<Done, Error> {
         m.stats.table().trim_end()
     );
     crate::report::write_json(&dir.join(format!("{stem}_stats.json")), &m.stats)?;
-    if plots && m.design.axes().is_none_or(|a| a.len() <= 2) {
-        let p = plot(dir, &m.design, &m.rows)?;
-        let png = dir.join(format!("{stem}.png"));
-        std::fs::rename(&p, &png).map_err(|e| Error::io(&png, e))?;
-        let _ = writeln!(text, "wrote {}", png.display());
+    if plots && draw(dir, stem, &m.design, &m.rows)? {
+        let _ = writeln!(text, "wrote {}", dir.join(format!("{stem}.png")).display());
     }
     let failed = m.rows.iter().any(|r| r.status != "ok");
     Ok(Done {
@@ -163,14 +161,15 @@ pub fn merge(dir: &Path, stem: &str, plots: bool) -> Result<Done, Error> {
 }
 
 /// The study's plot as `{stem}.png` (a grid of one or two axes, or a Monte-Carlo
-/// sample); a grid of more axes has none.
-fn draw(out: &Path, stem: &str, study: &Study, rows: &[SweepRow]) -> Result<(), Error> {
-    if study.design.axes().is_some_and(|a| a.len() > 2) {
-        return Ok(());
+/// sample); `false` for a grid of more axes, which has none.
+fn draw(out: &Path, stem: &str, design: &Design, rows: &[SweepRow]) -> Result<bool, Error> {
+    if design.axes().is_some_and(|a| a.len() > 2) {
+        return Ok(false);
     }
-    let p = plot(out, &study.design, rows)?;
+    let p = plot(out, design, rows)?;
     let png = out.join(format!("{stem}.png"));
-    std::fs::rename(&p, &png).map_err(|e| Error::io(&png, e))
+    std::fs::rename(&p, &png).map_err(|e| Error::io(&png, e))?;
+    Ok(true)
 }
 
 /// A run's values, short.

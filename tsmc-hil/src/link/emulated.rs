@@ -103,43 +103,40 @@ fn chance(rng: &mut ChaCha8Rng, p: f64) -> bool {
     p > 0.0 && rng.random_bool(p.min(1.0))
 }
 
+/// The longest frames of a session, in bytes: a Measurement (its time a 6-byte varint,
+/// 2⁴⁰ µs = 12.7 days, longer than any session needs), a Command and a Telemetry (its
+/// counters at their longest), each with the longest sequence number.
+fn longest_frames<const N: usize, const Q: usize>() -> (usize, usize, usize) {
+    let bytes = |m: &Message<N, Q>| frame_bytes(u32::MAX, m).len();
+    let measurement = bytes(&Message::Measurement(Measurement {
+        time_us: 1 << 40,
+        q: [0.0; N],
+        qd: [0.0; N],
+    }));
+    let command = bytes(&Message::Command(tsmc_proto::Command {
+        torque: [0.0; N],
+        status: u8::MAX,
+    }));
+    let telemetry = bytes(&Message::Telemetry(tsmc_proto::Telemetry {
+        s: [0.0; N],
+        e_f: 0.0,
+        a_hat: [0.0; Q],
+        step_ticks: u32::MAX,
+        stack_bytes: u32::MAX,
+        period: [u32::MAX; 4],
+        overruns: u32::MAX,
+    }));
+    (measurement, command, telemetry)
+}
+
 /// The least baud rate at which the wire carries one period's frames in each
-/// direction within the period: up a Measurement (its time a 6-byte varint, longer than
-/// any session needs), down a Command and, every `telemetry_every` periods, a
-/// Telemetry (its counters at their longest); `bits_per_byte` bits a byte. A link
-/// slower than this can never keep up — frames queue without bound — whatever the
-/// latency; one faster may still be late (see [`EmulatedLink::feasibility`]).
+/// direction within the period: up a Measurement, down a Command and, every
+/// `telemetry_every` periods, a Telemetry ([`longest_frames`]); `bits_per_byte` bits a
+/// byte. A link slower than this can never keep up — frames queue without bound —
+/// whatever the latency; one faster may still be late (see
+/// [`EmulatedLink::feasibility`]).
 pub fn required_baud<const N: usize, const Q: usize>(cfg: &LinkConfig, period: f64) -> f64 {
-    let meas = frame_bytes(
-        u32::MAX,
-        &Message::<N, Q>::Measurement(Measurement {
-            time_us: 1 << 40,
-            q: [0.0; N],
-            qd: [0.0; N],
-        }),
-    )
-    .len();
-    let cmd = frame_bytes(
-        u32::MAX,
-        &Message::<N, Q>::Command(tsmc_proto::Command {
-            torque: [0.0; N],
-            status: u8::MAX,
-        }),
-    )
-    .len();
-    let telemetry = frame_bytes(
-        u32::MAX,
-        &Message::<N, Q>::Telemetry(tsmc_proto::Telemetry {
-            s: [0.0; N],
-            e_f: 0.0,
-            a_hat: [0.0; Q],
-            step_ticks: u32::MAX,
-            stack_bytes: u32::MAX,
-            period: [u32::MAX; 4],
-            overruns: u32::MAX,
-        }),
-    )
-    .len();
+    let (meas, cmd, telemetry) = longest_frames::<N, Q>();
     let down = cmd as f64
         + match cfg.telemetry_every {
             0 => 0.0,
@@ -268,34 +265,17 @@ impl<T: Real, M: ArmModel<T, N, Q> + WireModel<N> + Clone, const N: usize, const
         if self.cfg.baud == 0 {
             return None;
         }
-        let meas = frame_bytes(
-            u32::MAX,
-            &Message::<N, Q>::Measurement(Measurement {
-                // 2⁴⁰ µs (12.7 days): a 6-byte varint, longer than any test session
-                time_us: 1 << 40,
-                q: [0.0; N],
-                qd: [0.0; N],
-            }),
-        );
-        let cmd = frame_bytes(
-            u32::MAX,
-            &Message::<N, Q>::Command(tsmc_proto::Command {
-                torque: [0.0; N],
-                status: 0,
-            }),
-        );
+        let (meas, cmd, _) = longest_frames::<N, Q>();
         let wire =
             |n: usize| n as f64 * f64::from(self.cfg.bits_per_byte) / f64::from(self.cfg.baud);
-        let rtt = wire(meas.len())
-            + wire(cmd.len())
-            + 2.0 * (self.cfg.latency + self.cfg.jitter)
-            + self.cfg.compute;
+        let rtt =
+            wire(meas) + wire(cmd) + 2.0 * (self.cfg.latency + self.cfg.jitter) + self.cfg.compute;
         (rtt > self.period).then(|| {
             format!(
                 "warning: the round trip ({:.0} µs: {} + {} bytes at {} baud, 2 × {:.0} µs latency+jitter, {:.0} µs compute) exceeds the period ({:.0} µs); commands will miss their deadlines",
                 rtt * 1e6,
-                meas.len(),
-                cmd.len(),
+                meas,
+                cmd,
                 self.cfg.baud,
                 (self.cfg.latency + self.cfg.jitter) * 1e6,
                 self.cfg.compute * 1e6,
