@@ -131,7 +131,7 @@ fn longest_frames<const N: usize, const Q: usize>() -> (usize, usize, usize) {
 
 /// The least baud rate at which the wire carries one period's frames in each
 /// direction within the period: up a Measurement, down a Command and, every
-/// `telemetry_every` periods, a Telemetry ([`longest_frames`]); `bits_per_byte` bits a
+/// `telemetry_every` periods, a Telemetry (each at its longest); `bits_per_byte` bits a
 /// byte. A link slower than this can never keep up — frames queue without bound —
 /// whatever the latency; one faster may still be late (see
 /// [`EmulatedLink::feasibility`]).
