@@ -500,3 +500,123 @@ fn free_running_qemu_warns_below_its_period() {
     s.period = pil::FREE_RUNNING_MIN_PERIOD;
     assert!(pil::free_running_feasibility(&s).is_none());
 }
+
+/// The firmware keeps its period when nothing arrives (free-running QEMU: the guest's
+/// clock is the host's, so its SysTick ticks in wall time). The two-link build on each
+/// board, at a 10 ms period (QEMU's UART carries a byte about every 55 µs; a 185-byte
+/// Hello takes 10 ms), `watchdog_periods = 5`, five trips: one measurement arms the
+/// watchdog; the Fault arrives 50–60 ms after it (it trips at the sixth tick after the
+/// measurement, the first 0–10 ms after it) — the median within [50, 70] ms (one
+/// period of slack: this VM is descheduled for about 10 ms at a time); the latched
+/// WATCHDOG Commands come one a tick (median spacing within 3 ms of the period; a burst
+/// gives about 0); the recovery Hello is answered by its HelloAck with nothing after it
+/// (the ticks while the Hello is still on the wire may send latched Commands before
+/// it), so the next measurement is accepted, not a re-trip.
+#[test]
+#[ignore = "needs QEMU and the thumbv7em target: run by .ci/run after scripts/install-qemu.sh"]
+fn free_running_firmware_keeps_its_period_when_the_line_is_idle() {
+    use std::io::{Read, Write};
+    use std::time::{Duration, Instant};
+    use tsmc_hil::link::qemu::{build, Firmware, Qemu};
+    use tsmc_proto::{status, Decoder, Message};
+    let mut s = Scenario::section4();
+    s.period = 0.01;
+    s.link.watchdog_periods = 5;
+    let hello = tsmc_hil::link::hello_bytes(tsmc_hil::link::emulated::hello_of(
+        &s.config::<f32, 2, 7>().unwrap(),
+        s.period,
+        &s.link,
+    ))
+    .unwrap();
+    for board in Board::ALL {
+        let elf = build(board, Firmware::TwoLink).expect("firmware build");
+        let mut qemu = Qemu::start_free_running(board, &elf).expect("QEMU");
+        let mut decoder = Decoder::<2, 7>::new();
+        // every message that arrives within `for_`, with its arrival time
+        let mut read_for = |stream: &mut std::net::TcpStream, for_: Duration| {
+            let end = Instant::now() + for_;
+            let (mut got, mut buf) = (Vec::new(), [0u8; 256]);
+            loop {
+                let left = end.saturating_duration_since(Instant::now());
+                if left.is_zero() {
+                    return got;
+                }
+                stream.set_read_timeout(Some(left)).unwrap();
+                if let Ok(n) = stream.read(&mut buf) {
+                    let at = Instant::now();
+                    for &b in &buf[..n] {
+                        if let Some(Ok((_, m))) = decoder.feed(b) {
+                            got.push((at, m));
+                        }
+                    }
+                }
+            }
+        };
+        // the board boots first (the F405 build takes a while under QEMU): Hellos until
+        // one is answered
+        let booted = (0..50).any(|_| {
+            qemu.stream.write_all(&hello).unwrap();
+            read_for(&mut qemu.stream, Duration::from_millis(100))
+                .iter()
+                .any(|(_, m)| matches!(m, Message::HelloAck))
+        });
+        assert!(booted, "{board:?}: no HelloAck in 50 tries");
+        let (mut trips, mut spacings) = (Vec::new(), Vec::new());
+        for trial in 0..5u32 {
+            qemu.stream.write_all(&hello).unwrap();
+            let answer = read_for(&mut qemu.stream, Duration::from_millis(100));
+            let messages: Vec<_> = answer.iter().map(|(_, m)| m).collect();
+            assert!(
+                matches!(messages.last(), Some(Message::HelloAck))
+                    && messages[..messages.len() - 1].iter().all(
+                        |m| matches!(m, Message::Command(c) if c.status & status::WATCHDOG != 0)
+                    ),
+                "{board:?} trial {trial}: the Hello's answer {messages:?}"
+            );
+            let seq = trial + 1;
+            let m = Message::<2, 7>::Measurement(tsmc_proto::Measurement {
+                time_us: 10_000 * u64::from(seq),
+                q: [0.0, 0.0],
+                qd: [0.0, 0.0],
+            });
+            qemu.stream
+                .write_all(&tsmc_hil::link::frame_bytes(seq, &m))
+                .unwrap();
+            let sent = Instant::now();
+            let got = read_for(&mut qemu.stream, Duration::from_millis(250));
+            assert!(
+                matches!(got.first(), Some((_, Message::Command(c))) if c.status & status::WATCHDOG == 0),
+                "{board:?} trial {trial}: the measurement is answered, not a re-trip: {:?}",
+                got.first()
+            );
+            let fault = got
+                .iter()
+                .find(|(_, m)| matches!(m, Message::Fault(_)))
+                .unwrap_or_else(|| panic!("{board:?} trial {trial}: no Fault in 250 ms"))
+                .0;
+            trips.push((fault - sent).as_secs_f64());
+            let latched: Vec<Instant> = got
+                .iter()
+                .filter(|(at, m)| *at >= fault && matches!(m, Message::Command(_)))
+                .map(|(at, _)| *at)
+                .collect();
+            assert!(
+                latched.len() >= 10,
+                "{board:?} trial {trial}: {} latched commands in the rest of 250 ms",
+                latched.len()
+            );
+            spacings.extend(latched.windows(2).map(|w| (w[1] - w[0]).as_secs_f64()));
+        }
+        let median = |v: &mut Vec<f64>| {
+            v.sort_by(f64::total_cmp);
+            v[v.len() / 2]
+        };
+        let (trip, spacing) = (median(&mut trips), median(&mut spacings));
+        println!("{board:?}: watchdog trip after {trip:.4} s (median of 5: {trips:?}), latched Commands every {spacing:.4} s (median)");
+        assert!((0.050..=0.070).contains(&trip), "{board:?}: trip {trips:?}");
+        assert!(
+            (0.007..=0.013).contains(&spacing),
+            "{board:?}: spacing {spacing} s"
+        );
+    }
+}

@@ -536,3 +536,147 @@ fn node_server_keeps_its_period_when_the_line_is_idle() {
     let spacing = median(&mut spacings);
     assert!((0.7e-3..=1.3e-3).contains(&spacing), "spacing {spacing} s");
 }
+
+/// The time-triggered node (`link.node_step = "timer"`, the Hello's sampled bit) answers
+/// at its next control tick, so a lock-step round trip is one period at most plus the
+/// pty's and the scheduler's time — it used to be about 10 ms at a 1 ms period (the
+/// ticks ran in bursts of the port's read timeout). In lock step each measurement
+/// arrives just after the tick that sent the previous Command, so the round trip is
+/// close to the whole period: 400 of them, the median below 1.2 ms (the period plus
+/// 0.2 ms for the pty and the thread's wake-up; 0.97–1.03 ms in 8 runs here; a burst
+/// timer gives 10 ms). Only medians are asserted: this VM is descheduled for about
+/// 10 ms some 25 times a second even idle (a busy loop's clock gaps), which sets every
+/// tail. Every measurement is answered by its own Command with its seq.
+///
+/// Then 1,000 measurements paced at 1 kHz by the host's clock, half a period out of
+/// phase with the node's ticks: the Commands come one a tick (median spacing within
+/// 0.3 ms of the period; a burst gives about 0), every measurement is either stepped
+/// once or overwritten (counted), and the overwritten ones are the host's doing — a
+/// measurement sent more than half a period late shares a tick with the next: at
+/// most the late sends plus 5 % (the node's own late ticks) are overwritten.
+#[test]
+fn time_triggered_node_answers_within_a_period() {
+    use std::io::{Read, Write};
+    use std::time::Instant;
+    use tsmc_proto::{Decoder, Message};
+    let _alone = WALL_CLOCK.write().unwrap_or_else(|e| e.into_inner());
+    let (path, _keep, server) = node_on_a_pty();
+    let mut port = serialport::new(&path, 921_600)
+        .timeout(Duration::from_millis(1))
+        .open_native()
+        .expect("open the pty");
+    let mut scenario = Scenario::section4();
+    scenario.link.node_step = tsmc_hil::link::NodeStep::Timer;
+    scenario.link.watchdog_periods = 50;
+    let hello = hello_of(
+        &scenario.config::<f32, 2, 7>().unwrap(),
+        scenario.period,
+        &scenario.link,
+    );
+    assert_ne!(hello.options & tsmc_proto::options::SAMPLED, 0);
+    port.write_all(&tsmc_hil::link::hello_bytes(hello).unwrap())
+        .unwrap();
+    let mut decoder = Decoder::<2, 7>::new();
+    let mut buf = [0u8; 256];
+    let mut queue = std::collections::VecDeque::new();
+    // the next decoded message (its arrival, seq, message) within `within`, or None
+    let mut next = |port: &mut serialport::TTYPort, within: Duration| {
+        let end = Instant::now() + within;
+        loop {
+            if let Some(m) = queue.pop_front() {
+                return Some(m);
+            }
+            // blocked in the read until the bound, not spinning: a spinning host takes
+            // the core that the pty's delivery and the node need
+            let left = end.saturating_duration_since(Instant::now());
+            serialport::SerialPort::set_timeout(port, left.max(Duration::from_micros(1))).unwrap();
+            if let Ok(n) = port.read(&mut buf) {
+                let at = Instant::now();
+                for &b in &buf[..n] {
+                    if let Some(Ok((h, m))) = decoder.feed(b) {
+                        queue.push_back((at, (h.seq, m)));
+                    }
+                }
+            } else if Instant::now() >= end {
+                return None;
+            }
+        }
+    };
+    assert!(
+        matches!(
+            next(&mut port, Duration::from_millis(200)),
+            Some((_, (_, Message::HelloAck)))
+        ),
+        "no HelloAck"
+    );
+    let measurement = |seq: u32| {
+        tsmc_hil::link::frame_bytes(
+            seq,
+            &Message::<2, 7>::Measurement(tsmc_proto::Measurement {
+                time_us: 1000 * u64::from(seq),
+                q: [0.0, 0.0],
+                qd: [0.0, 0.0],
+            }),
+        )
+    };
+    let (mut rtts, mut last_tick) = (Vec::new(), Instant::now());
+    for seq in 1..=400u32 {
+        port.write_all(&measurement(seq)).unwrap();
+        let sent = Instant::now();
+        loop {
+            match next(&mut port, Duration::from_millis(100)) {
+                Some((at, (s, Message::Command(c)))) => {
+                    assert_eq!((s, c.status & tsmc_proto::status::WATCHDOG), (seq, 0));
+                    rtts.push((at - sent).as_secs_f64());
+                    last_tick = at;
+                    break;
+                }
+                Some((_, (_, Message::Telemetry(_)))) => {}
+                other => panic!("measurement {seq}: {other:?}"),
+            }
+        }
+    }
+    rtts.sort_by(f64::total_cmp);
+    let (p50, p90, p99) = (rtts[200], rtts[360], rtts[396]);
+    println!("lock-step round trip at 1 ms: p50 {p50:.6} s, p90 {p90:.6} s, p99 {p99:.6} s");
+    assert!(p50 < 1.2e-3, "median round trip {p50} s");
+    // paced: a measurement every millisecond by the host's clock, read meanwhile, half
+    // a period out of phase with the node's ticks (the last Command left at a tick) —
+    // as a host paced beside a time-triggered drive should be: in phase, the
+    // measurements' jitter straddles the tick and every other one may be overwritten
+    let start = last_tick + Duration::from_micros(1500);
+    let mut commands = 0u32;
+    let (mut arrivals, mut late) = (Vec::new(), 0u32);
+    for k in 0..1000u32 {
+        let due = start + Duration::from_micros(1000 * u64::from(k));
+        while let Some((at, (_, m))) =
+            next(&mut port, due.saturating_duration_since(Instant::now()))
+        {
+            if matches!(m, Message::Command(_)) {
+                commands += 1;
+                arrivals.push(at);
+            }
+        }
+        late += u32::from(Instant::now() > due + Duration::from_micros(500));
+        port.write_all(&measurement(401 + k)).unwrap();
+    }
+    while let Some((_, (_, m))) = next(&mut port, Duration::from_millis(20)) {
+        commands += u32::from(matches!(m, Message::Command(_)));
+    }
+    let mut spacing: Vec<f64> = arrivals
+        .windows(2)
+        .map(|w| (w[1] - w[0]).as_secs_f64())
+        .collect();
+    spacing.sort_by(f64::total_cmp);
+    let spacing = spacing[spacing.len() / 2];
+    drop(port);
+    let stats = server.join().expect("server thread").expect("serve");
+    println!(
+        "paced at 1 kHz: {commands} Commands (median spacing {spacing:.6} s), {} overwritten, \
+         {late} sent over half a period late",
+        stats.overwritten
+    );
+    assert_eq!(stats.overwritten + commands, 1000, "{stats:?}");
+    assert!((0.7e-3..=1.3e-3).contains(&spacing), "spacing {spacing} s");
+    assert!(stats.overwritten <= late + 50, "{stats:?}, {late} late");
+}
