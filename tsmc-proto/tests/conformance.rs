@@ -6,7 +6,7 @@
 //!
 //! The node is the two-link firmware's (`tsmc-fw`'s default build): `N = 2`, `Q = 7`,
 //! an `f32` controller on the model (28) of Section 4's arm, the Section 4 reference as
-//! `PhasedSines`, event-triggered. `TSMC_BLESS=1 cargo test -p tsmc-proto --test
+//! `PhasedSines`, event-triggered (one case time-triggered). `TSMC_BLESS=1 cargo test -p tsmc-proto --test
 //! conformance` rewrites the file from the node (after a deliberate change of the
 //! protocol; the decoded checks still have to pass).
 
@@ -332,6 +332,78 @@ fn cases() -> Vec<Case> {
             ],
         },
         Case {
+            name: "a_recovery_hello_is_answered_by_its_ack_alone",
+            rule: "After a watchdog trip a Hello with the same configuration is answered by \
+                   the HelloAck alone; the ticks until the next measurement send nothing \
+                   (the watchdog is disarmed until it), and that measurement is stepped \
+                   (any seq, dt the Hello's period) with the estimate kept",
+            steps: vec![
+                (h(), vec![Ack(7)]),
+                (m(0, 0), vec![Command(0, 0, false)]),
+                (
+                    In::Ticks(4),
+                    vec![Fault(0, 0), Command(0, status::WATCHDOG, true)],
+                ),
+                (h(), vec![Ack(7)]),
+                (In::Ticks(20), vec![]),
+                (m(100, 7_000_000), vec![Command(100, 0, false)]),
+                (
+                    m(101, 7_001_000),
+                    vec![Command(101, 0, false), Telemetry(101)],
+                ),
+            ],
+        },
+        Case {
+            name: "time_triggered_steps_the_newest_at_the_tick",
+            rule: "With option bit 3 (sampled) a measurement is answered at the node's next \
+                   tick, not on arrival; of two between ticks only the newer is stepped (the \
+                   other overwritten, never answered); a tick with none sends nothing",
+            steps: vec![
+                (
+                    In::Frame(7, M::Hello(hello_with(|h| h.options |= options::SAMPLED))),
+                    vec![Ack(7)],
+                ),
+                (m(0, 0), vec![]),
+                (In::Ticks(1), vec![Command(0, 0, false)]),
+                (m(1, 1000), vec![]),
+                (m(2, 2000), vec![]),
+                (In::Ticks(1), vec![Command(2, 0, false), Telemetry(2)]),
+                (In::Ticks(1), vec![]),
+                (m(3, 3000), vec![]),
+                (In::Ticks(1), vec![Command(3, 0, false)]),
+            ],
+        },
+        Case {
+            name: "a_trajectory_beyond_the_input_limit_is_refused_at_its_frame",
+            rule: "A Trajectory whose amplitude (or velocity or acceleration term) exceeds \
+                   the input limit 10⁶ is refused with reason 8 at its frame; the session \
+                   goes on with the reference it had",
+            steps: vec![
+                (h(), vec![Ack(7)]),
+                (
+                    In::Frame(
+                        12,
+                        M::Trajectory({
+                            let mut t = Trajectory::of(&PhasedSines::<2, 2>::section4());
+                            t.a0[0] = 3e38;
+                            t
+                        }),
+                    ),
+                    vec![Reject(12, 8)],
+                ),
+                (m(0, 0), vec![Command(0, 0, false)]),
+            ],
+        },
+        Case {
+            name: "seq_wraps_without_lockout",
+            rule: "seq compares as a serial number: 0 after 2³² − 1 is newer, stepped",
+            steps: vec![
+                (h(), vec![Ack(7)]),
+                (m(u32::MAX, 0), vec![Command(u32::MAX, 0, false)]),
+                (m(0, 1000), vec![Command(0, 0, false), Telemetry(0)]),
+            ],
+        },
+        Case {
             name: "garbage_then_resynchronisation",
             rule: "Bytes up to a 0x00 that do not decode are one bad frame, dropped \
                    silently; the next frame is handled",
@@ -384,8 +456,9 @@ fn run() -> Value {
         "format": "tsmc-conformance 1",
         "node": "the two-link firmware node: N = 2, Q = 7, f32 controller on the model (28) of \
                  Section 4's arm (tsmc_core::TwoLinkParams::section4), the Section 4 reference \
-                 as PhasedSines, event-triggered; the Hello of every case is the paper's gains \
-                 at period_us = 1000, watchdog_periods = 3, telemetry_every = 2 (seq 7)",
+                 as PhasedSines; the Hello of every case is the paper's gains at period_us = \
+                 1000, watchdog_periods = 3, telemetry_every = 2 (seq 7), event-triggered but \
+                 in the case time_triggered_steps_the_newest_at_the_tick (option bit 3)",
         "how": "for each case start a fresh node; for each step feed `in` (hex bytes) or tick \
                 the node's period timer `ticks` times, and compare what the node sends with \
                 `out` (hex frames, in order, each ending in its 0x00)",
