@@ -406,16 +406,17 @@ pub fn sweep(
         .collect()
 }
 
-/// A run's wall-clock limit (`--cell-limit`) in seconds, checked: > 0 and at most a
-/// day; `None` is no limit.
-pub fn cell_limit(seconds: Option<f64>) -> Result<Option<Duration>, ScenarioError> {
+/// A run's wall-clock limit in seconds, checked: > 0 and at most a day; `None` is no
+/// limit. A refusal names `field`, as the caller spells it (`--cell-limit` on the
+/// command line, `cell_limit` in Python).
+pub fn cell_limit(seconds: Option<f64>, field: &str) -> Result<Option<Duration>, ScenarioError> {
     match seconds {
         None => Ok(None),
         Some(x) if x.is_finite() && x > 0.0 && x <= 86_400.0 => {
             Ok(Some(Duration::from_secs_f64(x)))
         }
         Some(x) => Err(ScenarioError::field(
-            "--cell-limit",
+            field,
             format!(
                 "{} s given, must be > 0 and ≤ 86400 s",
                 crate::scenario::keys::number(x)

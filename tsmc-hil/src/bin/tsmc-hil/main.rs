@@ -67,17 +67,22 @@ fn main() -> ExitCode {
     }
 }
 
+/// `tsmc-hil keys`: the key table.
+fn keys() -> Done {
+    Done {
+        headline: None,
+        text: tsmc_hil::scenario::keys::table(),
+        exit: 0,
+    }
+}
+
 /// The command the flags name, run.
 fn dispatch(cli: Cli) -> Result<Done, Failure> {
     let c = &cli.common;
     let command = cli.command.unwrap_or(Command::Run);
+    // the key table needs no scenario (a broken one must not hide it)
     if let Command::Keys = command {
-        let text = tsmc_hil::scenario::keys::table();
-        return Ok(Done {
-            headline: None,
-            text,
-            exit: 0,
-        });
+        return Ok(keys());
     }
     for w in warnings(c, &command) {
         eprintln!("{w}");
@@ -95,7 +100,7 @@ fn dispatch(cli: Cli) -> Result<Done, Failure> {
     let bar = Bar::new(c.quiet);
     let plots = !c.no_plots;
     let done = match command {
-        Command::Keys => unreachable!("answered above"),
+        Command::Keys => Ok(keys()),
         Command::Run => {
             let experiment = Experiment::new(scenario, target(c)?)?;
             command::run(&experiment, &c.out, &run_options(c), &bar)
@@ -177,7 +182,7 @@ fn dispatch(cli: Cli) -> Result<Done, Failure> {
                 }
             };
             let shard = Shard::resolve(shard.as_deref(), shards, &|k| std::env::var(k).ok())?;
-            let limit = tsmc_hil::study::sweep::cell_limit(cell_limit)?;
+            let limit = tsmc_hil::study::sweep::cell_limit(cell_limit, "--cell-limit")?;
             let how = Durable {
                 shard,
                 resume,
