@@ -1,5 +1,6 @@
-"""Benchmarks of the Python package (run by scripts/bench.sh; needs the package
-installed: pip install ./tsmc-py). Prints Markdown table rows.
+"""Benchmarks of the Python package (run by scripts/bench.py; needs the package
+installed: pip install ./tsmc-py). Prints the rows of docs/numbers/bench.json (with
+--json, as scripts/bench.py reads them) or a line each.
 
 - tsmc.simulate of the 60 s paper run (full trace, ideal link), median of 15;
 - Controller.step from Python, median over 20 batches of 10,000 calls; reading
@@ -10,6 +11,7 @@ installed: pip install ./tsmc-py). Prints Markdown table rows.
 
 from __future__ import annotations
 
+import json
 import statistics
 import sys
 import threading
@@ -28,10 +30,11 @@ def median_time(f, n):
 
 
 def main() -> None:
+    rows = {}
     s = tsmc.Scenario.section4()
     tsmc.simulate(s)  # warm
     sim = median_time(lambda: tsmc.simulate(s), 15)
-    print(f"| tsmc.simulate, 60 s paper run, full trace as numpy (Python, median of 15) | {sim * 1e3:.1f} ms |")
+    rows["python/simulate_60s"] = {"seconds": sim, "how": "tsmc.simulate of the 60 s paper run, full trace as numpy, median of 15"}
 
     c = tsmc.Controller(s)
     q, qd = [0.6, 1.1], [0.0, 0.0]
@@ -44,7 +47,10 @@ def main() -> None:
             c.step(q, qd, k * 1e-3, 1e-3)
             k += 1
         per.append((time.perf_counter() - t0) / batch)
-    print(f"| tsmc.Controller.step from Python (f32, lists in, numpy out; median of 20 × 10,000) | {statistics.median(per) * 1e6:.2f} µs |")
+    rows["python/controller_step"] = {
+        "seconds": statistics.median(per),
+        "how": "tsmc.Controller.step from Python (f32, lists in, numpy out), median of 20 batches of 10,000",
+    }
 
     # reading the last step's parts: one small object, its arrays made when read
     per_last, per_s = [], []
@@ -58,7 +64,8 @@ def main() -> None:
         t2 = time.perf_counter()
         per_last.append((t1 - t0) / batch)
         per_s.append((t2 - t1) / batch)
-    print(f"| `ctl.last` / `ctl.last.s` from Python (median of 20 × 10,000) | {statistics.median(per_last) * 1e6:.2f} µs / {statistics.median(per_s) * 1e6:.2f} µs |")
+    rows["python/last"] = {"seconds": statistics.median(per_last), "how": "reading ctl.last, median of 20 batches of 10,000"}
+    rows["python/last_s"] = {"seconds": statistics.median(per_s), "how": "reading ctl.last.s, median of 20 batches of 10,000"}
 
     short = s.with_(duration=20.0, decimate=1000)
     runs = 6
@@ -75,8 +82,15 @@ def main() -> None:
         for t in ts:
             t.join()
     both = median_time(two, 3)
-    print(f"| simulate throughput, two threads / one ({runs} runs of 20 s; median of 3) | {one / both:.2f}× |")
-    sys.stdout.flush()
+    rows["python/two_threads"] = {
+        "ratio": one / both,
+        "how": f"simulate throughput, two threads against one ({runs} runs of 20 s, median of 3)",
+    }
+    if "--json" in sys.argv[1:]:
+        json.dump(rows, sys.stdout)
+    else:
+        for k, v in rows.items():
+            print(k, {x: y for x, y in v.items() if x != "how"}, "—", v["how"])
 
 
 if __name__ == "__main__":

@@ -1,7 +1,7 @@
 //! Runs `Controller::step` of the paper controller (two-link model, paper gains) a
 //! given number of times over the same input sweep as `benches/step.rs`, so that
 //! `valgrind --tool=callgrind` can count the instructions of a step repeatably on a
-//! shared machine (`scripts/bench.sh` divides the difference of two counts by the
+//! shared machine (`scripts/bench.py` divides the difference of two counts by the
 //! difference of the step counts, which cancels the start-up).
 //!
 //! ```text

@@ -57,8 +57,8 @@
 //! `pow` a joint for `E^p` (`|e|^(p−1)` is `|e|^p/|e|`), one a joint for `S^r`, one for
 //! `e_f^r`; one `expm1` only when `dt` changes. In `f32` these are the FPU-only
 //! functions of [`f32math`]; in `f64`, `libm`'s. What a step costs (instructions on a
-//! Cortex-M4F, nanoseconds on a host) is measured, not written here: `scripts/bench.sh`
-//! writes `out/bench.md`, and the README's performance table quotes it with the machine.
+//! Cortex-M4F, nanoseconds on a host) is measured, not written here: `scripts/bench.py`
+//! writes `docs/numbers/bench.json`, and the README and the book render it with the machine.
 #![cfg_attr(not(test), no_std)]
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]

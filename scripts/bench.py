@@ -1,0 +1,268 @@
+#!/usr/bin/env python3
+"""Every benchmark of the project, measured once and written once: docs/numbers/bench.json.
+
+The book's Performance chapter and the README's headline rows are rendered from that
+JSON (scripts/bench-tables.py, run at the end), so a figure exists in one place, with
+the machine and the date it was measured on.
+
+    scripts/bench.py            measure everything this machine can, write the JSON,
+                                render the pages
+    scripts/bench.py --only K   measure only the groups K (comma-separated: criterion,
+                                process, callgrind, python, sweep, firmware), keeping the
+                                JSON's other rows as they were
+
+Groups and how each is measured:
+- criterion: every criterion bench of tsmc-core, tsmc-proto and tsmc-hil (`step`, `math`,
+  `codec`, `closed_loop`, `outputs`, `spatial`), 1 s warm-up, 3 s measurement; the
+  median and its 95 % interval from criterion's own estimates.json (not its printout).
+- process: the 60 s paper runs' loop wall time (from their summary.json) and the whole
+  process with all outputs (hyperfine, median of 10 runs).
+- callgrind: instructions a controller step and a control period (valgrind's callgrind,
+  all threads; the difference of two runs of different length over the difference of
+  the work, which cancels the start-up): the same on a loaded machine.
+- python: scripts/bench_py.py (needs the package: pip install ./tsmc-py).
+- sweep: a 100-run sweep of the 60 s paper scenario, whole process.
+- firmware: the firmware's own profile (step, and the whole control period by part)
+  of lock-step PIL runs under QEMU (`-icount shift=0`: instructions, repeatable),
+  every board and build the book quotes (needs scripts/install-qemu.sh).
+
+A group whose tool is missing (valgrind, hyperfine, QEMU, the Python package) fails the
+script naming what to install, unless it was left out with --only: no row is silently
+missing.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import os
+import pathlib
+import platform
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+NUMBERS = ROOT / "docs" / "numbers" / "bench.json"
+BIN = ROOT / "target" / "release" / "tsmc-hil"
+OUT = ROOT / "out" / "bench"
+GROUPS = ["criterion", "process", "callgrind", "python", "sweep", "firmware"]
+
+
+def sh(*cmd, **kw):
+    """Runs `cmd` in the repository, failing the script with its output if it fails."""
+    r = subprocess.run([str(c) for c in cmd], cwd=ROOT, capture_output=True, text=True, **kw)
+    if r.returncode != 0:
+        sys.exit(f"bench: {' '.join(map(str, cmd))} failed ({r.returncode}):\n{r.stdout[-2000:]}{r.stderr[-2000:]}")
+    return r
+
+
+def need(tool, hint):
+    if shutil.which(tool) is None:
+        sys.exit(f"bench: {tool} is not installed ({hint}); or leave its group out with --only")
+
+
+def machine():
+    model = "unknown CPU"
+    try:
+        for line in pathlib.Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return f"{model}, {os.cpu_count()} cores, {platform.system()} {platform.release()}"
+
+
+def criterion():
+    """Every criterion bench: {id: {median_ns, low_ns, high_ns}} from estimates.json."""
+    start = time.time()
+    sh(
+        "cargo", "bench", "-q", "-p", "tsmc-core", "-p", "tsmc-proto", "-p", "tsmc-hil",
+        "--bench", "step", "--bench", "math", "--bench", "codec", "--bench", "closed_loop",
+        "--bench", "outputs", "--bench", "spatial",
+        "--", "--warm-up-time", "1", "--measurement-time", "3",
+    )
+    rows = {}
+    for bench in (ROOT / "target" / "criterion").glob("**/new/benchmark.json"):
+        est = bench.parent / "estimates.json"
+        if est.stat().st_mtime < start:
+            continue  # a bench of an earlier run that this one did not run
+        b = json.loads(bench.read_text())
+        m = json.loads(est.read_text())["median"]
+        rows[f"criterion/{b['full_id']}"] = {
+            "median_ns": m["point_estimate"],
+            "low_ns": m["confidence_interval"]["lower_bound"],
+            "high_ns": m["confidence_interval"]["upper_bound"],
+            "how": "criterion median (95 % interval), 1 s warm-up, 3 s measurement",
+        }
+    if not rows:
+        sys.exit("bench: criterion wrote no estimates (target/criterion)")
+    return rows
+
+
+def summary(d):
+    return json.loads((d / "summary.json").read_text())
+
+
+def run(dirname, *flags):
+    d = OUT / dirname
+    sh(BIN, "--quiet", "--no-plots", "--out", d, *flags)
+    s = summary(d)
+    if s["status"] != "ok":
+        sys.exit(f"bench: the run into {d} ended {s['status']}")
+    return s
+
+
+def process():
+    need("hyperfine", "apt install hyperfine")
+    rows = {}
+    for key, flags in [("run/ideal_60s", ["--link", "ideal"]), ("run/uart_60s", [])]:
+        s = run(key.replace("/", "-"), *flags)
+        rows[key] = {
+            "wall_s": s["wall_time_s"],
+            "realtime_factor": s["realtime_factor"],
+            "how": "the 60 s paper run's loop wall time (summary.json), one run",
+        }
+    for key, flags in [("process/main_job", []), ("process/ideal_job", ["--link", "ideal"])]:
+        with tempfile.NamedTemporaryFile(suffix=".json") as f:
+            cmd = " ".join([str(BIN), "--quiet", "--out", str(OUT / key.replace("/", "-")), *flags])
+            sh("hyperfine", "-N", "-w", "1", "-r", "10", "--export-json", f.name, cmd)
+            r = json.loads(pathlib.Path(f.name).read_text())["results"][0]
+        rows[key] = {"median_s": r["median"], "runs": len(r["times"]), "how": "hyperfine, whole process with all outputs"}
+    return rows
+
+
+def instructions(*cmd):
+    r = sh("valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null", *cmd)
+    for line in r.stderr.splitlines():
+        if "Collected :" in line:
+            return int(line.split("Collected :")[1].split()[0])
+    sys.exit(f"bench: callgrind printed no count for {cmd}")
+
+
+def per_unit(a, b, scale, make):
+    """Instructions a unit: (count(b) − count(a)) / ((b − a)·scale)."""
+    return (instructions(*make(b)) - instructions(*make(a))) / ((b - a) * scale)
+
+
+def callgrind():
+    need("valgrind", "apt install valgrind")
+    sh("cargo", "build", "--release", "-q", "-p", "tsmc-core", "--example", "step_count")
+    step = ROOT / "target" / "release" / "examples" / "step_count"
+    how = "callgrind, all threads: the difference of two runs over the difference of the work"
+    rows = {}
+    for p in ["f32", "f64"]:
+        rows[f"callgrind/step_{p}"] = {
+            "instructions": per_unit(20000, 40000, 1, lambda n, p=p: [step, p, n]),
+            "how": how + " (a controller step, two-link, paper gains)",
+        }
+    for key, flags in [("callgrind/period_ideal", ["--link", "ideal"]), ("callgrind/period_uart", [])]:
+        rows[key] = {
+            "instructions": per_unit(
+                5, 10, 1000,
+                lambda n, flags=flags: [BIN, "--quiet", "--no-plots", "--decimate", "100000", "--duration", n,
+                                        "--out", OUT / "callgrind", *flags],
+            ),
+            "how": how + " (a control period of the closed loop, one trace row in 10⁵)",
+        }
+    return rows
+
+
+def python():
+    py = None
+    for cand in [sys.executable, ROOT / ".venv" / "bin" / "python", ROOT / ".venv-ci" / "bin" / "python"]:
+        if pathlib.Path(cand).exists() and subprocess.run([str(cand), "-c", "import tsmc"], capture_output=True).returncode == 0:
+            py = cand
+            break
+    if py is None:
+        sys.exit("bench: the Python package is not importable (pip install ./tsmc-py); or leave python out with --only")
+    r = sh(py, ROOT / "scripts" / "bench_py.py", "--json")
+    return json.loads(r.stdout)
+
+
+def sweep():
+    t0 = time.perf_counter()
+    sh(BIN, "sweep", "--quiet", "--no-plots", "--out", OUT / "sweep", "--set", "sensor.position_noise=1e-6",
+       "--vary", "sensor.seed=1:100:100")
+    return {"process/sweep_100": {
+        "seconds": time.perf_counter() - t0, "runs": 100,
+        "how": "100 runs of the 60 s paper scenario (seeds 1–100, 1 µrad noise), all cores, whole process",
+    }}
+
+
+# name, flags of `tsmc-hil --controller qemu` (the board, the scenario, its overrides)
+FIRMWARE = [
+    ("mps2/two-link", ["--board", "mps2"]),
+    ("f405/two-link", ["--board", "f405"]),
+    ("mps2/planar2", ["--board", "mps2", "--scenario", "scenarios/section4_planar.toml"]),
+    ("mps2/planar3", ["--board", "mps2", "--scenario", "scenarios/three_link.toml"]),
+    ("mps2/planar6", ["--board", "mps2", "--scenario", "scenarios/six_link.toml"]),
+    ("f405/ur5-base", ["--board", "f405", "--scenario", "scenarios/ur5.toml", "--set", 'arm.parameter_set="base"']),
+    ("f405/ur5-full", ["--board", "f405", "--scenario", "scenarios/ur5.toml", "--set", 'arm.parameter_set="full"']),
+    ("f405/panda-base", ["--board", "f405", "--scenario", "scenarios/panda.toml", "--set", 'arm.parameter_set="base"']),
+    ("f405/panda-full", ["--board", "f405", "--scenario", "scenarios/panda.toml", "--set", 'arm.parameter_set="full"']),
+]
+
+
+def firmware():
+    if not (ROOT / ".tools" / "qemu-system-arm").exists() and shutil.which("qemu-system-arm") is None and "TSMC_QEMU" not in os.environ:
+        sys.exit("bench: QEMU is not installed (scripts/install-qemu.sh); or leave firmware out with --only")
+    rows = {}
+    for name, flags in FIRMWARE:
+        s = run("fw-" + name.replace("/", "-"), "--controller", "qemu", "--precision", "f32", "--duration", "3", *flags)
+        p = s["link_stats"]["firmware_profile"]
+        rows[f"firmware/{name}"] = {
+            "step": {k: p[k] for k in ["min", "median", "p99", "max", "mean"]},
+            "period": {part: p["period"][part] for part in ["receive_decode", "reference", "step", "encode_send", "total"]},
+            "periods": p["period"]["periods"],
+            "stack_bytes": p["stack_bytes"],
+            "how": "the firmware's own profile of a 3 s lock-step PIL run, instructions under -icount shift=0, Telemetry every period",
+        }
+    return rows
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--only", help="comma-separated groups: " + ", ".join(GROUPS))
+    args = ap.parse_args()
+    groups = GROUPS if args.only is None else args.only.split(",")
+    for g in groups:
+        if g not in GROUPS:
+            sys.exit(f"bench: --only: no group {g!r} (the groups: {', '.join(GROUPS)})")
+    OUT.mkdir(parents=True, exist_ok=True)
+    sh("cargo", "build", "--release", "-q", "-p", "tsmc-hil")
+    old = json.loads(NUMBERS.read_text()) if NUMBERS.exists() else {"rows": {}}
+    rows = dict(old["rows"])
+    today = datetime.date.today().isoformat()
+    host = machine()
+    for g in groups:
+        t0 = time.perf_counter()
+        got = globals()[g]()
+        for k, v in got.items():
+            v["machine"], v["date"] = host, today
+        # a group's old rows go with it: a bench removed is not quoted
+        rows = {k: v for k, v in rows.items() if group_of(k) != g}
+        rows.update(got)
+        print(f"bench: {g}: {len(got)} rows in {time.perf_counter() - t0:.0f} s", file=sys.stderr)
+        # written after every group: an interrupted run keeps what finished
+        NUMBERS.write_text(json.dumps({"written_by": "scripts/bench.py", "rows": dict(sorted(rows.items()))}, indent=1, ensure_ascii=False) + "\n")
+    sh(sys.executable, ROOT / "scripts" / "bench-tables.py")
+    print(f"bench: {NUMBERS.relative_to(ROOT)} and the pages written", file=sys.stderr)
+
+
+def group_of(key):
+    head = key.split("/", 1)[0]
+    if head == "run":
+        return "process"
+    if key == "process/sweep_100":
+        return "sweep"
+    return head
+
+
+if __name__ == "__main__":
+    main()
