@@ -2,7 +2,7 @@
 
 use tsmc_hil::link::{EmulatedLink, LinkConfig};
 use tsmc_hil::run::{run, run_with, LinkKind};
-use tsmc_hil::scenario::arm::Arm;
+use tsmc_hil::scenario::Arm;
 use tsmc_hil::scenario::{Each, Scenario};
 use tsmc_hil::Status;
 use tsmc_plant::TwoLinkArm;
@@ -79,7 +79,7 @@ fn infeasible_baud_is_refused_and_a_late_round_trip_warns_and_misses() {
     let e = run_with(&s, LinkKind::Uart, &tsmc_hil::NoProgress).unwrap_err();
     assert_eq!(e.field(), Some("link.baud"), "{e}");
     assert!(e.to_string().contains("needs at least"), "{e}");
-    let need = tsmc_hil::link::emulated::required_baud::<2, 7>(&s.link, s.period);
+    let need = tsmc_hil::link::required_baud::<2, 7>(&s.link, s.period);
     assert!((115_200.0..921_600.0).contains(&need), "{need}");
     // just enough baud is accepted (the rule is the rate, not a margin)
     s.link.baud = need.ceil() as u32;
@@ -284,9 +284,9 @@ fn the_baud_a_seven_joint_session_needs_at_1_khz() {
         telemetry_every: 0,
         ..Default::default()
     };
-    let bare = tsmc_hil::link::emulated::required_baud::<7, 49>(&cfg, 1e-3);
+    let bare = tsmc_hil::link::required_baud::<7, 49>(&cfg, 1e-3);
     cfg.telemetry_every = 1;
-    let with_telemetry = tsmc_hil::link::emulated::required_baud::<7, 49>(&cfg, 1e-3);
+    let with_telemetry = tsmc_hil::link::required_baud::<7, 49>(&cfg, 1e-3);
     println!(
         "7 joints at 1 kHz: {bare:.0} baud, {with_telemetry:.0} with a Telemetry every period"
     );

@@ -530,7 +530,7 @@ fn an_arm_of_ones_own_runs_through_the_library() {
     use nalgebra::SMatrix;
     use tsmc_hil::link::IdealLink;
     use tsmc_hil::run::run;
-    use tsmc_hil::scenario::arm::Arm;
+    use tsmc_hil::scenario::Arm;
     use tsmc_hil::scenario::{Each, Scenario};
     use tsmc_plant::Terms;
 
@@ -587,7 +587,7 @@ fn an_arm_of_ones_own_runs_through_the_library() {
         }
     }
     // its constant is compiled in: it sends no geometry over a wire and takes none
-    impl tsmc_hil::scenario::arm::WireModel<1> for Model {}
+    impl tsmc_hil::scenario::WireModel<1> for Model {}
     impl Arm<1, 2> for Pendulum {
         type Model<T: Real> = Model;
         fn model<T: Real>(&self) -> Model {

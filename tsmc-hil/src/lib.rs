@@ -17,6 +17,17 @@
 //! - [`dynamic`]: the scenario's controller and plant, sized at run time, for callers
 //!   that step them themselves (the Python package).
 //!
+//! Each group's own types and calls are at its root (`tsmc_hil::link::SerialLink`,
+//! `tsmc_hil::run::run`, `tsmc_hil::study::Study`); the files they live in are private.
+//! What has a module of its own below a group is a namespace a reader looks for by
+//! name: the firmware under QEMU ([`link::qemu`], [`run::pil`]), the recording's MCAP
+//! schemas ([`link::record`], [`link::scene`]), the key table ([`scenario::keys`]),
+//! URDF arms ([`scenario::urdf`]), the exciting reference ([`scenario::exciting`]),
+//! the analyses over runs ([`run::metrics`], [`run::convergence`], [`run::excitation`],
+//! [`run::replay`]), the studies' parts ([`study::sweep`], [`study::design`],
+//! [`study::compare`], [`study::merge`], [`study::stats`]) and the outputs'
+//! ([`report::arrow`], [`report::figures`], [`report::plots`]).
+//!
 //! Every fallible call returns [`Error`]; a scenario value refused names its field
 //! ([`ScenarioError::field`]). A run that starts and then fails is not an error: it
 //! returns what it has with its [`Status`].
@@ -85,10 +96,10 @@ macro_rules! on_arm {
             $($cap: $ty,)*
             _borrows: ::core::marker::PhantomData<&'v ()>,
         }
-        impl<'v> $crate::scenario::arm::Visit for Go<'v> {
+        impl<'v> $crate::scenario::Visit for Go<'v> {
             type Out = $Out;
             #[allow(unused_variables)]
-            fn visit<$A: $crate::scenario::arm::Arm<$N, $Q>, const $N: usize, const $Q: usize>(
+            fn visit<$A: $crate::scenario::Arm<$N, $Q>, const $N: usize, const $Q: usize>(
                 self,
                 $s: &$crate::scenario::Scenario,
                 $arm: $A,
@@ -97,7 +108,7 @@ macro_rules! on_arm {
                 $body
             }
         }
-        $crate::scenario::arm::visit(
+        $crate::scenario::visit(
             $scenario,
             Go { $($cap: $val,)* _borrows: ::core::marker::PhantomData },
         )
@@ -106,7 +117,7 @@ macro_rules! on_arm {
 
 pub mod command;
 pub mod dynamic;
-pub mod error;
+pub(crate) mod error;
 pub mod link;
 pub mod report;
 pub mod run;

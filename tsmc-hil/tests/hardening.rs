@@ -4,7 +4,7 @@
 use std::path::Path;
 use std::process::{Command, Output};
 
-use tsmc_hil::run::status::Status;
+use tsmc_hil::run::Status;
 use tsmc_hil::run::{run_with, LinkKind};
 use tsmc_hil::scenario::Scenario;
 
@@ -578,7 +578,7 @@ fn late_command_policy() {
 #[test]
 fn controller_refusal_is_a_status_not_an_abort() {
     use tsmc_hil::link::{IdealLink, Link, Reply, Sample};
-    use tsmc_hil::scenario::arm::Arm;
+    use tsmc_hil::scenario::Arm;
     use tsmc_hil::Error;
     /// The ideal link with every 500th measurement made non-finite on its way.
     struct Faulty<L>(L);
@@ -705,9 +705,9 @@ fn streamed_trace_is_the_same_file() {
 /// the wrap as out of order).
 #[test]
 fn emulated_link_across_the_seq_wrap() {
-    use tsmc_hil::link::emulated::EmulatedLink;
+    use tsmc_hil::link::EmulatedLink;
     use tsmc_hil::link::{Link, Sample};
-    use tsmc_hil::scenario::arm::Arm;
+    use tsmc_hil::scenario::Arm;
     let s = Scenario::section4();
     let arm = tsmc_plant::TwoLinkArm::section4();
     let mut link = EmulatedLink::new(
@@ -924,5 +924,47 @@ fn a_sensor_noise_the_node_would_refuse_is_refused_at_its_key() {
             .is_ok(),
             "{key} at its bound"
         );
+    }
+}
+
+/// A `Scenario`'s fields are public (a library user builds one in code), so one can be
+/// changed after it was made valid: every run checks it again before it starts
+/// (`Scenario::check`), through each entry point — `simulate`/`run_with` (an
+/// `Experiment`) on the ideal and the emulated link, and the lower-level
+/// `tsmc_hil::run::run` on a link of the caller's — and refuses, naming the field, a
+/// value of each class: out of its range, a list of the wrong length, a cross-field
+/// rule, a controller gain the core refuses.
+#[test]
+fn a_scenario_changed_after_it_was_made_is_checked_before_it_runs() {
+    use tsmc_hil::link::IdealLink;
+    use tsmc_hil::scenario::Arm as _;
+    type Change = fn(&mut Scenario);
+    let cases: [(&str, Change); 6] = [
+        ("duration", |s| s.duration = -1.0),
+        ("decimate", |s| s.decimate = 0),
+        ("controller.a_hat0", |s| s.controller.a_hat0 = vec![1.0; 9]),
+        ("controller.p", |s| s.controller.p = [16, 15]),
+        ("link.watchdog_periods", |s| s.link.watchdog_periods = 0),
+        ("controller.gamma", |s| s.controller.gamma = f64::NAN),
+    ];
+    for (field, change) in cases {
+        let mut s = Scenario::section4();
+        change(&mut s);
+        for kind in [LinkKind::Ideal, LinkKind::Uart] {
+            let e = run_with(&s, kind, &tsmc_hil::NoProgress).unwrap_err();
+            assert_eq!(e.field(), Some(field), "{kind:?}: {e}");
+        }
+        // a link built from the scenario as it was made, run with the changed one
+        let good = Scenario::section4();
+        let arm = tsmc_plant::TwoLinkArm::section4();
+        let mut link = IdealLink::new(
+            arm.model::<f64>(),
+            good.config::<f64, 2, 7>().unwrap(),
+            good.reference::<2>().unwrap(),
+            good.period,
+        )
+        .unwrap();
+        let e = tsmc_hil::run::run(&s, arm, &mut link, &tsmc_hil::NoProgress).unwrap_err();
+        assert_eq!(e.field(), Some(field), "run::run: {e}");
     }
 }

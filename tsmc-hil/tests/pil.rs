@@ -248,7 +248,7 @@ fn every_shipped_scenario_runs_on_the_firmware() {
             .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         assert_eq!(
             pil.summary.outcome.status,
-            tsmc_hil::run::status::Status::Ok,
+            tsmc_hil::run::Status::Ok,
             "{}",
             path.display()
         );
@@ -285,7 +285,7 @@ fn firmware_session_crosses_the_32_bit_microsecond_point() {
     let pil = pil_matches_sil(s, Board::F405);
     assert_eq!(
         pil.summary.outcome.status,
-        tsmc_hil::run::status::Status::Ok
+        tsmc_hil::run::Status::Ok
     );
     let last = pil.rows.last().unwrap();
     assert!(last.t() > 4296.4, "{}", last.t());
@@ -522,7 +522,7 @@ fn free_running_firmware_keeps_its_period_when_the_line_is_idle() {
     let mut s = Scenario::section4();
     s.period = 0.01;
     s.link.watchdog_periods = 5;
-    let hello = tsmc_hil::link::hello_bytes(tsmc_hil::link::emulated::hello_of(
+    let hello = tsmc_hil::link::hello_bytes(tsmc_hil::link::hello_of(
         &s.config::<f32, 2, 7>().unwrap(),
         s.period,
         &s.link,

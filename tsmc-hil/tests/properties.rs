@@ -5,7 +5,7 @@
 use std::time::{Duration, Instant};
 
 use proptest::prelude::*;
-use tsmc_hil::run::status::Status;
+use tsmc_hil::run::Status;
 use tsmc_hil::run::{Experiment, LinkKind, Target, Watch};
 use tsmc_hil::scenario::{Scenario, SECTION4};
 

@@ -5,8 +5,8 @@ use std::process::{Command, Stdio};
 use std::sync::RwLock;
 use std::time::Duration;
 
-use tsmc_hil::link::emulated::hello_of;
-use tsmc_hil::link::serial::SerialLink;
+use tsmc_hil::link::hello_of;
+use tsmc_hil::link::SerialLink;
 use tsmc_hil::run::run;
 use tsmc_hil::scenario::Scenario;
 use tsmc_plant::TwoLinkArm;
@@ -93,7 +93,7 @@ fn node_on_a_pty() -> (
     let path = serialport::SerialPort::name(&slave).expect("slave path");
     let server = std::thread::spawn(move || {
         let s = Scenario::section4();
-        tsmc_hil::link::serial::serve(
+        tsmc_hil::link::serve(
             &mut master,
             s.reference::<2>().unwrap(),
             s.arm.g(),
@@ -240,7 +240,7 @@ fn serial_host_recovers_from_a_latched_fault() {
     // the faulted period got the safe torque; the next ones are controlled again
     assert_eq!(r.rows[999].tau(), [0.0, 0.0]);
     assert!(r.rows[1001].tau()[0] != 0.0);
-    assert_eq!(r.summary.outcome.status, tsmc_hil::run::status::Status::Ok);
+    assert_eq!(r.summary.outcome.status, tsmc_hil::run::Status::Ok);
     let e_end = r.rows.last().unwrap().e();
     assert!(e_end[0].abs() < 5e-3 && e_end[1].abs() < 5e-3, "{e_end:?}");
 }

@@ -343,7 +343,7 @@ fn merge_refuses_what_is_not_one_complete_study() {
 
 #[test]
 fn bad_study_files_and_flags_are_refused_by_name() {
-    use tsmc_hil::study::spec::Study;
+    use tsmc_hil::study::Study;
     let tmp = tempfile::tempdir().unwrap();
     let file = |text: &str| {
         let p = tmp.path().join("s.toml");
@@ -462,7 +462,7 @@ fn the_indexed_job_runs_as_kubernetes_runs_it() {
 #[test]
 fn a_key_varied_twice_is_refused_by_name() {
     use tsmc_hil::study::design::Design;
-    use tsmc_hil::study::spec::Study;
+    use tsmc_hil::study::Study;
     use tsmc_hil::study::sweep::Axis;
     use tsmc_hil::{LinkKind, Scenario};
     let axes = vec![
@@ -550,7 +550,7 @@ fn a_study_file_runs_its_own_law() {
 /// (it used to be accepted and fail each of its runs).
 #[test]
 fn a_bad_axis_value_is_refused_before_any_run() {
-    use tsmc_hil::study::spec::Study;
+    use tsmc_hil::study::Study;
     use tsmc_hil::study::sweep::Axis;
     use tsmc_hil::{LinkKind, Scenario};
     for bad in ["nan", "-1", "inf"] {

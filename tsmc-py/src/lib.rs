@@ -612,7 +612,7 @@ impl Plant {
 /// A study (grid or Monte-Carlo) of a scenario: the runs are a pure function of it and
 /// their index (the Python class `tsmc.study.Study` wraps it).
 #[pyclass(module = "tsmc._tsmc", frozen)]
-struct Study(tsmc_hil::study::spec::Study);
+struct Study(tsmc_hil::study::Study);
 
 #[pymethods]
 impl Study {
@@ -629,7 +629,7 @@ impl Study {
             .into_iter()
             .map(|(key, values)| tsmc_hil::study::sweep::Axis { key, values })
             .collect();
-        tsmc_hil::study::spec::Study::grid(&scenario.0, axes, kind)
+        tsmc_hil::study::Study::grid(&scenario.0, axes, kind)
             .map(Study)
             .map_err(|e| raise(py, e))
     }
@@ -645,7 +645,7 @@ impl Study {
         link: &str,
     ) -> PyResult<Study> {
         let kind: LinkKind = link.parse().map_err(|e| raise(py, e))?;
-        tsmc_hil::study::spec::Study::monte_carlo(&scenario.0, &sample, runs, seed, kind)
+        tsmc_hil::study::Study::monte_carlo(&scenario.0, &sample, runs, seed, kind)
             .map(Study)
             .map_err(|e| raise(py, e))
     }
@@ -653,7 +653,7 @@ impl Study {
     /// Reads a study file.
     #[staticmethod]
     fn load(py: Python<'_>, path: std::path::PathBuf) -> PyResult<Study> {
-        tsmc_hil::study::spec::Study::load(&path)
+        tsmc_hil::study::Study::load(&path)
             .map(Study)
             .map_err(|e| raise(py, e))
     }
@@ -661,7 +661,7 @@ impl Study {
     /// From its JSON (what `to_json` gives).
     #[staticmethod]
     fn from_json(py: Python<'_>, text: &str) -> PyResult<Study> {
-        let study: tsmc_hil::study::spec::Study = serde_json::from_str(text).map_err(|e| {
+        let study: tsmc_hil::study::Study = serde_json::from_str(text).map_err(|e| {
             raise(
                 py,
                 Error::Input {
@@ -723,7 +723,7 @@ impl Study {
         let plan = tsmc_hil::command::SweepPlan {
             study: self.0.clone(),
             laws,
-            how: tsmc_hil::study::spec::Durable {
+            how: tsmc_hil::study::Durable {
                 shard,
                 resume,
                 limit,

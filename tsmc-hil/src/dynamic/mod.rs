@@ -8,10 +8,10 @@
 //! [`Error::Input`], naming the argument; the state is then
 //! unchanged.
 
-pub mod base;
-pub mod controller;
-pub mod model;
-pub mod plant;
+pub(crate) mod base;
+pub(crate) mod controller;
+pub(crate) mod model;
+pub(crate) mod plant;
 
 pub use base::BaseSet;
 pub use controller::{Controller, StepOutput};

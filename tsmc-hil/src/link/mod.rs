@@ -5,22 +5,23 @@
 //! put framing, a baud rate and faults in between. Each returns the commands that
 //! reach the plant, with the instant they arrive.
 
-pub mod emulated;
-pub mod ideal;
-pub mod port;
+pub(crate) mod emulated;
+pub(crate) mod ideal;
+pub(crate) mod port;
 pub mod qemu;
-pub mod realtime;
+pub(crate) mod realtime;
 pub mod record;
 pub mod scene;
-pub mod serial;
-pub mod stats;
-pub mod time;
+pub(crate) mod serial;
+pub(crate) mod stats;
+pub(crate) mod time;
 
 pub use crate::scenario::link::{LatePolicy, LinkConfig, NodeStep};
-pub use emulated::EmulatedLink;
-pub use ideal::IdealLink;
-pub use port::Port;
-pub use serial::SerialLink;
+pub use emulated::{hello_of, required_baud, EmulatedLink};
+pub use ideal::{step_controller, IdealLink};
+pub use port::{Port, MIN_WAIT};
+pub use realtime::{Pace, RealtimeStats};
+pub use serial::{node_summary, open_port, serve, SerialLink, DEFAULT_BAUD, HELLO_RETRY};
 pub use stats::{LinkStats, PeriodProfile, Spread, StepProfile};
 pub use time::Micros;
 

@@ -222,7 +222,7 @@ impl<P: Port, const N: usize, const Q: usize> SerialLink<P, N, Q> {
     }
 
     /// Paces the link to the wall clock, one period of `period` s a period (see
-    /// [`crate::link::realtime`]): the measurement at the period's deadline, the command
+    /// [`crate::link::Pace`]): the measurement at the period's deadline, the command
     /// awaited until the period's end, the arm moving on without it. A command that
     /// arrives after its period is dropped, or with [`LatePolicy::Apply`] applied when it
     /// arrives if it answers a newer measurement than the torque held (what a drive does

@@ -66,7 +66,7 @@ pub enum Target {
     /// In this process, the node behind the emulated UART of the scenario's `[link]`.
     Uart,
     /// The node (a board, or `tsmc-hil node`) at the far end of a serial port or pty,
-    /// in lock step, or paced to the wall clock ([`crate::link::realtime`]).
+    /// in lock step, or paced to the wall clock ([`crate::link::Pace`]).
     Serial {
         /// The port's path.
         port: String,
@@ -113,9 +113,11 @@ impl Experiment {
     /// Checks that `target` can run `scenario`: the node on a port and the firmware run
     /// `f32` (a node on a port refuses, by name, a Hello for another arm than its own;
     /// the firmware has a build for the two-link model and for each planar chain; the
-    /// geometry and the reference go to either over the wire). The scenario itself was
-    /// validated when it was made.
+    /// geometry and the reference go to either over the wire). The scenario is checked
+    /// again ([`Scenario::check`]): one changed field by field after it was made is
+    /// refused here, naming the field.
     pub fn new(scenario: Scenario, target: Target) -> Result<Experiment, Error> {
+        scenario.check()?;
         if target == Target::Ideal && scenario.link.node_step == crate::link::NodeStep::Timer {
             return Err(Error::Input {
                 field: "link.node_step".into(),

@@ -1,24 +1,25 @@
 //! A run: the closed loop of plant, sensor, link and controller at a fixed control
-//! period ([`closed_loop`]), set up once from a scenario and a [`Target`]
-//! ([`experiment`]; the firmware under QEMU in [`pil`]), with what it gives back: the
-//! trace ([`Row`], [`Trace`]), the [`Summary`] (what `summary.json` holds), the metrics
-//! ([`metrics`]) and how it ended ([`status`]).
+//! period ([`run`]), set up once from a scenario and a [`Target`] ([`Experiment`]; the
+//! firmware under QEMU in [`pil`]), with what it gives back: the trace ([`Row`],
+//! [`Trace`]), the [`Summary`] (what `summary.json` holds), the metrics ([`metrics`])
+//! and how it ended ([`Status`], [`Outcome`]). The analyses over runs have a module
+//! each: [`convergence`], [`excitation`], [`replay`].
 
-pub mod closed_loop;
+pub(crate) mod closed_loop;
 pub mod convergence;
 pub mod excitation;
-pub mod experiment;
+pub(crate) mod experiment;
 pub mod metrics;
 pub mod pil;
 mod progress;
 pub mod replay;
-pub mod status;
-pub mod trace;
+pub(crate) mod status;
+pub(crate) mod trace;
 
 pub use closed_loop::{run, run_watched};
 pub use experiment::{run_with, simulate, Experiment, LinkKind, Target};
 pub use progress::{NoProgress, Progress};
-pub use status::{Outcome, Status};
+pub use status::{clear_interrupt, request_interrupt, Outcome, Status, DIVERGENCE_BOUND};
 pub use trace::Trace;
 
 use std::time::Instant;

@@ -65,6 +65,7 @@ pub fn run(
     realtime: bool,
     watch: &Watch<'_>,
 ) -> Result<RunResult, Error> {
+    scenario.check()?;
     check(scenario)?;
     on_arm!(scenario, { board: Board = board, realtime: bool = realtime, watch: &'v Watch<'v> = watch }, |s, arm: A, N, Q| -> Result<RunResult, Error> {
         in_the_loop(

@@ -1,13 +1,17 @@
 //! Scenarios: TOML files describing one experiment, with command-line overrides; the
-//! table of their keys ([`keys`]), the validation of every value ([`validate`]), and
-//! the arms they describe ([`arm`]).
+//! table of their keys and the rule of each ([`keys`]), checked whenever a scenario is
+//! made or run ([`Scenario::check`]); the arms they describe ([`Arm`]; a URDF arm in
+//! [`urdf`]) and the exciting reference's optimiser ([`exciting`]).
 
-pub mod arm;
+pub(crate) mod arm;
 pub mod exciting;
 pub mod keys;
-pub mod link;
+pub(crate) mod link;
 pub mod urdf;
-pub mod validate;
+pub(crate) mod validate;
+
+pub use arm::{base_slots, visit, Arm, BaseArm, Visit, WireModel, MAX_PLANAR_LINKS};
+pub use link::{LatePolicy, LinkConfig, NodeStep};
 
 use std::fmt;
 use std::path::Path;
@@ -879,7 +883,7 @@ impl Scenario {
             };
             u.urdf = std::path::absolute(&joined).unwrap_or(joined);
         }
-        s.validate()?;
+        s.check()?;
         Ok(s)
     }
 
@@ -963,7 +967,21 @@ impl Scenario {
         }
     }
 
-    fn validate(&self) -> Result<(), ScenarioError> {
+    /// Checks the scenario as loading it does: every key's rule, the cross-field rules,
+    /// the arm's and the controller's own validation. Every run of the library
+    /// ([`crate::run::run`], [`crate::run::Experiment::new`], [`crate::run::pil::run`])
+    /// calls it before it starts, so a scenario changed field by field after it was
+    /// made is checked again, not run as it is.
+    ///
+    /// ```
+    /// use tsmc_hil::Scenario;
+    ///
+    /// let mut s = Scenario::section4();
+    /// s.decimate = 0;
+    /// let e = s.check().unwrap_err();
+    /// assert_eq!(e.field.as_deref(), Some("decimate"));
+    /// ```
+    pub fn check(&self) -> Result<(), ScenarioError> {
         crate::scenario::validate::fields(self)?;
         self.check_ratios()?;
         // every per-joint field has the arm's length, and the controller's own
@@ -990,8 +1008,7 @@ impl Scenario {
         })?
     }
 
-    /// What is allowed but will not do what the user likely means, each naming its key
-    /// ([`crate::scenario::validate::warnings`]).
+    /// What is allowed but will not do what the user likely means, each naming its key.
     pub fn warnings(&self) -> Vec<String> {
         crate::scenario::validate::warnings(self)
     }
@@ -1013,7 +1030,7 @@ impl Scenario {
         let used = self.arm.parameters().min(Q);
         let vq = |e: &Each, f: &str| e.slots::<Q>(f, used, 0.0).map(|v| v.map(T::of));
         let ratio = |z: [u32; 2]| OddRatio::new(z[0], z[1]);
-        // An invalid ratio is reported by validate() through check_ratios.
+        // An invalid ratio is reported by check() through check_ratios.
         let (mut p, mut r) = (
             ratio(c.p).unwrap_or(OddRatio::ONE),
             ratio(c.r).unwrap_or(OddRatio::ONE),

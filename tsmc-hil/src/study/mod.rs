@@ -6,6 +6,8 @@
 pub mod compare;
 pub mod design;
 pub mod merge;
-pub mod spec;
+pub(crate) mod spec;
 pub mod stats;
 pub mod sweep;
+
+pub use spec::{Durable, Study};

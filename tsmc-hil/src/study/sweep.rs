@@ -710,7 +710,7 @@ pub fn write_keyed_rows(
 }
 
 /// Reads back the rows of a sweep CSV written by
-/// [`crate::study::spec::Study::run_into`] (for `--resume`); a
+/// [`crate::study::Study::run_into`] (for `--resume`); a
 /// last line cut short by a crash is left out, to be run again.
 pub fn read_csv(path: &Path, design: &Design) -> Result<Vec<SweepRow>, Error> {
     read_keyed(path, &design.keys())

@@ -10,7 +10,7 @@ use std::process::ExitCode;
 use clap::{CommandFactory, FromArgMatches};
 use tsmc_hil::command::{self, Done, NodeOptions, ReplayAgainst, RunOptions, SweepPlan};
 use tsmc_hil::scenario::exciting::DesignOptions;
-use tsmc_hil::study::spec::{Durable, Study};
+use tsmc_hil::study::{Durable, Study};
 use tsmc_hil::study::sweep::{Axis, Shard};
 use tsmc_hil::{Experiment, LinkKind, Scenario, Target};
 
@@ -31,7 +31,7 @@ macro_rules! say {
 fn main() -> ExitCode {
     // Ctrl-C and SIGTERM ask every run and sweep to stop at its next check; what has
     // finished is written, marked `interrupted`
-    let _ = ctrlc::set_handler(tsmc_hil::run::status::request_interrupt);
+    let _ = ctrlc::set_handler(tsmc_hil::run::request_interrupt);
     // a negative number is a value (`--duration -5` is refused by its rule, naming
     // the key), never taken for a flag, in every subcommand as at the top
     let matches = Cli::command()
@@ -141,7 +141,7 @@ fn dispatch(cli: Cli) -> Result<Done, Failure> {
             command::optimise_reference(&scenario, file, &options, name.as_deref(), &c.out)
         }
         Command::Node { max_idle } => {
-            let baud = c.baud.unwrap_or(tsmc_hil::link::serial::DEFAULT_BAUD);
+            let baud = c.baud.unwrap_or(tsmc_hil::link::DEFAULT_BAUD);
             let options = NodeOptions {
                 port: c.port.clone(),
                 baud,
@@ -213,7 +213,7 @@ fn target(c: &Common) -> Result<Target, Failure> {
         },
         (ControllerKind::Host, LinkKind::Serial) => Target::Serial {
             port: c.port.clone().ok_or("--link serial needs --port PATH")?,
-            baud: c.baud.unwrap_or(tsmc_hil::link::serial::DEFAULT_BAUD),
+            baud: c.baud.unwrap_or(tsmc_hil::link::DEFAULT_BAUD),
             realtime: c.realtime,
         },
         (ControllerKind::Host, kind) => Target::of(kind)?,
