@@ -16,6 +16,7 @@ NUMBERS = ROOT / "docs" / "numbers" / "bench.json"
 README = ROOT / "README.md"
 PERFORMANCE = ROOT / "docs" / "src" / "performance.md"
 FIRMWARE = ROOT / "docs" / "src" / "firmware.md"
+STUDIES = ROOT / "docs" / "src" / "studies.md"
 
 
 def duration(ns):
@@ -37,7 +38,7 @@ class Rows:
     def __getitem__(self, key):
         if key not in self.rows:
             group = key.split("/", 1)[0]
-            group = {"run": "process", "criterion": "criterion"}.get(group, group)
+            group = {"run": "process"}.get(group, group)
             if key == "process/sweep_100":
                 group = "sweep"
             sys.exit(f"bench-tables: docs/numbers/bench.json has no row {key!r}: run scripts/bench.py --only {group}")
@@ -170,6 +171,18 @@ def firmware_table(r):
     )
 
 
+STUDY_PATHS = ["sequential", "rayon", "dask_1", "dask_2", "ray_1", "ray_2"]
+
+
+def study_table(r):
+    keys = [f"study/{k}" for k in STUDY_PATHS]
+    out = ["| path | runs/s | wall time | overhead a run |", "| --- | --- | --- | --- |"]
+    for k in keys:
+        v = r[k]
+        out.append(f"| {v['path']} | {v['runs'] / v['seconds']:.0f} | {v['seconds']:.2f} s | {v['overhead_ms']:+.2f} ms |")
+    return "\n".join(out) + f"\n\n{r[keys[0]]['how']}. {r.measured(keys)}."
+
+
 def main():
     r = Rows(json.loads(NUMBERS.read_text()))
     pages = {
@@ -179,6 +192,7 @@ def main():
             "<!-- numbers: bench-process -->": ("<!-- /numbers -->", process_table(r)),
         },
         FIRMWARE: {"<!-- numbers: firmware-periods -->": ("<!-- /numbers -->", firmware_table(r))},
+        STUDIES: {"<!-- numbers: study-throughput -->": ("<!-- /numbers -->", study_table(r))},
     }
     stale = []
     for page, blocks in pages.items():
@@ -195,7 +209,7 @@ def main():
             sys.exit("bench-tables: " + ", ".join(str(p.relative_to(ROOT)) for p in stale)
                      + " differ from docs/numbers/bench.json: run scripts/bench-tables.py")
         return
-    print(f"bench-tables: {len(r.rows)} rows into README.md, performance.md, firmware.md")
+    print(f"bench-tables: {len(r.rows)} rows into README.md, performance.md, firmware.md, studies.md")
 
 
 if __name__ == "__main__":

@@ -8,7 +8,7 @@ the machine and the date it was measured on.
     scripts/bench.py            measure everything this machine can, write the JSON,
                                 render the pages
     scripts/bench.py --only K   measure only the groups K (comma-separated: criterion,
-                                process, callgrind, python, sweep, firmware), keeping the
+                                process, callgrind, python, study, sweep, firmware), keeping the
                                 JSON's other rows as they were
 
 Groups and how each is measured:
@@ -21,6 +21,8 @@ Groups and how each is measured:
   all threads; the difference of two runs of different length over the difference of
   the work, which cancels the start-up): the same on a loaded machine.
 - python: scripts/bench_py.py (needs the package: pip install ./tsmc-py).
+- study: scripts/bench_study.py, a study's runs/s in this process, on Dask and on Ray
+  (needs the study extras: pip install "./tsmc-py[study]").
 - sweep: a 100-run sweep of the 60 s paper scenario, whole process.
 - firmware: the firmware's own profile (step, and the whole control period by part)
   of lock-step PIL runs under QEMU (`-icount shift=0`: instructions, repeatable),
@@ -50,7 +52,7 @@ ROOT = pathlib.Path(__file__).resolve().parent.parent
 NUMBERS = ROOT / "docs" / "numbers" / "bench.json"
 BIN = ROOT / "target" / "release" / "tsmc-hil"
 OUT = ROOT / "out" / "bench"
-GROUPS = ["criterion", "process", "callgrind", "python", "sweep", "firmware"]
+GROUPS = ["criterion", "process", "callgrind", "python", "study", "sweep", "firmware"]
 
 
 def sh(*cmd, **kw):
@@ -173,16 +175,23 @@ def callgrind():
     return rows
 
 
-def python():
-    py = None
+def python_with(modules, hint):
+    """A Python that imports `modules`: this one, or the repository's virtualenvs."""
+    probe = "import " + ", ".join(modules)
     for cand in [sys.executable, ROOT / ".venv" / "bin" / "python", ROOT / ".venv-ci" / "bin" / "python"]:
-        if pathlib.Path(cand).exists() and subprocess.run([str(cand), "-c", "import tsmc"], capture_output=True).returncode == 0:
-            py = cand
-            break
-    if py is None:
-        sys.exit("bench: the Python package is not importable (pip install ./tsmc-py); or leave python out with --only")
-    r = sh(py, ROOT / "scripts" / "bench_py.py", "--json")
-    return json.loads(r.stdout)
+        if pathlib.Path(cand).exists() and subprocess.run([str(cand), "-c", probe], capture_output=True).returncode == 0:
+            return cand
+    sys.exit(f"bench: no Python here imports {', '.join(modules)} ({hint}); or leave its group out with --only")
+
+
+def python():
+    py = python_with(["tsmc"], "pip install ./tsmc-py")
+    return json.loads(sh(py, ROOT / "scripts" / "bench_py.py", "--json").stdout)
+
+
+def study():
+    py = python_with(["tsmc", "dask.distributed", "ray"], 'pip install "./tsmc-py[study]"')
+    return json.loads(sh(py, ROOT / "scripts" / "bench_study.py", "--json").stdout)
 
 
 def sweep():

@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
-"""The Section 4 results, measured once and written where they are read.
+"""The Section 4 and URDF arms' results, measured once and written where they are read.
 
 Runs the shipped Section 4 scenario (60 s, f32 controller) through the emulated UART
-and the ideal link, and `compare` (the paper's law and the baselines), with the release
-binary; writes every figure the README and the book quote into
+and the ideal link, `compare` (the paper's law and the baselines), and the shipped URDF
+arms' scenarios (Panda, UR5, iiwa; 20 s each), with the release binary; writes every
+figure the README and the book quote into
 docs/numbers/section4.json, and renders the tables and the link paragraph from that
 JSON into the marked blocks of README.md and docs/src/results.md. The runs are seeded
 simulations, so the figures do not depend on the machine: `--check` runs them again
@@ -75,6 +76,13 @@ def measure(binary):
         uart = json.loads((tmp / "uart" / "summary.json").read_text())
         ideal = json.loads((tmp / "ideal" / "summary.json").read_text())
         cmp = json.loads((tmp / "compare" / "compare.json").read_text())
+        arms = {}
+        for arm in ARMS:
+            run(binary, tmp / arm, "--scenario", f"scenarios/{arm}.toml")
+            arms[arm] = json.loads((tmp / arm / "summary.json").read_text())
+        # the Panda on its base parameter set, the same gains
+        run(binary, tmp / "panda-base", "--scenario", "scenarios/panda.toml", "--set", 'arm.parameter_set="base"')
+        arms["panda-base"] = json.loads((tmp / "panda-base" / "summary.json").read_text())
     link = uart["link_stats"]
     side = lambda s: {
         "joints": joints(s),
@@ -83,7 +91,7 @@ def measure(binary):
         "duration": s["duration"],
     }
     return {
-        "what": "tsmc-hil on scenarios/section4.toml (f32 controller, 60 s); `compare` on the ideal link. Seeded: the same on every machine.",
+        "what": "tsmc-hil on scenarios/section4.toml (f32 controller, 60 s); `compare` on the ideal link; scenarios/{panda,ur5,iiwa}.toml (20 s, f64). Seeded: the same on every machine.",
         "written_by": "scripts/results.py",
         "uart": side(uart),
         "ideal": side(ideal),
@@ -96,6 +104,8 @@ def measure(binary):
             {"law": s["law"], "rho": s["controller"]["rho"], **side(s)} for s in cmp["runs"]
         ],
         "no_adaptation_tries": cmp["no_adaptation_tries"],
+        "arms": {arm: {"joints": joints(a), "duration": a["duration"], "status": a["status"]}
+                 for arm, a in arms.items()},
     }
 
 
@@ -174,12 +184,52 @@ def tries_sentence(n):
             f"{e(paper)}. {verdict}")
 
 
+ARMS = ["panda", "ur5", "iiwa"]
+
+
+def arms_table(n):
+    names = {"panda": "Panda", "ur5": "UR5", "iiwa": "iiwa"}
+
+    def worst(js, key, f, largest=True):
+        vals = [(j[key], k) for k, j in enumerate(js) if j[key] is not None]
+        v, k = (max if largest else min)(vals)
+        return f"{f(v)} (joint {k + 1})"
+
+    out = [
+        "| arm | max \\|e\\|, t ≥ 1 s (rad) | RMS e, t ≥ 5 s (rad) | sliding condition held | max \\|τ\\| (N m) |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    for arm in ARMS:
+        a = n["arms"][arm]
+        js = a["joints"]
+        out.append(
+            f"| {names[arm]} | {worst(js, 'max_abs_error_after_1s', e1)} | {worst(js, 'rms_error_after_5s', e1)} "
+            f"| {worst(js, 'sliding_condition_fraction', pct, largest=False)} "
+            f"| {worst(js, 'max_abs_torque', lambda x: f'{x:.1f}')} |"
+        )
+    return "\n".join(out) + "\n\nThe worst joint of each (joints numbered from the base), 20 s of each shipped scenario."
+
+
+def panda_base_sentence(n):
+    b, f = n["arms"]["panda-base"]["joints"], n["arms"]["panda"]["joints"]
+    w = lambda js, key, largest=True: (max if largest else min)(j[key] for j in js)
+    return (
+        f"On the Panda, 20 s, the same gains, the base set against the full set (worst joint): "
+        f"max \\|e\\| after 1 s {e1(w(b, 'max_abs_error_after_1s'))} rad ({e1(w(f, 'max_abs_error_after_1s'))}), "
+        f"RMS after 5 s {e1(w(b, 'rms_error_after_5s'))} rad ({e1(w(f, 'rms_error_after_5s'))}), the sliding "
+        f"condition held {pct(w(b, 'sliding_condition_fraction', False))} "
+        f"({pct(w(f, 'sliding_condition_fraction', False))})."
+    )
+
+
 # (file, opening marker, closing marker, renderer)
 BLOCKS = [
     ("README.md", "<!-- ANCHOR: section4 -->", "<!-- ANCHOR_END: section4 -->", section4_table),
     ("docs/src/results.md", "<!-- numbers: link -->", "<!-- /numbers -->", link_paragraph),
     ("docs/src/results.md", "<!-- numbers: baselines -->", "<!-- /numbers -->", baselines_table),
     ("docs/src/results.md", "<!-- numbers: tries -->", "<!-- /numbers -->", tries_sentence),
+    ("docs/src/arms.md", "<!-- numbers: arms -->", "<!-- /numbers -->", arms_table),
+    ("docs/src/arms.md", "<!-- numbers: panda-base -->", "<!-- /numbers -->", panda_base_sentence),
 ]
 
 
@@ -207,7 +257,7 @@ def main():
                 old.splitlines(True), new.splitlines(True), f"{file} (as committed)", f"{file} (as measured)"))
         if stale:
             sys.exit(f"results: {len(stale)} file(s) stale; run scripts/results.py and commit")
-        print("results: README.md, docs/src/results.md and docs/numbers/section4.json are current")
+        print("results: README.md, docs/src/results.md, docs/src/arms.md and docs/numbers/section4.json are current")
         return
     NUMBERS.write_text(json_text)
     for file, text in pages.items():

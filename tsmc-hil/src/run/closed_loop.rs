@@ -42,8 +42,8 @@ pub fn run_watched<A: Arm<N, Q>, const N: usize, const Q: usize>(
     link: &mut dyn Link<N, Q>,
     watch: &Watch<'_>,
 ) -> Result<RunResult, Error> {
-    // a scenario changed after it was made is checked again (Scenario::check)
-    scenario.check()?;
+    // a scenario changed after it was made is checked again, against this arm
+    scenario.check_with(arm.clone())?;
     let progress = watch.progress;
     let start = Instant::now();
     let steps = scenario.steps();

@@ -969,9 +969,10 @@ impl Scenario {
 
     /// Checks the scenario as loading it does: every key's rule, the cross-field rules,
     /// the arm's and the controller's own validation. Every run of the library
-    /// ([`crate::run::run`], [`crate::run::Experiment::new`], [`crate::run::pil::run`])
-    /// calls it before it starts, so a scenario changed field by field after it was
-    /// made is checked again, not run as it is.
+    /// ([`crate::run::Experiment::new`], [`crate::run::pil::run`]; [`crate::run::run`]
+    /// against the arm it is given, [`Scenario::check_with`]) calls it before it
+    /// starts, so a scenario changed field by field after it was made is checked again,
+    /// not run as it is.
     ///
     /// ```
     /// use tsmc_hil::Scenario;
@@ -982,30 +983,40 @@ impl Scenario {
     /// assert_eq!(e.field.as_deref(), Some("decimate"));
     /// ```
     pub fn check(&self) -> Result<(), ScenarioError> {
+        on_arm!(self, {}, |s, arm: A, N, Q| -> Result<(), ScenarioError> {
+            s.check_with(arm)
+        })?
+    }
+
+    /// [`Scenario::check`] against `arm` instead of the arm the scenario describes: for
+    /// a run on an arm of the caller's own ([`crate::run::run`]), whose sizes `N` and
+    /// `Q` the per-joint and per-parameter fields must have.
+    pub fn check_with<A: Arm<N, Q>, const N: usize, const Q: usize>(
+        &self,
+        arm: A,
+    ) -> Result<(), ScenarioError> {
         crate::scenario::validate::fields(self)?;
         self.check_ratios()?;
         // every per-joint field has the arm's length, and the controller's own
         // validation names the core field
-        on_arm!(self, {}, |s, arm: A, N, Q| -> Result<(), ScenarioError> {
-            let reference = s.reference::<N>()?;
-            if let ArmSpec::Urdf(u) = &s.arm {
-                within_urdf_limits(s, u, &reference)?;
+        let reference = self.reference::<N>()?;
+        if let ArmSpec::Urdf(u) = &self.arm {
+            within_urdf_limits(self, u, &reference)?;
+        }
+        self.limits::<N>()?;
+        self.plant_config::<A, N>(arm)?;
+        self.config::<f64, N, Q>()?.validate().map_err(|e| match e {
+            tsmc_core::Error::InvalidConfig {
+                field,
+                index,
+                expected,
+            } => {
+                let f = crate::scenario::validate::scenario_field(field);
+                let f = index.map_or(f.to_owned(), |i| format!("{f}[{i}]"));
+                ScenarioError::field(&f, format!("must be {expected}"))
             }
-            s.limits::<N>()?;
-            s.plant_config::<A, N>(arm)?;
-            s.config::<f64, N, Q>()?.validate().map_err(|e| match e {
-                tsmc_core::Error::InvalidConfig {
-                    field,
-                    index,
-                    expected,
-                } => {
-                    let f = crate::scenario::validate::scenario_field(field);
-                    let f = index.map_or(f.to_owned(), |i| format!("{f}[{i}]"));
-                    ScenarioError::field(&f, format!("must be {expected}"))
-                }
-                other => ScenarioError::new(format!("scenario controller: {other}")),
-            })
-        })?
+            other => ScenarioError::new(format!("scenario controller: {other}")),
+        })
     }
 
     /// What is allowed but will not do what the user likely means, each naming its key.
