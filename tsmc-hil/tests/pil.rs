@@ -283,10 +283,7 @@ fn firmware_session_crosses_the_32_bit_microsecond_point() {
     s.initial.q = r.q.iter().copied().collect::<Vec<f64>>().into();
     s.initial.qd = r.qd.iter().copied().collect::<Vec<f64>>().into();
     let pil = pil_matches_sil(s, Board::F405);
-    assert_eq!(
-        pil.summary.outcome.status,
-        tsmc_hil::run::Status::Ok
-    );
+    assert_eq!(pil.summary.outcome.status, tsmc_hil::run::Status::Ok);
     let last = pil.rows.last().unwrap();
     assert!(last.t() > 4296.4, "{}", last.t());
 }

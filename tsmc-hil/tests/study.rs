@@ -462,8 +462,8 @@ fn the_indexed_job_runs_as_kubernetes_runs_it() {
 #[test]
 fn a_key_varied_twice_is_refused_by_name() {
     use tsmc_hil::study::design::Design;
-    use tsmc_hil::study::Study;
     use tsmc_hil::study::sweep::Axis;
+    use tsmc_hil::study::Study;
     use tsmc_hil::{LinkKind, Scenario};
     let axes = vec![
         Axis::parse("link.drop=0,0.1").unwrap(),
@@ -550,8 +550,8 @@ fn a_study_file_runs_its_own_law() {
 /// (it used to be accepted and fail each of its runs).
 #[test]
 fn a_bad_axis_value_is_refused_before_any_run() {
-    use tsmc_hil::study::Study;
     use tsmc_hil::study::sweep::Axis;
+    use tsmc_hil::study::Study;
     use tsmc_hil::{LinkKind, Scenario};
     for bad in ["nan", "-1", "inf"] {
         let axis = Axis {

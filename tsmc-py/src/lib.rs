@@ -718,8 +718,8 @@ impl Study {
             .map(tsmc_hil::study::sweep::Shard::parse)
             .transpose()
             .map_err(|e| raise_scenario(py, e))?;
-        let limit =
-            tsmc_hil::study::sweep::cell_limit(cell_limit, "cell_limit").map_err(|e| raise_scenario(py, e))?;
+        let limit = tsmc_hil::study::sweep::cell_limit(cell_limit, "cell_limit")
+            .map_err(|e| raise_scenario(py, e))?;
         let plan = tsmc_hil::command::SweepPlan {
             study: self.0.clone(),
             laws,

@@ -94,9 +94,10 @@ def test_sweep_into_writes_the_cli_s_files(reference, tmp_path):
     with pytest.raises(tsmc.InputError) as e:
         study().sweep_into(tmp_path / "bad", laws=["fast"])
     assert e.value.field == "controller.law"
-    # a refused limit names Python's argument, not the command line's flag
+    # a refused limit (an option, as the shard is: ScenarioError) names Python's
+    # argument, not the command line's flag
     for bad in (-1.0, 0.0, float("nan"), 1e6):
-        with pytest.raises(tsmc.InputError) as e:
+        with pytest.raises(tsmc.ScenarioError) as e:
             study().sweep_into(tmp_path / "bad", cell_limit=bad)
         assert e.value.field == "cell_limit", e.value
         assert "--cell-limit" not in str(e.value)

@@ -10,8 +10,8 @@ use std::process::ExitCode;
 use clap::{CommandFactory, FromArgMatches};
 use tsmc_hil::command::{self, Done, NodeOptions, ReplayAgainst, RunOptions, SweepPlan};
 use tsmc_hil::scenario::exciting::DesignOptions;
-use tsmc_hil::study::{Durable, Study};
 use tsmc_hil::study::sweep::{Axis, Shard};
+use tsmc_hil::study::{Durable, Study};
 use tsmc_hil::{Experiment, LinkKind, Scenario, Target};
 
 use args::{parse_pair, warnings, Cli, Command, Common, ControllerKind, SweepCommand};
