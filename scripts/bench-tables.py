@@ -68,7 +68,7 @@ def period_cell(fw):
 def headline(r):
     keys = ["criterion/step/two-link/f32", "callgrind/step_f32", "criterion/step/two-link/f64",
             "callgrind/step_f64", "run/uart_60s", "firmware/f405/two-link", "firmware/f405/panda-base",
-            "firmware/f405/panda-full"]
+            "firmware/f405/panda-full", "firmware/f405/panda-base-k10"]
     uart = r["run/uart_60s"]
     pb, pf = r["firmware/f405/panda-base"], r["firmware/f405/panda-full"]
     rows = [
@@ -83,8 +83,10 @@ def headline(r):
         f"| firmware step, Panda base set / full set (f405, `spatial7` / `spatial7-full`; mean) "
         f"| {count(pb['step']['mean'])} / {count(pf['step']['mean'])} instructions; whole period "
         f"{count(pb['period']['total']['mean'])} / {count(pf['period']['total']['mean'])} |",
+        f"| firmware whole period, Panda base set, a Telemetry every 10 periods (f405; mean of the periods "
+        f"without one) | {count(r['firmware/f405/panda-base-k10']['period']['total']['mean'])} instructions |",
     ]
-    return "\n".join(rows) + f"\n\n{r.measured(keys)} (`scripts/bench.py`; firmware: Telemetry every period)."
+    return "\n".join(rows) + f"\n\n{r.measured(keys)} (`scripts/bench.py`; firmware: a Telemetry every period unless said)."
 
 
 def criterion_table(r):
@@ -165,10 +167,35 @@ def firmware_table(r):
             f"| {v['stack_bytes']:,} B |"
         )
     keys = [k for k, _ in BUILDS]
-    return "\n".join(out) + (
-        f"\n\nInstructions under `-icount shift=0`, the firmware's own profile (Telemetry every period; "
-        f"{r[keys[0]]['periods']:,} periods a run). {r.measured(keys)}."
+    out.append("")
+    out.append(
+        f"Instructions under `-icount shift=0`, the firmware's own profile (a Telemetry every period; "
+        f"{r[keys[0]]['periods']:,} periods a run)."
     )
+    # the default rate, one Telemetry in ten: the profile then covers the nine periods
+    # without one; the mean over all ten is those nine and one period with a Telemetry
+    out += [
+        "",
+        "At the default Telemetry rate (`link.telemetry_every = 10`) the profile covers the periods "
+        "that send no Telemetry (each Telemetry reports the period before it):",
+        "",
+        "| build | step mean | encode + send | period mean without a Telemetry (median / max) "
+        "| mean over ten periods (nine without, one with) |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    for k10, k1, label in [
+        ("firmware/f405/two-link-k10", "firmware/f405/two-link", "two-link (28), f405"),
+        ("firmware/f405/panda-base-k10", "firmware/f405/panda-base", "Panda, base set (`spatial7`), f405"),
+    ]:
+        a, b = r[k10], r[k1]
+        t = a["period"]["total"]
+        ten = (9 * t["mean"] + b["period"]["total"]["mean"]) / 10
+        out.append(
+            f"| {label} | {count(a['step']['mean'])} | {count(a['period']['encode_send']['mean'])} "
+            f"| **{count(t['mean'])}** ({count(t['median'])} / {count(t['max'])}) | {count(ten)} |"
+        )
+        keys += [k10]
+    return "\n".join(out) + f"\n\n{r.measured(keys)}."
 
 
 STUDY_PATHS = ["sequential", "rayon", "dask_1", "dask_2", "ray_1", "ray_2"]

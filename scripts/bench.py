@@ -26,7 +26,8 @@ Groups and how each is measured:
 - sweep: a 100-run sweep of the 60 s paper scenario, whole process.
 - firmware: the firmware's own profile (step, and the whole control period by part)
   of lock-step PIL runs under QEMU (`-icount shift=0`: instructions, repeatable),
-  every board and build the book quotes (needs scripts/install-qemu.sh).
+  every board and build the book quotes, with a Telemetry every period and, for two
+  builds, at the default one in ten (needs scripts/install-qemu.sh).
 
 A group whose tool is missing (valgrind, hyperfine, QEMU, the Python package) fails the
 script naming what to install, unless it was left out with --only: no row is silently
@@ -204,17 +205,23 @@ def sweep():
     }}
 
 
-# name, flags of `tsmc-hil --controller qemu` (the board, the scenario, its overrides)
+# name, flags of `tsmc-hil --controller qemu` (the board, the scenario, its overrides):
+# a Telemetry every period (every period profiled, each with its Telemetry), and two
+# rows at the default rate of one in ten, whose profile covers the periods without one
+K1 = ["--set", "link.telemetry_every=1"]
+K10 = ["--set", "link.telemetry_every=10"]
 FIRMWARE = [
-    ("mps2/two-link", ["--board", "mps2"]),
-    ("f405/two-link", ["--board", "f405"]),
-    ("mps2/planar2", ["--board", "mps2", "--scenario", "scenarios/section4_planar.toml"]),
-    ("mps2/planar3", ["--board", "mps2", "--scenario", "scenarios/three_link.toml"]),
-    ("mps2/planar6", ["--board", "mps2", "--scenario", "scenarios/six_link.toml"]),
-    ("f405/ur5-base", ["--board", "f405", "--scenario", "scenarios/ur5.toml", "--set", 'arm.parameter_set="base"']),
-    ("f405/ur5-full", ["--board", "f405", "--scenario", "scenarios/ur5.toml", "--set", 'arm.parameter_set="full"']),
-    ("f405/panda-base", ["--board", "f405", "--scenario", "scenarios/panda.toml", "--set", 'arm.parameter_set="base"']),
-    ("f405/panda-full", ["--board", "f405", "--scenario", "scenarios/panda.toml", "--set", 'arm.parameter_set="full"']),
+    ("mps2/two-link", ["--board", "mps2", *K1]),
+    ("f405/two-link", ["--board", "f405", *K1]),
+    ("mps2/planar2", ["--board", "mps2", "--scenario", "scenarios/section4_planar.toml", *K1]),
+    ("mps2/planar3", ["--board", "mps2", "--scenario", "scenarios/three_link.toml", *K1]),
+    ("mps2/planar6", ["--board", "mps2", "--scenario", "scenarios/six_link.toml", *K1]),
+    ("f405/ur5-base", ["--board", "f405", "--scenario", "scenarios/ur5.toml", "--set", 'arm.parameter_set="base"', *K1]),
+    ("f405/ur5-full", ["--board", "f405", "--scenario", "scenarios/ur5.toml", "--set", 'arm.parameter_set="full"', *K1]),
+    ("f405/panda-base", ["--board", "f405", "--scenario", "scenarios/panda.toml", "--set", 'arm.parameter_set="base"', *K1]),
+    ("f405/panda-full", ["--board", "f405", "--scenario", "scenarios/panda.toml", "--set", 'arm.parameter_set="full"', *K1]),
+    ("f405/two-link-k10", ["--board", "f405", *K10]),
+    ("f405/panda-base-k10", ["--board", "f405", "--scenario", "scenarios/panda.toml", "--set", 'arm.parameter_set="base"', *K10]),
 ]
 
 
@@ -230,7 +237,9 @@ def firmware():
             "period": {part: p["period"][part] for part in ["receive_decode", "reference", "step", "encode_send", "total"]},
             "periods": p["period"]["periods"],
             "stack_bytes": p["stack_bytes"],
-            "how": "the firmware's own profile of a 3 s lock-step PIL run, instructions under -icount shift=0, Telemetry every period",
+            "telemetry_every": 10 if name.endswith("-k10") else 1,
+            "how": "the firmware's own profile of a 3 s lock-step PIL run, instructions under -icount shift=0; "
+                   "each Telemetry reports the period before it",
         }
     return rows
 

@@ -29,6 +29,8 @@ fn pil_matches_sil_within(
     bound: f64,
     stack: u32,
 ) -> RunResult {
+    // a Telemetry every period: every period profiled (the checks below count them)
+    scenario.link.telemetry_every = 1;
     scenario.duration = 3.0;
     let pil =
         pil::run(&scenario, board, false, &Watch::new(&tsmc_hil::NoProgress)).expect("PIL run");

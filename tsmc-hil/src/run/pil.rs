@@ -121,10 +121,16 @@ fn in_the_loop<A: Arm<N, Q>, const N: usize, const Q: usize>(
         Qemu::start_free_running(board, &elf)?
     } else {
         // lock step: the firmware's virtual clock runs with its instruction count, not
-        // with the plant's time, so its watchdog is parked; a Telemetry every period
-        // profiles every period
+        // with the plant's time, so its watchdog is parked. The Telemetry rate is the
+        // scenario's, and the profile covers the periods a Telemetry reports: each
+        // carries the previous period's parts, so `telemetry_every = 1` profiles every
+        // period, each with its own Telemetry, and `k ≥ 2` one period in k, periods
+        // that sent none (a real run's); a scenario that sends none (0) is profiled
+        // every period
         lc.watchdog_periods = u16::MAX;
-        lc.telemetry_every = 1;
+        if lc.telemetry_every == 0 {
+            lc.telemetry_every = 1;
+        }
         Qemu::start(board, &elf)?
     };
     let stream = qemu
