@@ -23,8 +23,8 @@ def duration(ns):
     """A duration as a person writes it: 184 ns, 2.24 µs, 77.1 ms, 1.03 s."""
     for unit, scale in [("s", 1e9), ("ms", 1e6), ("µs", 1e3)]:
         if ns >= scale:
-            return f"{ns / scale:.3g} {unit}"
-    return f"{ns:.4g} ns" if ns >= 100 else f"{ns:.3g} ns"
+            return f"{ns / scale:#.3g}".rstrip(".") + f" {unit}"
+    return f"{ns:#.4g}".rstrip(".") + " ns" if ns >= 100 else f"{ns:#.3g}".rstrip(".") + " ns"
 
 
 def count(x):
