@@ -531,3 +531,111 @@ fn a_trajectory_beyond_the_input_limit_is_refused_at_its_frame() {
     let (_, c) = command(&exchange(&mut n, &bytes(4, &meas(1)))).unwrap();
     assert_eq!(c.status & status::REJECTED, 0);
 }
+
+/// A Hello starts its session afresh, whatever the session before it left. The first
+/// session sets a session's state — time-triggered, with a Trajectory of its own,
+/// measurements stepped (the last seq and time, the Telemetry count), one refused (the
+/// refusals in a row), idle ticks — and ends either with a time jump latching Fault 1
+/// or with a measurement waiting for its tick; then a Hello of another configuration
+/// (another watchdog: the estimate starts from its `a_hat0`, as on a fresh node). From
+/// that Hello on the node sends, byte for byte, what a fresh node given the same Hello,
+/// frames and ticks sends: from seq 0 again, three refused measurements (one short of
+/// Fault 3 if the count starts afresh), measurements stepped at the tick, a Telemetry,
+/// idle ticks, a watchdog trip and its latched Commands. The node resets its session field by field in its accepted-Hello arm; a
+/// field added later and forgotten there shows here as a difference (checked by
+/// deleting each reset line in turn: the Telemetry count, the Trajectory, the pending
+/// measurement, the refusals in a row, the fault and the last seq each fail this test;
+/// the last time and the idle ticks are not observable once the last seq is reset and
+/// the watchdog disarmed).
+#[test]
+fn a_hello_starts_the_session_afresh() {
+    let cfg = tsmc_core::Config::<f32, 2, 7>::paper();
+    let mut sampled = tsmc_proto::node::hello_of(&cfg, 1000, 3, 2);
+    sampled.options |= options::SAMPLED;
+    let mut second = tsmc_proto::node::hello_of(&cfg, 1000, 4, 2);
+    second.options |= options::SAMPLED;
+    let mut trajectory = Trajectory::of(&tsmc_core::PhasedSines::<2, 2>::section4());
+    trajectory.offset[0] += 0.25;
+    let q = |k: u32, q: [f32; 2]| {
+        M::Measurement(Measurement {
+            time_us: 1000 * u64::from(k),
+            q,
+            qd: [0.1, -0.2],
+        })
+    };
+    for ends_faulted in [true, false] {
+        let mut old = node();
+        let mut first = Vec::new();
+        first.extend(exchange(&mut old, &bytes(1, &M::Hello(sampled))));
+        first.extend(exchange(&mut old, &bytes(2, &M::Trajectory(trajectory))));
+        for k in 1..=5 {
+            first.extend(exchange(&mut old, &bytes(k, &q(k, [0.6, 1.1]))));
+            first.extend(tick(&mut old));
+        }
+        first.extend(exchange(&mut old, &bytes(6, &q(6, [2e6, 0.0]))));
+        first.extend(tick(&mut old));
+        first.extend(tick(&mut old));
+        if ends_faulted {
+            first.extend(exchange(&mut old, &bytes(7, &q(7_000, [0.6, 1.1]))));
+            first.extend(tick(&mut old));
+            assert_eq!(fault(&first), Some(FaultCode::TimeJump), "{first:?}");
+        } else {
+            // left waiting for the next tick
+            first.extend(exchange(&mut old, &bytes(7, &q(9, [0.6, 1.1]))));
+        }
+        // the first session did reach each state it is meant to leave behind
+        assert!(
+            first.iter().any(|(_, m)| matches!(m, M::Telemetry(_))),
+            "{first:?}"
+        );
+        assert!(
+            first
+                .iter()
+                .any(|(_, m)| matches!(m, M::Command(c) if c.status & status::REJECTED != 0)),
+            "{first:?}"
+        );
+        let mut fresh = node();
+        let hello = bytes(9, &M::Hello(second));
+        // the raw bytes the node sends for the second session's frames and ticks
+        let then = |n: &mut TestNode| {
+            let mut all = Vec::new();
+            let feed = |n: &mut TestNode, b: &[u8], all: &mut Vec<u8>| {
+                let mut out = Outbox::new();
+                n.receive(b, &mut out);
+                all.extend_from_slice(&out);
+            };
+            let step = |n: &mut TestNode, all: &mut Vec<u8>| {
+                let mut out = Outbox::new();
+                n.tick(&mut out);
+                all.extend_from_slice(&out);
+            };
+            feed(n, &hello, &mut all);
+            step(n, &mut all);
+            // three refused first (one short of Fault 3 at watchdog 4, if the count
+            // starts afresh), then stepped ones
+            for k in 0..=2 {
+                feed(n, &bytes(k, &q(k, [2e6, 0.0])), &mut all);
+                step(n, &mut all);
+            }
+            for k in 3..=8 {
+                feed(n, &bytes(k, &q(k, [0.6, 1.1])), &mut all);
+                step(n, &mut all);
+            }
+            for _ in 0..8 {
+                step(n, &mut all);
+            }
+            feed(n, &bytes(9, &q(9, [0.6, 1.1])), &mut all);
+            all
+        };
+        let (a, b) = (then(&mut old), then(&mut fresh));
+        let (ra, rb) = (replies(&a), replies(&b));
+        // the second session reached a Telemetry, refusals and a watchdog trip
+        assert!(
+            rb.iter().any(|(_, m)| matches!(m, M::Telemetry(_))),
+            "{rb:?}"
+        );
+        assert_eq!(fault(&rb), Some(FaultCode::Watchdog), "{rb:?}");
+        assert_eq!(ra, rb, "ends faulted: {ends_faulted}");
+        assert_eq!(a, b, "the same bytes");
+    }
+}
