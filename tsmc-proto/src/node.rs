@@ -449,6 +449,26 @@ pub fn config_of<T: Real, const N: usize, const Q: usize>(
     })
 }
 
+/// What a session holds: reset whole by an accepted Hello (to `Default`, with the setup
+/// the platform requires), so a field added here starts afresh every session.
+#[derive(Debug, Clone, Default)]
+struct Session<const N: usize> {
+    last_seq: Option<u32>,
+    last_time_us: Option<u64>,
+    idle_ticks: u32,
+    fault: Option<FaultCode>,
+    refused_in_row: u32,
+    since_telemetry: u16,
+    /// The reference sent over the wire since the last accepted Hello, if any (it
+    /// replaces the one the node was built with).
+    trajectory: Option<PhasedSines<N, 2>>,
+    /// What this session was given of the setup the platform may require
+    /// ([`Node::require_setup`]): (geometry, trajectory).
+    setup_given: (bool, bool),
+    /// Time-triggered: the newest measurement not yet stepped, with its sequence number.
+    pending: Option<(u32, Measurement<N>)>,
+}
+
 /// The controller node for an `N`-joint arm with `Q` parameters, scalar `T`.
 #[derive(Debug, Clone)]
 pub struct Node<T: Real, M, R, const N: usize, const Q: usize> {
@@ -457,30 +477,19 @@ pub struct Node<T: Real, M, R, const N: usize, const Q: usize> {
     decoder: Decoder<N, Q>,
     controller: Option<Controller<T, M, N, Q>>,
     hello: Option<Hello<N, Q>>,
-    last_seq: Option<u32>,
-    last_time_us: Option<u64>,
-    idle_ticks: u32,
-    fault: Option<FaultCode>,
-    refused_in_row: u32,
+    /// The session's state, reset whole by an accepted Hello.
+    session: Session<N>,
     /// The controller's longest step in µs (from its `max_dt`, set at the handshake):
     /// a longer gap between measurements is a time jump.
     max_gap_us: u32,
-    since_telemetry: u16,
     step_ticks: u32,
     stack_bytes: u32,
     marks: Option<Marks>,
-    /// The reference sent over the wire since the last accepted Hello, if any (it
-    /// replaces the one the node was built with).
-    trajectory: Option<PhasedSines<N, 2>>,
     /// The platform's rule: a session needs a [`Geometry`](crate::Geometry) (or a
     /// spatial one) and a [`Trajectory`] before its first step ([`Node::require_setup`]).
     setup_required: bool,
-    /// What this session still lacks of them: (geometry, trajectory).
-    setup_pending: (bool, bool),
     prev_period: [u32; 4],
     overruns: u32,
-    /// Time-triggered: the newest measurement not yet stepped, with its sequence number.
-    pending: Option<(u32, Measurement<N>)>,
     /// The option bits this node accepts ([`KNOWN_OPTIONS`] unless the platform
     /// withdrew some, see [`Node::without_options`]).
     accepted_options: u8,
@@ -535,22 +544,14 @@ where
             decoder: Decoder::new(),
             controller: None,
             hello: None,
-            last_seq: None,
-            last_time_us: None,
-            idle_ticks: 0,
-            fault: None,
-            refused_in_row: 0,
+            session: Session::default(),
             max_gap_us: 0,
-            since_telemetry: 0,
             step_ticks: 0,
             stack_bytes: 0,
             marks: None,
-            trajectory: None,
             setup_required: false,
-            setup_pending: (false, false),
             prev_period: [0; 4],
             overruns: 0,
-            pending: None,
             accepted_options: KNOWN_OPTIONS,
             sampled_period_max_us: u32::MAX,
             last_output: None,
@@ -618,12 +619,12 @@ where
 
     /// `true` while a fault (the watchdog's or another) is latched.
     pub fn faulted(&self) -> bool {
-        self.fault.is_some()
+        self.session.fault.is_some()
     }
 
     /// The latched fault, if any.
     pub fn fault(&self) -> Option<FaultCode> {
-        self.fault
+        self.session.fault
     }
 
     /// The controller, once configured.
@@ -772,24 +773,24 @@ where
     pub fn tick_timed(&mut self, out: &mut Outbox, mut clock: impl FnMut() -> u32) {
         let Some(h) = self.hello else { return };
         if h.options & options::SAMPLED != 0 {
-            match self.pending.take() {
+            match self.session.pending.take() {
                 Some((seq, m)) => self.control(seq, &m, &h, out, &mut clock),
                 None => self.stats.stale_ticks = self.stats.stale_ticks.saturating_add(1),
             }
         }
-        if self.last_seq.is_none() {
+        if self.session.last_seq.is_none() {
             // armed by the session's first measurement: the ticks between a HelloAck
             // and it count nothing, so a recovery Hello is never answered by a re-trip
             return;
         }
-        self.idle_ticks = self.idle_ticks.saturating_add(1);
-        if self.idle_ticks > u32::from(h.watchdog_periods) {
-            if self.fault.is_none() {
+        self.session.idle_ticks = self.session.idle_ticks.saturating_add(1);
+        if self.session.idle_ticks > u32::from(h.watchdog_periods) {
+            if self.session.fault.is_none() {
                 self.stats.watchdog_trips = self.stats.watchdog_trips.saturating_add(1);
                 self.latch(FaultCode::Watchdog, out);
             }
             // keep the actuators at the safe torque while nothing arrives
-            let seq = self.last_seq.unwrap_or(0);
+            let seq = self.session.last_seq.unwrap_or(0);
             let flags = self.fault_flags();
             self.safe(seq, flags, out);
         }
@@ -798,8 +799,8 @@ where
     /// Latches `code` and sends its [`Fault`] frame (with the last accepted sequence
     /// number).
     fn latch(&mut self, code: FaultCode, out: &mut Outbox) {
-        self.fault = Some(code);
-        let seq = self.last_seq.unwrap_or(0);
+        self.session.fault = Some(code);
+        let seq = self.session.last_seq.unwrap_or(0);
         self.send(seq, &Message::Fault(Fault { code }), out);
     }
 
@@ -812,7 +813,7 @@ where
 
     /// The status bit of the latched fault (0 with none).
     fn fault_flags(&self) -> u8 {
-        match self.fault {
+        match self.session.fault {
             None => 0,
             Some(FaultCode::Watchdog) => status::WATCHDOG,
             Some(_) => status::FAULT,
@@ -850,7 +851,7 @@ where
                     // a new session starts from the built-in model, as from the
                     // built-in trajectory, until told otherwise
                     ctl.set_model(self.model.clone());
-                    if self.fault == Some(FaultCode::Refused) {
+                    if self.session.fault == Some(FaultCode::Refused) {
                         ctl.reset();
                     } else {
                         ctl.restart();
@@ -881,15 +882,9 @@ where
                     };
                 }
                 self.hello = Some(*h);
-                self.pending = None;
-                self.trajectory = None; // a new session follows the built-in one until told
-                self.setup_pending = (self.setup_required, self.setup_required);
-                self.fault = None;
-                self.refused_in_row = 0;
-                self.last_seq = None;
-                self.last_time_us = None;
-                self.idle_ticks = 0;
-                self.since_telemetry = 0;
+                // a new session: nothing of the last one carries over (the built-in
+                // trajectory until told otherwise, no fault, no seq)
+                self.session = Session::default();
                 self.send(seq, &Message::HelloAck, out);
             }
             Err(reason) => {
@@ -911,8 +906,8 @@ where
         let bounded = limit.is_some_and(|l| t.bounded_by(l));
         match (self.hello, t.sines().filter(|_| bounded)) {
             (Some(_), Some(p)) => {
-                self.trajectory = Some(p);
-                self.setup_pending.1 = false;
+                self.session.trajectory = Some(p);
+                self.session.setup_given.1 = true;
                 self.send(seq, &Message::HelloAck, out);
             }
             _ => {
@@ -932,7 +927,7 @@ where
         match (self.hello, self.controller.as_mut(), model) {
             (Some(_), Some(ctl), Some(model)) => {
                 ctl.set_model(model);
-                self.setup_pending.0 = false;
+                self.session.setup_given.0 = true;
                 self.send(seq, &Message::HelloAck, out);
             }
             _ => {
@@ -954,7 +949,7 @@ where
             self.safe(seq, status::UNCONFIGURED, out);
             return;
         };
-        if let Some(last) = self.last_seq {
+        if let Some(last) = self.session.last_seq {
             if seq == last {
                 self.stats.duplicates = self.stats.duplicates.saturating_add(1);
                 return;
@@ -965,11 +960,11 @@ where
             }
             self.stats.gaps = self.stats.gaps.saturating_add(seq.wrapping_sub(last) - 1);
         }
-        self.last_seq = Some(seq);
-        self.idle_ticks = 0; // a valid measurement: the only thing that feeds the watchdog
+        self.session.last_seq = Some(seq);
+        self.session.idle_ticks = 0; // a valid measurement: the only thing that feeds the watchdog
         if h.options & options::SAMPLED != 0 {
             // time-triggered: stepped at the next tick, the newest one winning
-            if self.pending.replace((seq, *m)).is_some() {
+            if self.session.pending.replace((seq, *m)).is_some() {
                 self.stats.overwritten = self.stats.overwritten.saturating_add(1);
             }
             return;
@@ -988,16 +983,16 @@ where
         out: &mut Outbox,
         clock: &mut dyn FnMut() -> u32,
     ) {
-        if self.fault.is_some() {
+        if self.session.fault.is_some() {
             let flags = self.fault_flags();
             self.safe(seq, flags, out);
             return;
         }
-        if self.setup_pending != (false, false) {
+        if self.setup_required && self.session.setup_given != (true, true) {
             self.safe(seq, status::UNCONFIGURED, out);
             return;
         }
-        let dt_us = match self.last_time_us {
+        let dt_us = match self.session.last_time_us {
             None => u64::from(h.period_us),
             Some(t0) if m.time_us <= t0 => return self.trip(FaultCode::TimeReversed, seq, out),
             Some(t0) => m.time_us - t0,
@@ -1012,7 +1007,7 @@ where
             q: SVector::from_iterator(m.q.iter().map(|&x| T::of(f64::from(x)))),
             qd: SVector::from_iterator(m.qd.iter().map(|&x| T::of(f64::from(x)))),
         };
-        let reference = match &self.trajectory {
+        let reference = match &self.session.trajectory {
             Some(p) => Reference::<T, N>::at(p, m.time_us),
             None => self.reference.at(m.time_us),
         };
@@ -1032,8 +1027,8 @@ where
         let out_msg = match result {
             Ok(o) => {
                 self.last_output = Some((seq, o));
-                self.last_time_us = Some(m.time_us);
-                self.refused_in_row = 0;
+                self.session.last_time_us = Some(m.time_us);
+                self.session.refused_in_row = 0;
                 self.stats.steps = self.stats.steps.saturating_add(1);
                 let mut torque = [0.0_f32; N];
                 for (t, &x) in torque.iter_mut().zip(o.torque.iter()) {
@@ -1047,9 +1042,9 @@ where
                     flags |= status::SATURATED;
                 }
                 let tele = if h.telemetry_every > 0 {
-                    self.since_telemetry += 1;
-                    if self.since_telemetry >= h.telemetry_every {
-                        self.since_telemetry = 0;
+                    self.session.since_telemetry += 1;
+                    if self.session.since_telemetry >= h.telemetry_every {
+                        self.session.since_telemetry = 0;
                         let mut t = Telemetry {
                             s: [0.0; N],
                             e_f: o.e_f.to_f64() as f32,
@@ -1082,8 +1077,8 @@ where
             }
             Err(_) => {
                 self.stats.rejected = self.stats.rejected.saturating_add(1);
-                self.refused_in_row = self.refused_in_row.saturating_add(1);
-                if self.refused_in_row >= u32::from(h.watchdog_periods) {
+                self.session.refused_in_row = self.session.refused_in_row.saturating_add(1);
+                if self.session.refused_in_row >= u32::from(h.watchdog_periods) {
                     return self.trip(FaultCode::Refused, seq, out);
                 }
                 (

@@ -541,12 +541,13 @@ fn a_trajectory_beyond_the_input_limit_is_refused_at_its_frame() {
 /// that Hello on the node sends, byte for byte, what a fresh node given the same Hello,
 /// frames and ticks sends: from seq 0 again, three refused measurements (one short of
 /// Fault 3 if the count starts afresh), measurements stepped at the tick, a Telemetry,
-/// idle ticks, a watchdog trip and its latched Commands. The node resets its session field by field in its accepted-Hello arm; a
-/// field added later and forgotten there shows here as a difference (checked by
-/// deleting each reset line in turn: the Telemetry count, the Trajectory, the pending
-/// measurement, the refusals in a row, the fault and the last seq each fail this test;
-/// the last time and the idle ticks are not observable once the last seq is reset and
-/// the watchdog disarmed).
+/// idle ticks, a watchdog trip and its latched Commands. The node keeps a session's
+/// state in one struct reset whole at an accepted Hello; state kept outside it and not
+/// reset shows here as a difference (checked, with the reset written field by field,
+/// by deleting each line in turn: the Telemetry count, the Trajectory, the pending
+/// measurement, the refusals in a row, the fault and the last seq each failed this
+/// test; the last time and the idle ticks are not observable once the last seq is
+/// reset and the watchdog disarmed).
 #[test]
 fn a_hello_starts_the_session_afresh() {
     let cfg = tsmc_core::Config::<f32, 2, 7>::paper();
