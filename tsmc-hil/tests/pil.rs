@@ -3,6 +3,8 @@
 //! `cargo test --workspace` does not install; they are `#[ignore]`d there and `.ci/run`
 //! runs them by name after installing both. Without QEMU they fail, never pass silently.
 
+mod common;
+
 use tsmc_hil::link::qemu::Board;
 use tsmc_hil::run::{pil, Watch};
 use tsmc_hil::run::{run_with, LinkKind, RunResult};
@@ -588,29 +590,12 @@ fn free_running_firmware_keeps_its_period_when_the_line_is_idle() {
                 "{board:?} trial {trial}: the measurement is answered, not a re-trip: {:?}",
                 got.first()
             );
-            let fault = got
-                .iter()
-                .find(|(_, m)| matches!(m, Message::Fault(_)))
-                .unwrap_or_else(|| panic!("{board:?} trial {trial}: no Fault in 250 ms"))
-                .0;
-            trips.push((fault - sent).as_secs_f64());
-            let latched: Vec<Instant> = got
-                .iter()
-                .filter(|(at, m)| *at >= fault && matches!(m, Message::Command(_)))
-                .map(|(at, _)| *at)
-                .collect();
-            assert!(
-                latched.len() >= 10,
-                "{board:?} trial {trial}: {} latched commands in the rest of 250 ms",
-                latched.len()
-            );
-            spacings.extend(latched.windows(2).map(|w| (w[1] - w[0]).as_secs_f64()));
+            let (trip, spacing) =
+                common::watchdog_trip(&got, sent, &format!("{board:?} trial {trial}, in 250 ms"));
+            trips.push(trip);
+            spacings.extend(spacing);
         }
-        let median = |v: &mut Vec<f64>| {
-            v.sort_by(f64::total_cmp);
-            v[v.len() / 2]
-        };
-        let (trip, spacing) = (median(&mut trips), median(&mut spacings));
+        let (trip, spacing) = (common::median(&mut trips), common::median(&mut spacings));
         println!("{board:?}: watchdog trip after {trip:.4} s (median of 5: {trips:?}), latched Commands every {spacing:.4} s (median)");
         assert!((0.050..=0.070).contains(&trip), "{board:?}: trip {trips:?}");
         assert!(

@@ -1,6 +1,8 @@
 //! Two processes over a pty pair, exactly as host and board would talk: this test is
 //! the host (plant and runner), `tsmc-hil node --port <pty>` the board.
 
+mod common;
+
 use std::process::{Command, Stdio};
 use std::sync::RwLock;
 use std::time::Duration;
@@ -432,6 +434,22 @@ fn realtime_elsewhere_is_refused() {
     }
 }
 
+/// A node served in this process ([`node_on_a_pty`]) and the host's end of its pty,
+/// opened at 921,600 baud with reads bounded to 1 ms; the slave kept open, and the
+/// serving thread.
+fn port_to_a_node() -> (
+    serialport::TTYPort,
+    serialport::TTYPort,
+    std::thread::JoinHandle<Result<tsmc_proto::NodeStats, tsmc_hil::Error>>,
+) {
+    let (path, keep, server) = node_on_a_pty();
+    let port = serialport::new(&path, 921_600)
+        .timeout(Duration::from_millis(1))
+        .open_native()
+        .expect("open the pty");
+    (port, keep, server)
+}
+
 /// The node server keeps its period when nothing arrives (it used to wait out the
 /// port's 10 ms read timeout and then run the missed ticks in a burst): with
 /// `watchdog_periods = 5` at 1 ms, the watchdog's Fault arrives between 5 and 7 ms after
@@ -446,11 +464,7 @@ fn node_server_keeps_its_period_when_the_line_is_idle() {
     use std::time::Instant;
     use tsmc_proto::{Decoder, Message};
     let _alone = WALL_CLOCK.write().unwrap_or_else(|e| e.into_inner());
-    let (path, _keep, server) = node_on_a_pty();
-    let mut port = serialport::new(&path, 921_600)
-        .timeout(Duration::from_millis(1))
-        .open_native()
-        .expect("open the pty");
+    let (mut port, _keep, server) = port_to_a_node();
     let mut scenario = Scenario::section4();
     scenario.link.watchdog_periods = 5;
     let hello = tsmc_hil::link::hello_bytes(hello_of(
@@ -504,36 +518,19 @@ fn node_server_keeps_its_period_when_the_line_is_idle() {
             .unwrap();
         let sent = Instant::now();
         let got = read_for(&mut port, Duration::from_millis(40));
-        let fault = got
-            .iter()
-            .find(|(_, m)| matches!(m, Message::Fault(_)))
-            .unwrap_or_else(|| panic!("trial {trial}: no Fault in 40 ms"))
-            .0;
-        trips.push((fault - sent).as_secs_f64());
-        let latched: Vec<Instant> = got
-            .iter()
-            .filter(|(at, m)| *at >= fault && matches!(m, Message::Command(_)))
-            .map(|(at, _)| *at)
-            .collect();
-        assert!(
-            latched.len() >= 10,
-            "trial {trial}: {} commands",
-            latched.len()
-        );
-        spacings.extend(latched.windows(2).map(|w| (w[1] - w[0]).as_secs_f64()));
+        let (trip, spacing) =
+            common::watchdog_trip(&got, sent, &format!("trial {trial}, in 40 ms"));
+        trips.push(trip);
+        spacings.extend(spacing);
     }
     drop(port);
     server.join().expect("server thread").expect("serve");
-    let median = |v: &mut Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        v[v.len() / 2]
-    };
-    let trip = median(&mut trips);
+    let trip = common::median(&mut trips);
     assert!(
         (5e-3..=7e-3).contains(&trip),
         "trip after {trip} s: {trips:?}"
     );
-    let spacing = median(&mut spacings);
+    let spacing = common::median(&mut spacings);
     assert!((0.7e-3..=1.3e-3).contains(&spacing), "spacing {spacing} s");
 }
 
@@ -560,11 +557,7 @@ fn time_triggered_node_answers_within_a_period() {
     use std::time::Instant;
     use tsmc_proto::{Decoder, Message};
     let _alone = WALL_CLOCK.write().unwrap_or_else(|e| e.into_inner());
-    let (path, _keep, server) = node_on_a_pty();
-    let mut port = serialport::new(&path, 921_600)
-        .timeout(Duration::from_millis(1))
-        .open_native()
-        .expect("open the pty");
+    let (mut port, _keep, server) = port_to_a_node();
     let mut scenario = Scenario::section4();
     scenario.link.node_step = tsmc_hil::link::NodeStep::Timer;
     scenario.link.watchdog_periods = 50;
