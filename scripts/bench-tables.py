@@ -9,6 +9,7 @@ import json
 import pathlib
 import sys
 
+from bench import group_of  # the group that measures a row: bench.py's own rule
 from pages import render
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
@@ -37,11 +38,8 @@ class Rows:
 
     def __getitem__(self, key):
         if key not in self.rows:
-            group = key.split("/", 1)[0]
-            group = {"run": "process"}.get(group, group)
-            if key == "process/sweep_100":
-                group = "sweep"
-            sys.exit(f"bench-tables: docs/numbers/bench.json has no row {key!r}: run scripts/bench.py --only {group}")
+            sys.exit(f"bench-tables: docs/numbers/bench.json has no row {key!r}: "
+                     f"run scripts/bench.py --only {group_of(key)}")
         return self.rows[key]
 
     def keys(self, prefix):
