@@ -94,6 +94,14 @@ pub enum DecodeError {
         /// `params` as sent.
         params: u8,
     },
+    /// A [`SpatialGeometry`] (CRC valid) to a decoder that takes none
+    /// ([`SpatialBody`] `None`: a node whose model is not a spatial chain), its body not
+    /// read. The node answers it with `HelloReject` 9 (`Geometry`), as it answers any
+    /// geometry its model cannot take.
+    NotTaken {
+        /// The frame's sequence number.
+        seq: u32,
+    },
 }
 
 impl core::fmt::Display for DecodeError {
@@ -108,6 +116,9 @@ impl core::fmt::Display for DecodeError {
             DecodeError::Body => f.write_str("body does not parse as its kind"),
             DecodeError::HelloSize { joints, params, .. } => {
                 write!(f, "Hello for {joints} joints and {params} parameters")
+            }
+            DecodeError::NotTaken { .. } => {
+                f.write_str("SpatialGeometry to a decoder that takes none")
             }
         }
     }
@@ -185,9 +196,32 @@ fn body<'a, T: serde::Deserialize<'a>>(bytes: &'a [u8]) -> Result<T, DecodeError
     }
 }
 
+/// How a decoder takes a [`SpatialGeometry`]'s body: `Some` the function that decodes it
+/// ([`spatial_body`]), or `None`: refused unread ([`DecodeError::NotTaken`]). A node
+/// whose model is not a spatial chain passes `None`, so its build holds no decoder for
+/// one (on the two-link firmware, 836 bytes of its 32 KiB flash budget).
+pub type SpatialBody<const N: usize, const Q: usize> =
+    Option<fn(&[u8]) -> Result<SpatialGeometry<N, Q>, DecodeError>>;
+
+/// Decodes a [`SpatialGeometry`]'s body (the bytes after the tag and the seq).
+pub fn spatial_body<const N: usize, const Q: usize>(
+    bytes: &[u8],
+) -> Result<SpatialGeometry<N, Q>, DecodeError> {
+    body(bytes)
+}
+
 /// Parses a COBS-decoded frame (tag, seq, body, CRC).
 pub fn parse<const N: usize, const Q: usize>(
     raw: &[u8],
+) -> Result<(Header, Message<N, Q>), DecodeError> {
+    parse_taking(raw, Some(spatial_body::<N, Q>))
+}
+
+/// As [`parse`], a [`SpatialGeometry`]'s body decoded by `spatial` or, with `None`,
+/// refused unread.
+pub fn parse_taking<const N: usize, const Q: usize>(
+    raw: &[u8],
+    spatial: SpatialBody<N, Q>,
 ) -> Result<(Header, Message<N, Q>), DecodeError> {
     if raw.len() < 1 + 1 + 4 {
         return Err(DecodeError::TooShort);
@@ -235,7 +269,10 @@ pub fn parse<const N: usize, const Q: usize>(
         }
         Kind::Trajectory => Message::Trajectory(body::<Trajectory<N>>(rest)?),
         Kind::Geometry => Message::Geometry(body::<Geometry<N>>(rest)?),
-        Kind::SpatialGeometry => Message::SpatialGeometry(body::<SpatialGeometry<N, Q>>(rest)?),
+        Kind::SpatialGeometry => match spatial {
+            Some(decode) => Message::SpatialGeometry(decode(rest)?),
+            None => return Err(DecodeError::NotTaken { seq }),
+        },
     };
     Ok((Header { version, kind, seq }, msg))
 }
@@ -289,13 +326,12 @@ impl<const N: usize, const Q: usize> Decoder<N, Q> {
         }
     }
 
-    /// Takes bytes from the front of `bytes` up to the first frame (or error) they
-    /// complete and returns it; `None` once they are all taken without completing one.
-    /// The result is owned, so a caller can act on it while holding the decoder in a
-    /// field of its own state (the node does: no copy of the decoder a call).
-    pub fn next_frame(
+    /// As [`Decoder::next_frame`], a [`SpatialGeometry`] taken as `spatial` says
+    /// ([`parse_taking`]).
+    pub fn next_frame_taking(
         &mut self,
         bytes: &mut &[u8],
+        spatial: SpatialBody<N, Q>,
     ) -> Option<Result<(Header, Message<N, Q>), DecodeError>> {
         while !bytes.is_empty() {
             let (chunk, delimited, rest) = match bytes.iter().position(|&b| b == 0) {
@@ -323,7 +359,7 @@ impl<const N: usize, const Q: usize> Decoder<N, Q> {
                 }
             }
             if delimited {
-                if let Some(r) = self.feed(0) {
+                if let Some(r) = self.feed_taking(0, spatial) {
                     return Some(r);
                 }
             }
@@ -331,9 +367,30 @@ impl<const N: usize, const Q: usize> Decoder<N, Q> {
         None
     }
 
+    /// Takes bytes from the front of `bytes` up to the first frame (or error) they
+    /// complete and returns it; `None` once they are all taken without completing one.
+    /// The result is owned, so a caller can act on it while holding the decoder in a
+    /// field of its own state (the node does: no copy of the decoder a call).
+    pub fn next_frame(
+        &mut self,
+        bytes: &mut &[u8],
+    ) -> Option<Result<(Header, Message<N, Q>), DecodeError>> {
+        self.next_frame_taking(bytes, Some(spatial_body::<N, Q>))
+    }
+
     /// Feeds one byte; returns a decoded frame or the error that rejected it when a
     /// delimiter completes one (or when a frame overruns [`MAX_FRAME`]).
     pub fn feed(&mut self, byte: u8) -> Option<Result<(Header, Message<N, Q>), DecodeError>> {
+        self.feed_taking(byte, Some(spatial_body::<N, Q>))
+    }
+
+    /// As [`Decoder::feed`], a [`SpatialGeometry`] taken as `spatial` says
+    /// ([`parse_taking`]).
+    pub fn feed_taking(
+        &mut self,
+        byte: u8,
+        spatial: SpatialBody<N, Q>,
+    ) -> Option<Result<(Header, Message<N, Q>), DecodeError>> {
         if byte == 0 {
             let n = self.len;
             self.len = 0;
@@ -342,7 +399,9 @@ impl<const N: usize, const Q: usize> Decoder<N, Q> {
             }
             let frame = self.buf.get_mut(..n)?;
             return Some(match crate::cobs::decode_in_place(frame) {
-                Some(m) => frame.get(..m).map_or(Err(DecodeError::Cobs), parse::<N, Q>),
+                Some(m) => frame
+                    .get(..m)
+                    .map_or(Err(DecodeError::Cobs), |f| parse_taking(f, spatial)),
                 None => Err(DecodeError::Cobs),
             });
         }

@@ -58,6 +58,12 @@ pub trait WireModel<const N: usize>: Sized {
         None
     }
 
+    /// Whether this model is a spatial chain, which takes a [`SpatialGeometry`]. A node
+    /// whose model is not decodes none: it refuses the frame unread (`HelloReject` 9, as
+    /// [`WireModel::with_spatial_geometry`]'s `None` is refused), and its build holds no
+    /// decoder for one. A model that takes one sets it `true`.
+    const SPATIAL: bool = false;
+
     /// This model's constants as a spatial chain's wire form, for a controller of `Q`
     /// parameters, or `None` if it is not a spatial chain with `Q` slots.
     fn spatial_geometry<const Q: usize>(&self) -> Option<SpatialGeometry<N, Q>> {
@@ -247,6 +253,8 @@ fn wire_chain<T: Real, const N: usize, const Q: usize>(
 /// The full set of a spatial chain: `Q` is `10N` or `12N` (friction), every column
 /// estimated in order.
 impl<T: Real, const N: usize> WireModel<N> for Spatial<T, N> {
+    const SPATIAL: bool = true;
+
     fn spatial_geometry<const Q: usize>(&self) -> Option<SpatialGeometry<N, Q>> {
         if Q != 10 * N && Q != 12 * N {
             return None;
@@ -279,6 +287,8 @@ impl<T: Real, const N: usize> WireModel<N> for Spatial<T, N> {
 impl<T: Real, const N: usize, const QF: usize, const QB: usize> WireModel<N>
     for BaseModel<Spatial<T, N>, QF, QB>
 {
+    const SPATIAL: bool = true;
+
     fn spatial_geometry<const Q: usize>(&self) -> Option<SpatialGeometry<N, Q>> {
         if Q != QB {
             return None;

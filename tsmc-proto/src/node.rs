@@ -720,10 +720,21 @@ where
     /// returns.
     #[inline(never)]
     fn next_frame_handled(&mut self, rest: &mut &[u8], out: &mut Outbox) -> Handled<N> {
-        let Some(r) = self.decoder.next_frame(rest) else {
+        // a model that is not a spatial chain reads no SpatialGeometry (its decoder is
+        // then not in the build): refused unread, as its model would refuse it
+        let spatial: crate::frame::SpatialBody<N, Q> = if M::SPATIAL {
+            Some(crate::frame::spatial_body::<N, Q>)
+        } else {
+            None
+        };
+        let Some(r) = self.decoder.next_frame_taking(rest, spatial) else {
             return Handled::NoFrame;
         };
         match r {
+            Err(DecodeError::NotTaken { seq }) => {
+                self.stats.frames_ok = self.stats.frames_ok.saturating_add(1);
+                self.on_geometry(seq, None, out);
+            }
             Err(DecodeError::HelloSize {
                 seq,
                 joints,

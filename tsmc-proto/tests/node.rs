@@ -640,3 +640,84 @@ fn a_hello_starts_the_session_afresh() {
         assert_eq!(a, b, "the same bytes");
     }
 }
+
+/// A frame of kind 10 (`SpatialGeometry`, CRC valid) as its raw bytes: `body` after the
+/// tag and the seq, whatever it holds.
+fn raw_spatial_frame(seq: u32, body: &[u8]) -> Vec<u8> {
+    let mut raw = vec![(VERSION << 4) | Kind::SpatialGeometry as u8];
+    let mut s = seq;
+    loop {
+        // postcard's varint: seven bits a byte, low first
+        let b = (s & 0x7F) as u8;
+        s >>= 7;
+        raw.push(if s == 0 { b } else { b | 0x80 });
+        if s == 0 {
+            break;
+        }
+    }
+    raw.extend_from_slice(body);
+    let crc = frame::CRC32.checksum(&raw);
+    raw.extend_from_slice(&crc.to_le_bytes());
+    let mut buf = vec![0u8; raw.len() + raw.len() / 254 + 2];
+    let n = cobs::encode(&raw, &mut buf).unwrap();
+    buf.truncate(n);
+    buf.push(0);
+    buf
+}
+
+/// A SpatialGeometry to a node whose model is not a spatial chain (the two-link one) is
+/// refused by reason 9 with its seq, unread: a well-formed chain and bytes that are no
+/// chain at all get the same answer, count as frames received whole, and leave the
+/// session as it was (the next measurement is stepped). A node whose model is a spatial
+/// chain reads the body, and counts the bytes that are no chain as a body error.
+#[test]
+fn a_spatial_geometry_to_another_model_is_refused_unread() {
+    use tsmc_core::base::BaseModel;
+    use tsmc_core::spatial::{Joint, JointKind, Pose};
+    use tsmc_core::Spatial;
+    let joint = |z: f32| {
+        let origin = Pose {
+            rotation: nalgebra::Matrix3::identity(),
+            translation: nalgebra::Vector3::new(0.0, 0.0, z),
+        };
+        Joint::new(JointKind::Revolute, origin, nalgebra::Vector3::y()).unwrap()
+    };
+    let arm = Spatial::new(
+        [joint(0.3), joint(0.4)],
+        nalgebra::Vector3::new(0.0, 0.0, -9.81f32),
+    )
+    .unwrap();
+    let chain = BaseModel::<_, 20, 7>::new(arm.clone(), &[0, 1, 2, 3, 4, 5, 6]).unwrap();
+    let well_formed = bytes(
+        11,
+        &M::SpatialGeometry(chain.spatial_geometry::<7>().unwrap()),
+    );
+    let no_chain = raw_spatial_frame(12, &[0xFF; 5]);
+
+    let mut n = node();
+    assert_eq!(
+        exchange(&mut n, &bytes(1, &hello(5))),
+        vec![(1, M::HelloAck)]
+    );
+    let geometry = M::HelloReject(HelloReject {
+        reason: RejectReason::Geometry,
+    });
+    assert_eq!(exchange(&mut n, &well_formed), vec![(11, geometry)]);
+    assert_eq!(exchange(&mut n, &no_chain), vec![(12, geometry)]);
+    let s = n.stats();
+    assert_eq!((s.frames_ok, s.body, s.hello_rejected), (3, 0, 2), "{s:?}");
+    let r = exchange(&mut n, &bytes(13, &meas(1)));
+    assert!(
+        command(&r).is_some_and(|(seq, c)| seq == 13 && c.status == 0),
+        "{r:?}"
+    );
+
+    // a spatial chain's node reads the body: the bytes that are no chain are a body
+    // error, counted, with no answer
+    let mut sn: Node<f32, _, node::SineReference<2, 2>, 2, 7> =
+        Node::new(chain, node::SineReference::new(SumOfSines::section4()));
+    let mut out = Outbox::new();
+    sn.receive(&no_chain, &mut out);
+    assert!(out.is_empty());
+    assert_eq!((sn.stats().frames_ok, sn.stats().body), (0, 1));
+}
