@@ -27,7 +27,7 @@ static WRAPS: AtomicU32 = AtomicU32::new(0);
 /// The counter's value when the epoch (the current reload) began.
 static BASE: AtomicU32 = AtomicU32::new(0);
 /// SysTick's reload value in this epoch: a wrap every `RELOAD + 1` ticks.
-static RELOAD: AtomicU32 = AtomicU32::new(FREE);
+pub(crate) static RELOAD: AtomicU32 = AtomicU32::new(FREE);
 /// Whether each wrap pends the control step (PendSV).
 static CONTROL: AtomicBool = AtomicBool::new(false);
 
@@ -108,26 +108,4 @@ pub fn set_period(ticks: Option<u32>) {
         BASE.store(t, Ordering::Relaxed);
         CONTROL.store(ticks.is_some(), Ordering::Relaxed);
     });
-}
-
-/// The raw SysTick count (24 bits, counting down), for timing inside an interrupt
-/// handler, where the wrap exception may be pending and [`now`] could miss a wrap (used
-/// by the boards that receive by interrupt).
-#[cfg_attr(feature = "g431", allow(dead_code))]
-pub fn raw() -> u32 {
-    SYST::get_current()
-}
-
-/// Ticks from a [`raw`] reading to now, for intervals shorter than one wrap.
-#[cfg_attr(feature = "g431", allow(dead_code))]
-pub fn raw_since(start: u32) -> u32 {
-    let down = SYST::get_current();
-    if down <= start {
-        start - down
-    } else {
-        start
-            .wrapping_add(RELOAD.load(Ordering::Relaxed))
-            .wrapping_add(1)
-            .wrapping_sub(down)
-    }
 }

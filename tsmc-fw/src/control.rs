@@ -22,7 +22,7 @@ use core::cell::Cell;
 
 use cortex_m::interrupt::Mutex;
 use cortex_m_rt::exception;
-use tsmc_proto::{FaultCode, Outbox};
+use tsmc_proto::Outbox;
 
 use crate::board::{Active, Board};
 use crate::{clock, log, stack, FwNode};
@@ -40,11 +40,10 @@ pub struct Station {
     next_tick: Option<u32>,
     /// Receive work not yet counted in a period (ticks).
     rx_extra: u32,
-    /// Passes that ended a frame (event-triggered) or ticks (time-triggered), for the
-    /// stack scan's rate.
-    passes: u32,
-    /// The handshake's period and the latched fault, as last logged.
-    was: (Option<u32>, Option<FaultCode>),
+    /// The handshake's period and the latched fault, as last logged (only a build that
+    /// logs keeps it: without `defmt` the comparison would be code for nothing).
+    #[cfg(feature = "defmt")]
+    was: (Option<u32>, Option<tsmc_proto::FaultCode>),
 }
 
 /// The state on its way to PendSV (a reference: `None` is all zeros, so the cells are
@@ -64,7 +63,7 @@ impl Station {
             held: 0,
             next_tick: None,
             rx_extra: 0,
-            passes: 0,
+            #[cfg(feature = "defmt")]
             was: (None, None),
         }
     }
@@ -113,27 +112,33 @@ impl Station {
         self.out.truncate(rest);
     }
 
-    /// After a pass: the safe state on a fault, the log on a change, the stack scan once
-    /// in 1,024 passes (it walks up to 4 K words; outside the measured period).
-    fn housekeeping(&mut self, counted: bool) {
-        let now_state = (self.node.period_us(), self.node.fault());
-        if now_state != self.was {
-            log::state(now_state.0, now_state.1);
-            self.was = now_state;
-        }
-        if counted {
-            self.passes = self.passes.wrapping_add(1);
-            if self.passes % 1024 == 1 {
-                self.node.set_stack_bytes(stack::used());
+    /// After a pass: the log on a change, the stack's last high-water mark for the
+    /// next Telemetry (the scan itself runs in spare time: [`stack::now_and_then`]).
+    fn housekeeping(&mut self) {
+        #[cfg(feature = "defmt")]
+        {
+            let now_state = (self.node.period_us(), self.node.fault());
+            if now_state != self.was {
+                log::state(now_state.0, now_state.1);
+                self.was = now_state;
             }
         }
+        self.node.set_stack_bytes(stack::last());
     }
 
     /// One pass of the loop: from the main loop event-triggered (`timed` false), once a
-    /// period from PendSV time-triggered. One function for both, for flash.
+    /// period from PendSV time-triggered. One function for both, for flash. Returns
+    /// whether it handed a frame to the node (event-triggered: whether it was busy).
+    ///
+    /// The period's parts count each instruction once: the pass's window runs from its
+    /// first clock read to its last (the housekeeping inside it); an interrupt that lands
+    /// inside a window that counts is in it by the clock, so its own count
+    /// ([`Board::take_rx_ticks`], taken at the start and at the end of the pass) is
+    /// added only for the time outside such windows.
     #[inline(never)]
-    fn pass(&mut self, timed: bool) {
+    fn pass(&mut self, timed: bool) -> bool {
         let started = clock::now();
+        self.rx_extra = self.rx_extra.wrapping_add(self.board.take_rx_ticks());
         let mut took = false;
         let mut complete = false;
         // event-triggered: the bytes of one frame, answered before reading on;
@@ -149,10 +154,16 @@ impl Station {
             self.held += 1;
             took = true;
             if b == 0 || self.held == self.rx.len() {
+                // a frame longer than the buffer goes over in pieces, in this pass: only
+                // its delimiter ends it (a piece that ended the pass was counted as a
+                // frame of its own, belonging to no period: 3,600 instructions of the
+                // Panda's 70-byte measurement left out of its period)
                 self.hand_over();
-                complete = true;
-                if !timed {
-                    break;
+                if b == 0 {
+                    complete = true;
+                    if !timed {
+                        break;
+                    }
                 }
             }
         }
@@ -173,19 +184,26 @@ impl Station {
             self.board.safe_state();
         }
         self.flush(!timed);
+        self.housekeeping();
         // The period's parts, if this pass stepped a measurement (the node knows). The
         // receive part also counts the passes that only took bytes of it from the
-        // receiver, and the receive interrupt's time.
+        // receiver, and the receive interrupt's time before them.
         let ended = clock::now();
-        self.rx_extra = self.rx_extra.wrapping_add(self.board.take_rx_ticks());
+        let inside = self.board.take_rx_ticks();
         if self.node.end_period(started, ended, self.rx_extra, period) || (complete && !timed) {
             // a period ended, or (event-triggered) a frame that was not a measurement
-            // (a Hello, a heartbeat) did: that work belongs to no control period
+            // (a Hello, a heartbeat) did: that work belongs to no control period (the
+            // interrupts inside the window are in it by the clock)
             self.rx_extra = 0;
         } else if took {
+            // bytes of a frame taken: the window counts, the interrupts in it with it
             self.rx_extra = self.rx_extra.wrapping_add(ended.wrapping_sub(started));
+        } else {
+            // a pass that took nothing: its window is not counted, the interrupts that
+            // landed in it are
+            self.rx_extra = self.rx_extra.wrapping_add(inside);
         }
-        self.housekeeping(complete || timed);
+        complete
     }
 }
 
@@ -193,8 +211,11 @@ impl Station {
 /// node, sleep while PendSV runs it.
 pub fn run(mut st: &'static mut Station) -> ! {
     log::started();
+    let mut idle = 0u32;
     loop {
-        st.pass(false);
+        if !st.pass(false) {
+            stack::now_and_then(&mut idle);
+        }
         if st.node.sampled() {
             st = timed(st);
         }
@@ -207,8 +228,10 @@ fn timed(st: &'static mut Station) -> &'static mut Station {
     let period = st.period_ticks();
     cortex_m::interrupt::free(|cs| TO_CONTROL.borrow(cs).set(Some(st)));
     clock::set_period(Some(period));
+    let mut wakes = 0u32;
     loop {
         cortex_m::asm::wfi();
+        stack::now_and_then(&mut wakes);
         if let Some(st) = cortex_m::interrupt::free(|cs| TO_MAIN.borrow(cs).take()) {
             st.next_tick = None; // the watchdog's clock restarts with the main loop
             return st;

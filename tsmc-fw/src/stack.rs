@@ -1,5 +1,12 @@
 //! The stack's high-water mark, by painting: the unused stack is filled with a pattern
 //! at start-up, and the lowest word no longer holding it is as deep as the stack went.
+//!
+//! The scan walks up to 8 K words (tens of thousands of instructions), so it runs in
+//! the main loop's spare time ([`now_and_then`]: an idle pass event-triggered, a wake
+//! from sleep time-triggered), never in a control period; the periods' passes read its
+//! last result ([`last`]).
+
+use core::sync::atomic::{AtomicU32, Ordering};
 
 /// How far below the top of the stack the paint reaches (bytes): 16 KiB, 32 KiB on a
 /// spatial build (its budget is 16 KiB: a window no larger could only say "at least
@@ -38,9 +45,27 @@ pub fn paint() {
     }
 }
 
+/// The last scan's high-water mark (0 before the first).
+static LAST: AtomicU32 = AtomicU32::new(0);
+
+/// Scans once in 4,096 calls (the first call included), from the main loop's spare
+/// time; `calls` is the caller's count.
+#[inline(never)] // two callers (flash)
+pub fn now_and_then(calls: &mut u32) {
+    if calls.is_multiple_of(4096) {
+        LAST.store(used(), Ordering::Relaxed);
+    }
+    *calls = calls.wrapping_add(1);
+}
+
+/// The last scan's high-water mark (bytes; 0 before the first scan).
+pub fn last() -> u32 {
+    LAST.load(Ordering::Relaxed)
+}
+
 /// The high-water mark: bytes from the top down to the lowest word the paint no longer
 /// holds (capped at the window).
-pub fn used() -> u32 {
+fn used() -> u32 {
     let bottom = top() - WINDOW;
     let mut a = bottom;
     // SAFETY: reads of painted RAM, as in `paint`.

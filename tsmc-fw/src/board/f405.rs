@@ -30,7 +30,7 @@ use core::ptr::addr_of_mut;
 use critical_section::Mutex;
 use heapless::spsc::{Consumer, Producer, Queue};
 use stm32f4xx_hal::gpio::{Output, Pin, PushPull};
-use stm32f4xx_hal::pac::{self, interrupt};
+use stm32f4xx_hal::pac;
 use stm32f4xx_hal::prelude::*;
 use stm32f4xx_hal::rcc::Config;
 use stm32f4xx_hal::serial::{self, Event, Tx};
@@ -103,28 +103,32 @@ impl F405 {
     }
 }
 
-#[interrupt]
-fn USART2() {
-    // the handler's own end of the ring (cortex-m-rt gives it as `&mut`, to this
-    // handler only): no critical section a byte
+// USART2's interrupt: the trampoline that times it, around its work below
+super::rx::timed_handler!(USART2, usart2);
+
+/// USART2's interrupt work, called only from its trampoline: the received byte into
+/// the ring, and the transmit ring into the data register.
+extern "C" fn usart2() {
+    // the handler's own state, touched by this function only (and it by the interrupt
+    // only, which does not preempt itself): no critical section a byte
     static mut FILLER: Filler = Filler::new();
     static mut SENDING: Option<Consumer<'static, u8, TX_RING>> = None;
-    let start = crate::clock::raw();
-    if SENDING.is_none() {
-        *SENDING = critical_section::with(|cs| TX_HANDOFF.borrow(cs).take());
+    // SAFETY: as said above: one context, never reentered
+    let (filler, sending) = unsafe { (&mut *addr_of_mut!(FILLER), &mut *addr_of_mut!(SENDING)) };
+    if sending.is_none() {
+        *sending = critical_section::with(|cs| TX_HANDOFF.borrow(cs).take());
     }
     // SAFETY: reads of USART2's status and data registers; reading SR then DR clears
     // RXNE and an overrun, which is what this handler is for.
     let usart = unsafe { &*pac::USART2::ptr() };
     let sr = usart.sr().read();
     if sr.rxne().bit_is_set() || sr.ore().bit_is_set() {
-        FILLER.put(usart.dr().read().dr().bits() as u8);
-        FILLER.spent(crate::clock::raw_since(start));
+        filler.put(usart.dr().read().dr().bits() as u8);
     }
     // transmit while the data register is empty and bytes wait; the TXE interrupt goes
     // on while bytes are left, off once the ring is empty (only this handler writes CR1
     // after init, so its read-modify-write races with nothing)
-    if let Some(c) = SENDING.as_mut() {
+    if let Some(c) = sending.as_mut() {
         while c.ready() && usart.sr().read().txe().bit_is_set() {
             if let Some(b) = c.dequeue() {
                 usart.dr().write(|w| w.dr().set(u16::from(b)));

@@ -9,7 +9,6 @@
 use core::ptr::{read_volatile, write_volatile};
 
 use cortex_m::interrupt::InterruptNumber;
-use cortex_m_rt::exception;
 
 use super::rx::{Filler, Rx};
 use super::{Board, PanicPipe};
@@ -124,18 +123,28 @@ impl Board for Mps2 {
     fn safe_state(&mut self) {}
 }
 
-/// Every interrupt of this machine without a device crate; UART0's receive (0) is the
-/// one enabled.
-#[exception]
-unsafe fn DefaultHandler(irqn: i16) {
+// Every interrupt of this machine without a device crate (cortex-m-rt's
+// `DefaultHandler`: its vector table's every interrupt entry): the trampoline that times
+// it, around its work below.
+super::rx::timed_handler!(DefaultHandler, uart0_rx);
+
+/// The interrupt work: UART0's receive (interrupt 0, the one enabled) drained into the
+/// ring; any other interrupt returns at once. Called only from the trampoline.
+extern "C" fn uart0_rx() {
+    // the handler's own end of the ring, touched by this function only (and it by the
+    // interrupt only, which does not preempt itself)
     static mut FILLER: Filler = Filler::new();
-    if irqn != 0 {
+    // the active exception (IPSR): interrupt 0 is exception 16
+    let ipsr: u32;
+    // SAFETY: reads a special register, touching no memory
+    unsafe {
+        core::arch::asm!("mrs {}, IPSR", out(reg) ipsr, options(nomem, nostack, preserves_flags))
+    };
+    if ipsr != 16 {
         return;
     }
-    // SAFETY: only this handler touches FILLER, and an interrupt does not preempt
-    // itself (cortex-m-rt's `static mut` resources are not offered to DefaultHandler)
+    // SAFETY: as said above: one context, never reentered
     let filler = unsafe { &mut *core::ptr::addr_of_mut!(FILLER) };
-    let start = crate::clock::raw();
     let uart = Uart { base: UART0 };
     // clear the interrupt first, then drain: a byte that lands after the drain raises
     // it again (cleared after the drain, it would sit in the one-byte buffer with no
@@ -144,7 +153,6 @@ unsafe fn DefaultHandler(irqn: i16) {
     while uart.read_reg(STATE) & RX_FULL != 0 {
         filler.put(uart.read_reg(DATA) as u8);
     }
-    filler.spent(crate::clock::raw_since(start));
 }
 
 impl PanicPipe for Mps2 {

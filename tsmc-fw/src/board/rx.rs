@@ -21,12 +21,91 @@ static mut RX_QUEUE: Queue<u8, RX_RING> = Queue::new();
 static HANDOFF: Mutex<Cell<Option<Producer<'static, u8, RX_RING>>>> = Mutex::new(Cell::new(None));
 /// Delimiters (`0x00`) received and not yet read: whole frames waiting in the ring.
 static FRAMES_WAITING: AtomicU32 = AtomicU32::new(0);
-/// SysTick ticks spent in the receive interrupt, taken by [`Rx::take_ticks`].
-static RX_TICKS: AtomicU32 = AtomicU32::new(0);
+/// The receive interrupt's time, in 1/256 SysTick ticks: between its two clock reads and
+/// its unseen part ([`UNSEEN_X256`]) a run, written by its trampoline
+/// ([`timed_handler!`]), taken by [`Rx::take_ticks`]. (A 32-bit count of 1/256 ticks
+/// holds 2²⁴ ticks of interrupt time between two takes; the loop takes it every pass.)
+pub(crate) static RX_TIME_X256: AtomicU32 = AtomicU32::new(0);
+
+/// The trampoline's instructions outside its two clock reads (the path without a wrap):
+/// the two before the first read and the ten after the second, and one of the two reads
+/// (the clock's difference spans the instructions from one read up to the other, one of
+/// them included). The independent count of every instruction (the QEMU plugin of
+/// `scripts/period_count.py`) checks the sum.
+const UNSEEN_INSTRUCTIONS: u32 = 13;
+
+/// What a run of the receive interrupt costs outside the clock's view, in 1/256 SysTick
+/// ticks. Under QEMU (`-icount shift=0`: an instruction a nanosecond; exception entry and
+/// return take none) the trampoline's unseen instructions; on silicon, in core cycles,
+/// also the exception entry (12 cycles) and return (10) of the Cortex-M4's technical
+/// reference manual, and one cycle an unseen instruction (an estimate: loads take two).
+pub(crate) const UNSEEN_X256: u32 = if cfg!(any(feature = "mps2", feature = "qemu")) {
+    UNSEEN_INSTRUCTIONS * <super::Active as super::Board>::TICKS_PER_US * 256 / 1000
+} else {
+    (UNSEEN_INSTRUCTIONS + 12 + 10) * 256
+};
+
+/// Defines the interrupt handler `$name` (the vector table's symbol) as a trampoline
+/// around `$body` (an `extern "C" fn()`): SysTick's count is read at the trampoline's
+/// third instruction, before anything else, and again after `$body` returns; the ticks
+/// between the two reads, and the unseen part, go into [`RX_TIME_X256`]. Written in
+/// assembly so that the instructions outside the two reads are a known number
+/// ([`UNSEEN_INSTRUCTIONS`]): a handler written in Rust has a prologue and an epilogue of
+/// the compiler's choosing outside whatever it reads (24 of the F405's 61 instructions a
+/// byte, measured), which no count of its own can see.
+macro_rules! timed_handler {
+    ($name:ident, $body:path) => {
+        /// The interrupt's entry: a trampoline that times its body (see
+        /// `board::rx::timed_handler!`).
+        #[unsafe(naked)]
+        #[no_mangle]
+        pub unsafe extern "C" fn $name() {
+            core::arch::naked_asm!(
+                // SysTick's current value (SYST_CVR, 0xE000E018), counting down
+                "movw r0, #0xe018",
+                "movt r0, #0xe000",
+                "ldr r1, [r0]",
+                "push {{r1, lr}}",
+                "bl {body}",
+                "pop {{r1, r2}}",
+                "movw r0, #0xe018",
+                "movt r0, #0xe000",
+                "ldr r0, [r0]",
+                // the ticks between the reads: start - end, plus a reload if it wrapped
+                "subs r0, r1, r0",
+                "bpl 1f",
+                "movw r3, :lower16:{reload}",
+                "movt r3, :upper16:{reload}",
+                "ldr r3, [r3]",
+                "adds r0, r0, r3",
+                "adds r0, #1",
+                "1:",
+                // time += 256 ticks + the unseen part: a plain read-modify-write (this
+                // handler is its one writer, and the loop's `swap`, an exclusive pair,
+                // fails and retries when an exception comes between its two halves)
+                "movw r3, :lower16:{time}",
+                "movt r3, :upper16:{time}",
+                "ldr r1, [r3]",
+                "add.w r1, r1, r0, lsl #8",
+                "movw r0, #{unseen}",
+                "add r1, r0",
+                "str r1, [r3]",
+                "bx r2",
+                body = sym $body,
+                reload = sym $crate::clock::RELOAD,
+                time = sym $crate::board::rx::RX_TIME_X256,
+                unseen = const $crate::board::rx::UNSEEN_X256,
+            )
+        }
+    };
+}
+pub(crate) use timed_handler;
 
 /// The loop's end of the ring.
 pub struct Rx {
     ring: Consumer<'static, u8, RX_RING>,
+    /// The unseen part's fraction of a tick not yet counted (1/256 ticks).
+    carry: u32,
 }
 
 impl Rx {
@@ -43,7 +122,10 @@ impl Rx {
         let queue: &'static mut Queue<u8, RX_RING> = unsafe { &mut *addr_of_mut!(RX_QUEUE) };
         let (producer, consumer) = queue.split();
         cortex_m::interrupt::free(|cs| HANDOFF.borrow(cs).set(Some(producer)));
-        Some(Rx { ring: consumer })
+        Some(Rx {
+            ring: consumer,
+            carry: 0,
+        })
     }
 
     /// The next received byte, if any.
@@ -60,9 +142,14 @@ impl Rx {
         FRAMES_WAITING.load(Ordering::Relaxed) > 0
     }
 
-    /// The interrupt's ticks since the last call.
+    /// The interrupt's ticks since the last call: between its clock reads, and its runs'
+    /// unseen part ([`UNSEEN_X256`]); the fraction of a tick is carried to the next call.
     pub fn take_ticks(&mut self) -> u32 {
-        RX_TICKS.swap(0, Ordering::Relaxed)
+        let t = RX_TIME_X256
+            .swap(0, Ordering::Relaxed)
+            .wrapping_add(self.carry);
+        self.carry = t & 0xFF;
+        t >> 8
     }
 }
 
@@ -94,10 +181,5 @@ impl Filler {
                 FRAMES_WAITING.fetch_add(1, Ordering::Relaxed);
             }
         }
-    }
-
-    /// Counts `ticks` of interrupt time into the period's receive part.
-    pub fn spent(&mut self, ticks: u32) {
-        RX_TICKS.fetch_add(ticks, Ordering::Relaxed);
     }
 }
