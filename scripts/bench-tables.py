@@ -59,8 +59,9 @@ def step_cell(r, prec):
 
 
 def period_cell(fw):
-    t = fw["period"]["total"]
-    return f"{count(t['mean'])} / {count(t['median'])} / {count(t['max'])} instructions"
+    t = fw["counted"]["total"]
+    return (f"{count(t['mean'])} / {count(t['median'])} / {count(t['max'])} instructions counted once "
+            f"(the firmware's own profile: {count(fw['period']['total']['mean'])} mean)")
 
 
 def headline(r):
@@ -79,10 +80,11 @@ def headline(r):
         f"| firmware whole control period under QEMU (f405, two-link; mean / median / max) "
         f"| {period_cell(r['firmware/f405/two-link'])} |",
         f"| firmware step, Panda base set / full set (f405, `spatial7` / `spatial7-full`; mean) "
-        f"| {count(pb['step']['mean'])} / {count(pf['step']['mean'])} instructions; whole period "
-        f"{count(pb['period']['total']['mean'])} / {count(pf['period']['total']['mean'])} |",
-        f"| firmware whole period, Panda base set, a Telemetry every 10 periods (f405; mean of the periods "
-        f"without one) | {count(r['firmware/f405/panda-base-k10']['period']['total']['mean'])} instructions |",
+        f"| {count(pb['step']['mean'])} / {count(pf['step']['mean'])} instructions; whole period counted once "
+        f"{count(pb['counted']['total']['mean'])} / {count(pf['counted']['total']['mean'])} |",
+        f"| firmware whole period, Panda base set, a Telemetry every 10 periods (f405; counted once, "
+        f"mean over all periods / max) | {count(r['firmware/f405/panda-base-k10']['counted']['total']['mean'])} / "
+        f"{count(r['firmware/f405/panda-base-k10']['counted']['total']['max'])} instructions |",
     ]
     return "\n".join(rows) + f"\n\n{r.measured(keys)} (`scripts/bench.py`; firmware: a Telemetry every period unless said)."
 
@@ -150,8 +152,9 @@ BUILDS = [
 def firmware_table(r):
     out = [
         "| build (3 s, lock step) | step mean (median / max) | receive + decode | reference | encode + send "
-        "| whole period mean (median / p99 / max) | stack high-water |",
-        "| --- | --- | --- | --- | --- | --- | --- |",
+        "| whole period mean (median / p99 / max) | counted once: mean (main loop + handlers) / max "
+        "| stack high-water |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for key, label in BUILDS:
         v = r[key]
@@ -161,14 +164,18 @@ def firmware_table(r):
             f"| {label} | {count(s['mean'])} ({count(s['median'])} / {count(s['max'])}) "
             f"| {count(p['receive_decode']['mean'])} | {count(p['reference']['mean'])} "
             f"| {count(p['encode_send']['mean'])} "
-            f"| **{count(t['mean'])}** ({count(t['median'])} / {count(t['p99'])} / {count(t['max'])}) "
+            f"| {count(t['mean'])} ({count(t['median'])} / {count(t['p99'])} / {count(t['max'])}) "
+            f"| **{count(v['counted']['total']['mean'])}** ({count(v['counted']['main']['mean'])} + "
+            f"{count(v['counted']['handlers']['mean'])}) / {count(v['counted']['total']['max'])} "
             f"| {v['stack_bytes']:,} B |"
         )
     keys = [k for k, _ in BUILDS]
     out.append("")
     out.append(
-        f"Instructions under `-icount shift=0`, the firmware's own profile (a Telemetry every period; "
-        f"{r[keys[0]]['periods']:,} periods a run)."
+        f"Instructions under `-icount shift=0`: the firmware's own profile (a Telemetry every period; "
+        f"{r[keys[0]]['periods']:,} periods a run) and, counted once, every instruction of each period "
+        f"by the QEMU plugin of `scripts/period_count.py` in the same run (the main loop's passes that "
+        f"handle the period's frame, and the interrupt handlers from entry to return)."
     )
     # the default rate, one Telemetry in ten: the profile then covers the nine periods
     # without one; the mean over all ten is those nine and one period with a Telemetry
@@ -178,19 +185,19 @@ def firmware_table(r):
         "that send no Telemetry (each Telemetry reports the period before it):",
         "",
         "| build | step mean | encode + send | period mean without a Telemetry (median / max) "
-        "| mean over ten periods (nine without, one with) |",
+        "| counted once: mean over all periods / max |",
         "| --- | --- | --- | --- | --- |",
     ]
-    for k10, k1, label in [
-        ("firmware/f405/two-link-k10", "firmware/f405/two-link", "two-link (28), f405"),
-        ("firmware/f405/panda-base-k10", "firmware/f405/panda-base", "Panda, base set (`spatial7`), f405"),
+    for k10, label in [
+        ("firmware/f405/two-link-k10", "two-link (28), f405"),
+        ("firmware/f405/panda-base-k10", "Panda, base set (`spatial7`), f405"),
     ]:
-        a, b = r[k10], r[k1]
-        t = a["period"]["total"]
-        ten = (9 * t["mean"] + b["period"]["total"]["mean"]) / 10
+        a = r[k10]
+        t, c = a["period"]["total"], a["counted"]["total"]
         out.append(
             f"| {label} | {count(a['step']['mean'])} | {count(a['period']['encode_send']['mean'])} "
-            f"| **{count(t['mean'])}** ({count(t['median'])} / {count(t['max'])}) | {count(ten)} |"
+            f"| {count(t['mean'])} ({count(t['median'])} / {count(t['max'])}) "
+            f"| **{count(c['mean'])}** / {count(c['max'])} |"
         )
         keys += [k10]
     return "\n".join(out) + f"\n\n{r.measured(keys)}."

@@ -27,7 +27,9 @@ Groups and how each is measured:
 - firmware: the firmware's own profile (step, and the whole control period by part)
   of lock-step PIL runs under QEMU (`-icount shift=0`: instructions, repeatable),
   every board and build the book quotes, with a Telemetry every period and, for two
-  builds, at the default one in ten (needs scripts/install-qemu.sh).
+  builds, at the default one in ten; each run also counted instruction by instruction
+  by the QEMU plugin of scripts/period_count.py (needs scripts/install-qemu.sh and a C
+  compiler).
 
 A group whose tool is missing (valgrind, hyperfine, QEMU, the Python package) fails the
 script naming what to install, unless it was left out with --only: no row is silently
@@ -205,41 +207,49 @@ def sweep():
     }}
 
 
-# name, flags of `tsmc-hil --controller qemu` (the board, the scenario, its overrides):
-# a Telemetry every period (every period profiled, each with its Telemetry), and two
-# rows at the default rate of one in ten, whose profile covers the periods without one
+# name, board, the build the scenario runs, flags of `tsmc-hil --controller qemu` (the
+# scenario, its overrides): a Telemetry every period (every period profiled, each
+# with its Telemetry), and two rows at the default rate of one in ten, whose profile
+# covers the periods without one
 K1 = ["--set", "link.telemetry_every=1"]
 K10 = ["--set", "link.telemetry_every=10"]
+PANDA = ["--scenario", "scenarios/panda.toml"]
+UR5 = ["--scenario", "scenarios/ur5.toml"]
 FIRMWARE = [
-    ("mps2/two-link", ["--board", "mps2", *K1]),
-    ("f405/two-link", ["--board", "f405", *K1]),
-    ("mps2/planar2", ["--board", "mps2", "--scenario", "scenarios/section4_planar.toml", *K1]),
-    ("mps2/planar3", ["--board", "mps2", "--scenario", "scenarios/three_link.toml", *K1]),
-    ("mps2/planar6", ["--board", "mps2", "--scenario", "scenarios/six_link.toml", *K1]),
-    ("f405/ur5-base", ["--board", "f405", "--scenario", "scenarios/ur5.toml", "--set", 'arm.parameter_set="base"', *K1]),
-    ("f405/ur5-full", ["--board", "f405", "--scenario", "scenarios/ur5.toml", "--set", 'arm.parameter_set="full"', *K1]),
-    ("f405/panda-base", ["--board", "f405", "--scenario", "scenarios/panda.toml", "--set", 'arm.parameter_set="base"', *K1]),
-    ("f405/panda-full", ["--board", "f405", "--scenario", "scenarios/panda.toml", "--set", 'arm.parameter_set="full"', *K1]),
-    ("f405/two-link-k10", ["--board", "f405", *K10]),
-    ("f405/panda-base-k10", ["--board", "f405", "--scenario", "scenarios/panda.toml", "--set", 'arm.parameter_set="base"', *K10]),
+    ("mps2/two-link", "mps2", "two-link", [*K1]),
+    ("f405/two-link", "f405", "two-link", [*K1]),
+    ("mps2/planar2", "mps2", "planar2", ["--scenario", "scenarios/section4_planar.toml", *K1]),
+    ("mps2/planar3", "mps2", "planar3", ["--scenario", "scenarios/three_link.toml", *K1]),
+    ("mps2/planar6", "mps2", "planar6", ["--scenario", "scenarios/six_link.toml", *K1]),
+    ("f405/ur5-base", "f405", "spatial6", [*UR5, "--set", 'arm.parameter_set="base"', *K1]),
+    ("f405/ur5-full", "f405", "spatial6-full", [*UR5, "--set", 'arm.parameter_set="full"', *K1]),
+    ("f405/panda-base", "f405", "spatial7", [*PANDA, "--set", 'arm.parameter_set="base"', *K1]),
+    ("f405/panda-full", "f405", "spatial7-full", [*PANDA, "--set", 'arm.parameter_set="full"', *K1]),
+    ("f405/two-link-k10", "f405", "two-link", [*K10]),
+    ("f405/panda-base-k10", "f405", "spatial7", [*PANDA, "--set", 'arm.parameter_set="base"', *K10]),
 ]
 
 
 def firmware():
     if not (ROOT / ".tools" / "qemu-system-arm").exists() and shutil.which("qemu-system-arm") is None and "TSMC_QEMU" not in os.environ:
         sys.exit("bench: QEMU is not installed (scripts/install-qemu.sh); or leave firmware out with --only")
+    sys.path.insert(0, str(ROOT / "scripts"))
+    import period_count  # the plugin's count beside the firmware's own profile, one run a row
+
     rows = {}
-    for name, flags in FIRMWARE:
-        s = run("fw-" + name.replace("/", "-"), "--controller", "qemu", "--precision", "f32", "--duration", "3", *flags)
-        p = s["link_stats"]["firmware_profile"]
+    for name, board, build, flags in FIRMWARE:
+        c = period_count.count(board, build, flags, OUT / ("fw-" + name.replace("/", "-")))
+        p = c["firmware_profile"]
         rows[f"firmware/{name}"] = {
             "step": {k: p[k] for k in ["min", "median", "p99", "max", "mean"]},
             "period": {part: p["period"][part] for part in ["receive_decode", "reference", "step", "encode_send", "total"]},
             "periods": p["period"]["periods"],
             "stack_bytes": p["stack_bytes"],
             "telemetry_every": 10 if name.endswith("-k10") else 1,
-            "how": "the firmware's own profile of a 3 s lock-step PIL run, instructions under -icount shift=0; "
-                   "each Telemetry reports the period before it",
+            "counted": {"total": c["total"], "main": c["main"], "handlers": c["handlers_part"], "periods": c["periods"]},
+            "how": "the firmware's own profile of a 3 s lock-step PIL run, instructions under -icount shift=0 "
+                   "(each Telemetry reports the period before it); counted: every instruction of every "
+                   "period, by the QEMU plugin of scripts/period_count.py",
         }
     return rows
 
@@ -253,7 +263,10 @@ def main():
         if g not in GROUPS:
             sys.exit(f"bench: --only: no group {g!r} (the groups: {', '.join(GROUPS)})")
     OUT.mkdir(parents=True, exist_ok=True)
-    sh("cargo", "build", "--release", "-q", "-p", "tsmc-hil")
+    # the binary as the PIL tests (and .ci/run's hil_binary) build it, with the
+    # dev-dependencies' features: a plain `cargo build -p tsmc-hil` resolves serde's,
+    # getrandom's and bitflags' without them and rebuilds most of the tree
+    sh("cargo", "test", "--release", "-q", "-p", "tsmc-hil", "--test", "pil", "--no-run")
     old = json.loads(NUMBERS.read_text()) if NUMBERS.exists() else {"rows": {}}
     rows = dict(old["rows"])
     today = datetime.date.today().isoformat()

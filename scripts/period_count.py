@@ -232,6 +232,7 @@ def count(board: str, firmware: str, flags: list[str], out: pathlib.Path) -> dic
         "total": {"mean": statistics.fmean(total), "median": statistics.median(total), "max": max(total)},
         "profile": {"mean": p["period"]["total"]["mean"], "median": p["period"]["total"]["median"],
                     "max": p["period"]["total"]["max"], "periods": p["period"]["periods"]},
+        "firmware_profile": p,
     }
 
 
@@ -247,7 +248,7 @@ def main() -> None:
     diff = 100.0 * (r["profile"]["mean"] - r["total"]["mean"]) / r["total"]["mean"]
     r["difference_pct"] = diff
     if args.json:
-        print(json.dumps(r, indent=1))
+        print(json.dumps({k: v for k, v in r.items() if k != "firmware_profile"}, indent=1))
     else:
         print(f"{args.board} {' '.join(flags)}: {r['periods']} periods counted by the plugin")
         print(f"  plugin:  {r['total']['mean']:.1f} a period (main loop {r['main']['mean']:.1f}, "

@@ -130,7 +130,16 @@ pub struct Spread {
 }
 
 impl Spread {
-    /// The spread of `ticks`, each scaled by `factor` (instructions a tick).
+    /// The spread of `ticks`, each scaled by `factor` (instructions a tick); all zero
+    /// (positive zero) for none.
+    ///
+    /// ```
+    /// use tsmc_hil::link::Spread;
+    /// let s = Spread::of(&[10, 20, 30], 2.0);
+    /// assert_eq!((s.min, s.median, s.max, s.mean), (20.0, 40.0, 60.0, 40.0));
+    /// let none = Spread::of(&[], 2.0);
+    /// assert!(none.mean == 0.0 && none.mean.is_sign_positive());
+    /// ```
     pub fn of(ticks: &[u32], factor: f64) -> Spread {
         let mut t = ticks.to_vec();
         t.sort_unstable();
@@ -140,7 +149,9 @@ impl Spread {
             median: q(0.5),
             p99: q(0.99),
             max: f64::from(t.last().copied().unwrap_or(0)) * factor,
-            mean: t.iter().map(|&x| f64::from(x)).sum::<f64>() / t.len().max(1) as f64 * factor,
+            // a fold from +0: `sum` of no floats is -0.0, which printed "mean -0" for a
+            // run that profiled no step
+            mean: t.iter().fold(0.0, |a, &x| a + f64::from(x)) / t.len().max(1) as f64 * factor,
         }
     }
 }
