@@ -496,6 +496,8 @@ pub struct Node<T: Real, M, R, const N: usize, const Q: usize> {
     /// The longest period a time-triggered Hello may ask for (µs): the platform's timer
     /// limit, see [`Node::limit_sampled_period`].
     sampled_period_max_us: u32,
+    /// Whether each step's whole output is kept ([`Node::keep_outputs`]).
+    keep_outputs: bool,
     last_output: Option<(u32, Output<T, N, Q>)>,
     stats: NodeStats,
     /// Encoding buffers, kept so that a reply does not clear two frames' worth of
@@ -554,11 +556,20 @@ where
             overruns: 0,
             accepted_options: KNOWN_OPTIONS,
             sampled_period_max_us: u32::MAX,
+            keep_outputs: false,
             last_output: None,
             stats: NodeStats::default(),
             scratch: [0; MAX_FRAME],
             frame: [0; MAX_FRAME],
         }
+    }
+
+    /// The node keeps each step's whole controller output for [`Node::last_output`] (an
+    /// emulation that looks inside the node asks for it). A firmware does not: the
+    /// output holds the `N × Q` regressor, 1.4 KB on a seven-joint base set, whose copy
+    /// every period is work the wire never carries.
+    pub fn keep_outputs(&mut self) {
+        self.keep_outputs = true;
     }
 
     /// The node refuses a `Hello` with any of the option bits `unsupported`
@@ -598,6 +609,7 @@ where
 
     /// The last controller output with the sequence number of its measurement (for
     /// an emulation that can look inside the node; a real link sees only telemetry).
+    /// `None` unless the node was asked to keep them ([`Node::keep_outputs`]).
     pub fn last_output(&self) -> Option<&(u32, Output<T, N, Q>)> {
         self.last_output.as_ref()
     }
@@ -1037,7 +1049,9 @@ where
         });
         let out_msg = match result {
             Ok(o) => {
-                self.last_output = Some((seq, o));
+                if self.keep_outputs {
+                    self.last_output = Some((seq, o));
+                }
                 self.session.last_time_us = Some(m.time_us);
                 self.session.refused_in_row = 0;
                 self.stats.steps = self.stats.steps.saturating_add(1);

@@ -721,3 +721,28 @@ fn a_spatial_geometry_to_another_model_is_refused_unread() {
     assert!(out.is_empty());
     assert_eq!((sn.stats().frames_ok, sn.stats().body), (0, 1));
 }
+
+/// A node keeps each step's whole output (its regressor included) only when asked, as
+/// an emulation that looks inside does: a firmware's node copies none every period. The
+/// kept output is the step that answered the measurement, under its seq.
+#[test]
+fn a_node_keeps_its_outputs_only_when_asked() {
+    for keep in [false, true] {
+        let mut n = node();
+        if keep {
+            n.keep_outputs();
+        }
+        exchange(&mut n, &bytes(1, &hello(5)));
+        let r = exchange(&mut n, &bytes(2, &meas(1)));
+        let (_, c) = command(&r).expect("a command");
+        match n.last_output() {
+            None => assert!(!keep),
+            Some((seq, o)) => {
+                assert!(keep);
+                assert_eq!(*seq, 2);
+                let torque: [f32; 2] = o.torque.into();
+                assert_eq!(torque, c.torque);
+            }
+        }
+    }
+}

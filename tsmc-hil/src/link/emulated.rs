@@ -195,7 +195,9 @@ impl<T: Real, M: ArmModel<T, N, Q> + WireModel<N> + Clone, const N: usize, const
     ) -> Result<Self, Error> {
         let hello = hello_of(config, period, &cfg);
         capacity::<N, Q>(&cfg, cfg.baud, period, "link.baud")?;
-        let node = Node::new(model, SineReference::new(reference));
+        let mut node = Node::new(model, SineReference::new(reference));
+        // the emulation looks inside the node: each step's diagnostics ride along
+        node.keep_outputs();
         let mut link = EmulatedLink {
             rng: ChaCha8Rng::seed_from_u64(cfg.seed),
             cfg,
