@@ -687,7 +687,7 @@ fn a_spatial_geometry_to_another_model_is_refused_unread() {
         nalgebra::Vector3::new(0.0, 0.0, -9.81f32),
     )
     .unwrap();
-    let chain = BaseModel::<_, 20, 7>::new(arm.clone(), &[0, 1, 2, 3, 4, 5, 6]).unwrap();
+    let chain = BaseModel::<_, 20, 7>::new(arm, &[0, 1, 2, 3, 4, 5, 6]).unwrap();
     let well_formed = bytes(
         11,
         &M::SpatialGeometry(chain.spatial_geometry::<7>().unwrap()),
