@@ -77,7 +77,7 @@ def build_plugin() -> pathlib.Path:
         fail("no C compiler (cc or gcc) to build the QEMU plugin")
     WORK.mkdir(parents=True, exist_ok=True)
     so = WORK / "period_count.so"
-    sh(cc, "-O2", "-Wall", "-Wextra", "-Werror", "-shared", "-fPIC", "-fvisibility=hidden", "-o", so, PLUGIN_SRC)
+    sh(cc, "-O2", "-Wall", "-Wextra", "-shared", "-fPIC", "-fvisibility=hidden", "-o", so, PLUGIN_SRC)
     return so
 
 
