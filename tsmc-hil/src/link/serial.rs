@@ -458,7 +458,8 @@ impl<P: Port, const N: usize, const Q: usize> Link<N, Q> for SerialLink<P, N, Q>
         // utilisation of the real wire is not observable from here (a pty has no baud):
         // reported as the share of wall time spent waiting for answers
         let wall = self.started.elapsed().as_secs_f64().max(1e-9);
-        s.utilisation_up = self.latencies.iter().sum::<f64>() / wall;
+        // (a fold from +0: `sum` of no floats is -0.0, "-0.0 %" for a run with no answer)
+        s.utilisation_up = self.latencies.iter().fold(0.0, |a, &x| a + x) / wall;
         s.utilisation_down = s.utilisation_up;
         if let Some((f, unit)) = self.ticks_to_instructions {
             let step = Spread::of(&self.step_ticks, f);
