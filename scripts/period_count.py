@@ -33,6 +33,7 @@ means agree within PCT per cent. Needs QEMU (scripts/install-qemu.sh) and the re
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import os
 import pathlib
@@ -59,6 +60,7 @@ def sh(*cmd, env=None) -> str:
     return p.stdout
 
 
+@functools.cache  # asked once a handler: the two rustc calls once a run
 def llvm_tool(name: str) -> pathlib.Path:
     """llvm-nm / llvm-objdump of the Rust toolchain (the llvm-tools component)."""
     sysroot = sh("rustc", "--print", "sysroot").strip()
@@ -122,6 +124,7 @@ def handlers(elf: pathlib.Path, syms: dict[str, tuple[int, int]]) -> dict[int, s
 
 
 RET = re.compile(r"^\s*([0-9a-f]+):\s+(\S+)\s+(.*)$")
+CONDS = {"eq", "ne", "cs", "hs", "cc", "lo", "mi", "pl", "vs", "vc", "hi", "ls", "ge", "lt", "gt", "le"}
 
 
 class Uncountable(Exception):
@@ -156,14 +159,12 @@ def returns(elf: pathlib.Path, addr: int, size: int, name: str) -> list[int]:
                 raise Uncountable(f"{name}: a conditional return at {a:#x}")
             rets.append(a)
             continue
-        if base in ("b", "b.w") or (base.startswith("b") and base[1:] in CONDS):
+        if base == "b" or (base.startswith("b") and base[1:] in CONDS):
             t = re.search(r"0x([0-9a-f]+)", args)
             if t and not addr <= int(t.group(1), 16) < addr + size:
                 raise Uncountable(f"{name}: a branch out of the handler at {a:#x} (a tail call)")
     return rets
 
-
-CONDS = {"eq", "ne", "cs", "hs", "cc", "lo", "mi", "pl", "vs", "vc", "hi", "ls", "ge", "lt", "gt", "le"}
 
 
 def count(board: str, firmware: str, flags: list[str], out: pathlib.Path) -> dict:
@@ -188,7 +189,7 @@ def count(board: str, firmware: str, flags: list[str], out: pathlib.Path) -> dic
     hs = handlers(elf, syms)
     uncountable = []
     for a, name in sorted(hs.items()):
-        size = next(s for n, (b, s) in syms.items() if b == a and n == name)
+        size = syms[name][1]
         try:
             rs = returns(elf, a, size, name)
         except Uncountable as e:
