@@ -645,16 +645,9 @@ fn a_hello_starts_the_session_afresh() {
 /// tag and the seq, whatever it holds.
 fn raw_spatial_frame(seq: u32, body: &[u8]) -> Vec<u8> {
     let mut raw = vec![(VERSION << 4) | Kind::SpatialGeometry as u8];
-    let mut s = seq;
-    loop {
-        // postcard's varint: seven bits a byte, low first
-        let b = (s & 0x7F) as u8;
-        s >>= 7;
-        raw.push(if s == 0 { b } else { b | 0x80 });
-        if s == 0 {
-            break;
-        }
-    }
+    // the seq as the wire carries it (postcard's varint)
+    let mut varint = [0u8; 5];
+    raw.extend_from_slice(postcard::to_slice(&seq, &mut varint).unwrap());
     raw.extend_from_slice(body);
     let crc = frame::CRC32.checksum(&raw);
     raw.extend_from_slice(&crc.to_le_bytes());
